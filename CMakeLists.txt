@@ -1,0 +1,35 @@
+# SPDX-License-Identifier: MIT
+# ness: the NeSS-ST keypoint detector on OpenCL. Target-based build; every option is NESS_*.
+cmake_minimum_required(VERSION 3.18)
+project(ness VERSION 0.1.0 LANGUAGES C CXX)
+
+option(NESS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(NESS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(NESS_WERROR "Treat compiler warnings as errors" OFF)
+option(NESS_ENABLE_ASAN "Build with AddressSanitizer" OFF)
+option(NESS_ENABLE_UBSAN "Build with UndefinedBehaviorSanitizer" OFF)
+option(NESS_CLANG_TIDY "Run clang-tidy while compiling" OFF)
+option(NESS_KERNELS_FROM_DISK "Default the kernel directory to this source tree's kernels/ (kernel development)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(FindDependencies)
+include(NessHelpers)
+
+add_subdirectory(kernels)
+add_subdirectory(host)
+add_subdirectory(libness)
+add_subdirectory(cli)
+if(NESS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(NESS_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+include(NessInstall)

@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: MIT
+// Entry point of the `ness` command: dispatches to subcommands, prints ness::Error messages to
+// stderr and returns 1 on failure, 0 on success.
+#include <cstdio>
+#include <exception>
+
+#include "ness/error.hpp"
+
+#include "cli/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"ness: NeSS-ST keypoints on OpenCL (PoCL on CPUs, GPU drivers in production)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "ness 0.1.0");
+  ness::cli::RegisterDevicesCommand(app);
+  ness::cli::RegisterSelfCheckCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const ness::Error& e) {
+    std::fprintf(stderr, "ness: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ness: unexpected error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

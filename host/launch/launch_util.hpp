@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: MIT
+// The helpers every kernel launcher uses: global sizes rounded up to the work-group size,
+// typed argument setting with the argument index in errors, one Launch() that names the kernel
+// in every error, and KernelTimer, which sums device time per kernel name from profiling events.
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "host/buffer.hpp"
+#include "host/cl/cl_error.hpp"
+#include "host/cl/opencl.hpp"
+
+namespace ness::host {
+
+inline size_t RoundUp(size_t n, size_t multiple) {
+  return (n + multiple - 1) / multiple * multiple;
+}
+
+inline std::string KernelName(const cl::Kernel& kernel) {
+  std::string name;
+  kernel.getInfo(CL_KERNEL_FUNCTION_NAME, &name);
+  while (!name.empty() && name.back() == '\0') name.pop_back();
+  return name;
+}
+
+namespace internal {
+template <typename T>
+void SetOne(cl::Kernel& kernel, cl_uint index, const T& value) {
+  NESS_CL_CHECK(kernel.setArg(index, value),
+                "clSetKernelArg",
+                KernelName(kernel) + " argument " + std::to_string(index));
+}
+template <typename T>
+void SetOne(cl::Kernel& kernel, cl_uint index, const DeviceBuffer<T>& value) {
+  SetOne(kernel, index, value.buffer());
+}
+}  // namespace internal
+
+// kernel(args...) in order; DeviceBuffer<T> arguments pass their cl::Buffer.
+template <typename... Args>
+void SetArgs(cl::Kernel& kernel, const Args&... args) {
+  cl_uint index = 0;
+  (internal::SetOne(kernel, index++, args), ...);
+}
+
+// Sums profiled device time per kernel name. Not thread-safe.
+class KernelTimer {
+ public:
+  void Add(const std::string& name, const cl::Event& event) { pending_.emplace_back(name, event); }
+  // Waits for the recorded events; returns milliseconds per kernel name (sorted by name).
+  std::map<std::string, double> Collect();
+  // "name: 12.3 ms (4 launches)" lines.
+  std::string Report();
+
+ private:
+  std::vector<std::pair<std::string, cl::Event>> pending_;
+  std::map<std::string, double> total_ms_;
+  std::map<std::string, int> launches_;
+};
+
+// Enqueues an NDRange launch. local = cl::NullRange lets the driver choose. When timer is
+// given, the launch's profiling event is recorded under the kernel's name.
+void Launch(cl::CommandQueue& queue,
+            cl::Kernel& kernel,
+            const cl::NDRange& global,
+            const cl::NDRange& local = cl::NullRange,
+            KernelTimer* timer = nullptr);
+
+// Device time of a completed event in milliseconds (queue needs CL_QUEUE_PROFILING_ENABLE).
+double EventMilliseconds(const cl::Event& event);
+
+}  // namespace ness::host

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The README's test command: installs missing dependencies, builds with warnings as errors and
+# runs the whole test suite (every test, device tests on the PoCL CPU device included).
+#   scripts/run_tests.sh               Release build in build/
+#   scripts/run_tests.sh --sanitizers  Debug + AddressSanitizer + UBSan build in build-asan/
+# Extra arguments after -- go to ctest (for example: -- -L device, -- -R host/).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=release
+if [[ "${1:-}" == "--sanitizers" ]]; then mode=sanitizers; shift; fi
+[[ "${1:-}" == "--" ]] && shift
+
+scripts/install_deps.sh
+jobs=$(nproc)
+if [[ $mode == release ]]; then
+  build=build
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON
+else
+  build=build-asan
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNESS_WERROR=ON -DNESS_ENABLE_ASAN=ON \
+    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
+  export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+  export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+fi
+cmake --build "$build" -j"$jobs"
+# Tests never depend on a program cache left by an earlier run.
+export NESS_CL_CACHE_DIR=off
+cd "$build" && ctest --output-on-failure -j"$jobs" "$@"

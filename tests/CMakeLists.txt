@@ -1,0 +1,19 @@
+# SPDX-License-Identifier: MIT
+# The GoogleTest suite. Test files mirror the source tree: tests/<area>/<unit>_test.cpp.
+# Tests that need an OpenCL device carry the label `device`.
+add_library(ness_test_main STATIC test_main.cpp)
+ness_target_defaults(ness_test_main)
+target_link_libraries(ness_test_main PUBLIC ness_internal GTest::gtest GTest::gmock)
+target_include_directories(ness_test_main PUBLIC ${PROJECT_SOURCE_DIR})
+
+ness_add_test(NAME host/sha256_test SRCS host/sha256_test.cpp)
+ness_add_test(NAME host/cl_error_test SRCS host/cl_error_test.cpp)
+ness_add_test(NAME host/kernel_registry_test SRCS host/kernel_registry_test.cpp)
+ness_add_test(NAME host/device_selection_test SRCS host/device_selection_test.cpp LABELS device)
+ness_add_test(NAME host/program_cache_test SRCS host/program_cache_test.cpp LABELS device)
+ness_add_test(NAME host/buffer_test SRCS host/buffer_test.cpp LABELS device)
+ness_add_test(NAME kernels/compile_all_test SRCS kernels/compile_all_test.cpp LABELS device)
+ness_add_test(NAME libness/selfcheck_test SRCS libness/selfcheck_test.cpp LABELS device)
+add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ness_cli>
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
+set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)

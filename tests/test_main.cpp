@@ -1,0 +1,34 @@
+// SPDX-License-Identifier: MIT
+// GoogleTest main for every ness test: prints the OpenCL device that device tests will use
+// (selected as the library does: $NESS_DEVICE or the default rule) and gives each test a
+// reproducible seed (TestSeed()), printed on failure.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "ness/device.hpp"
+#include "ness/error.hpp"
+
+#include "tests/test_util.hpp"
+
+namespace {
+
+class SeedPrinter : public ::testing::EmptyTestEventListener {
+  void OnTestPartResult(const ::testing::TestPartResult& result) override {
+    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", ness::test::TestSeed());
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  ::testing::UnitTest::GetInstance()->listeners().Append(new SeedPrinter);
+  try {
+    const auto device = ness::SelectDevice(ness::DeviceOptions{});
+    std::printf("[ ness     ] device %s\n", ness::Describe(device).c_str());
+  } catch (const ness::Error& e) {
+    std::printf("[ ness     ] no device selected: %s\n", e.what());
+  }
+  return RUN_ALL_TESTS();
+}
