@@ -1,0 +1,172 @@
+// SPDX-License-Identifier: MIT
+// Mutual nearest-neighbour matching with a two-sided Lowe ratio (ness/matching.hpp): exact L2
+// search with a FLANN linear index, queries split over std::threads. FLANN's L2 distances are
+// SQUARED, so the ratio test compares d1^2 < r^2 * d2^2 and reported distances are sqrt'ed.
+#include "ness/matching.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <flann/flann.hpp>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+#include "ness/error.hpp"
+
+namespace ness {
+namespace {
+
+int ResolveThreads(int requested, int work_items) {
+  int n = requested > 0 ? requested : static_cast<int>(std::thread::hardware_concurrency());
+  n = std::max(1, n);
+  // Below ~64 queries per thread, thread start-up costs more than it saves.
+  return std::max(1, std::min(n, work_items / 64));
+}
+
+void CheckDescriptors(const cv::Mat& m, const char* what) {
+  if (m.empty()) return;
+  if (m.type() != CV_32FC1 || m.dims != 2) {
+    std::ostringstream msg;
+    msg << "MatchDescriptors: " << what
+        << " must be a 2-D CV_32FC1 matrix (one descriptor per row)";
+    throw InvalidArgument(msg.str());
+  }
+}
+
+// Squared-distance 2-NN of every row of `query` among the rows of `reference`.
+void SearchSquared(const cv::Mat& query,
+                   const cv::Mat& reference,
+                   int num_threads,
+                   std::vector<int>* idx,
+                   std::vector<float>* sq) {
+  const int nq = query.rows;
+  const int nr = reference.rows;
+  const int dim = reference.cols;
+  const int k = std::min(2, nr);
+  // Contiguous copies: FLANN takes a pointer and a row stride in elements.
+  cv::Mat ref = reference.isContinuous() ? reference : reference.clone();
+  cv::Mat qry = query.isContinuous() ? query : query.clone();
+  flann::Matrix<float> ref_m(ref.ptr<float>(), nr, dim);
+  flann::Index<flann::L2<float>> index(ref_m, flann::LinearIndexParams());
+  index.buildIndex();
+  idx->assign(static_cast<size_t>(nq) * 2, -1);
+  sq->assign(static_cast<size_t>(nq) * 2, std::numeric_limits<float>::infinity());
+  const int threads = ResolveThreads(num_threads, nq);
+  auto work = [&](int begin, int end) {
+    if (begin >= end) return;
+    const int n = end - begin;
+    std::vector<size_t> ind(static_cast<size_t>(n) * k);
+    std::vector<float> dst(static_cast<size_t>(n) * k);
+    flann::Matrix<float> q(qry.ptr<float>(begin), n, dim);
+    flann::Matrix<size_t> ind_m(ind.data(), n, k);
+    flann::Matrix<float> dst_m(dst.data(), n, k);
+    flann::SearchParams params;
+    params.cores = 1;
+    params.use_heap = flann::FLANN_False;
+    index.knnSearch(q, ind_m, dst_m, k, params);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < k; ++j) {
+        (*idx)[2 * (begin + i) + j] = static_cast<int>(ind[i * k + j]);
+        (*sq)[2 * (begin + i) + j] = dst[i * k + j];
+      }
+    }
+  };
+  if (threads == 1) {
+    work(0, nq);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const int chunk = (nq + threads - 1) / threads;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back(work, t * chunk, std::min(nq, (t + 1) * chunk));
+  for (auto& th : pool) th.join();
+}
+
+}  // namespace
+
+bool MatchOptions::Check(std::string* error) const {
+  if (!(ratio > 0) || !std::isfinite(ratio)) {
+    if (error) {
+      std::ostringstream msg;
+      msg << "Invalid MatchOptions::ratio = " << ratio
+          << ". Violated constraint: ratio > 0 and finite";
+      *error = msg.str();
+    }
+    return false;
+  }
+  if (num_threads < 0) {
+    if (error) {
+      *error = "Invalid MatchOptions::num_threads = " + std::to_string(num_threads) +
+               ". Violated constraint: num_threads >= 0";
+    }
+    return false;
+  }
+  return true;
+}
+
+NeighborPairs FindTwoNearest(const cv::Mat& query, const cv::Mat& reference, int num_threads) {
+  CheckDescriptors(query, "query");
+  CheckDescriptors(reference, "reference");
+  if (reference.empty()) throw InvalidArgument("FindTwoNearest: reference has no rows");
+  if (!query.empty() && query.cols != reference.cols) {
+    throw InvalidArgument("FindTwoNearest: query has " + std::to_string(query.cols) +
+                          " columns, reference " + std::to_string(reference.cols));
+  }
+  NeighborPairs out;
+  if (query.empty()) return out;
+  std::vector<int> idx;
+  std::vector<float> sq;
+  SearchSquared(query, reference, num_threads, &idx, &sq);
+  const size_t n = query.rows;
+  out.first.resize(n);
+  out.second.resize(n);
+  out.first_distance.resize(n);
+  out.second_distance.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    out.first[i] = idx[2 * i];
+    out.second[i] = idx[2 * i + 1];
+    out.first_distance[i] = std::sqrt(sq[2 * i]);
+    out.second_distance[i] = std::sqrt(sq[2 * i + 1]);  // sqrt(inf) = inf
+  }
+  return out;
+}
+
+std::vector<Match> MatchDescriptors(const cv::Mat& descriptors1,
+                                    const cv::Mat& descriptors2,
+                                    const MatchOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  CheckDescriptors(descriptors1, "descriptors1");
+  CheckDescriptors(descriptors2, "descriptors2");
+  std::vector<Match> matches;
+  if (descriptors1.empty() || descriptors2.empty()) return matches;
+  if (descriptors1.cols != descriptors2.cols) {
+    throw InvalidArgument("MatchDescriptors: descriptors1 has " +
+                          std::to_string(descriptors1.cols) + " columns, descriptors2 " +
+                          std::to_string(descriptors2.cols));
+  }
+  std::vector<int> idx12, idx21;
+  std::vector<float> sq12, sq21;
+  SearchSquared(descriptors1, descriptors2, options.num_threads, &idx12, &sq12);
+  const bool need_reverse = options.mutual || options.use_ratio;
+  if (need_reverse) SearchSquared(descriptors2, descriptors1, options.num_threads, &idx21, &sq21);
+  const float r2 = static_cast<float>(options.ratio * options.ratio);
+  // Strict d1 < r * d2 in squared form; d2 = +inf (single reference) always passes.
+  auto passes = [&](const std::vector<float>& sq, int i) {
+    if (!options.use_ratio) return true;
+    const float d2 = sq[2 * i + 1];
+    if (std::isinf(d2)) return true;
+    return sq[2 * i] < r2 * d2;
+  };
+  for (int i = 0; i < descriptors1.rows; ++i) {
+    const int j = idx12[2 * i];
+    if (j < 0) continue;
+    if (options.mutual && idx21[2 * j] != i) continue;
+    if (!passes(sq12, i)) continue;
+    if (options.use_ratio && !passes(sq21, j)) continue;
+    matches.push_back({i, j, std::sqrt(sq12[2 * i])});
+  }
+  return matches;
+}
+
+}  // namespace ness
