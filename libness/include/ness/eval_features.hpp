@@ -1,0 +1,70 @@
+// SPDX-License-Identifier: MIT
+// Features for evaluation: keypoints from one of the compared detectors (ours through
+// ness::Detector, or OpenCV's SIFT/ORB/AKAZE/Shi-Tomasi), all described by ONE fixed descriptor
+// (RootSIFT by default, upright, at a fixed support size), so that detectors are compared and
+// not descriptors (issue 6, item 2). Not thread-safe: use one FeatureExtractor per thread.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "ness/device.hpp"
+
+namespace ness {
+
+struct FeatureOptions {
+  // Ours (ness::Detector): "shi-tomasi", "harris", "doh", "log", "ss-st", "rs-st", "ness-st".
+  // OpenCV: "sift" (DoG), "orb", "akaze", "cv-shi-tomasi" (cv::goodFeaturesToTrack).
+  std::string detector = "shi-tomasi";
+  int num_keypoints = 2048;  // top-k by detector score, >= 1
+  // "rootsift" (SIFT, L1-normalised, element-wise sqrt), "sift", "orb", "brisk". Binary
+  // descriptors are unpacked to 0/1 floats, so that squared L2 equals the Hamming distance.
+  std::string descriptor = "rootsift";
+  // Support size given to the descriptor for every keypoint (cv::KeyPoint::size, pixels);
+  // orientation is fixed to 0 (upright). > 0.
+  float patch_size = 12.0f;
+  std::string model;  // NeSS-ST model file ("" = the shipped model)
+  DeviceOptions device;
+
+  bool Check(std::string* error) const;
+};
+
+// Every detector / descriptor name FeatureOptions accepts.
+std::vector<std::string> EvalDetectorNames();
+std::vector<std::string> EvalDescriptorNames();
+// True when `name` is implemented in this build (ours need the ness::Detector implementation).
+bool EvalDetectorAvailable(const std::string& name);
+
+struct Features {
+  int width = 0;  // of the image, pixels
+  int height = 0;
+  // Keypoints in OpenCV's convention (pixel centres at integer coordinates), strongest first.
+  std::vector<cv::Point2f> points;
+  std::vector<float> scores;
+  cv::Mat descriptors;  // CV_32F, one row per point
+};
+
+class FeatureExtractor {
+ public:
+  // Throws InvalidArgument for unknown names or invalid options, and for our detectors when
+  // this build lacks them; DeviceError/BuildError on device trouble.
+  static std::unique_ptr<FeatureExtractor> Create(const FeatureOptions& options);
+  virtual ~FeatureExtractor() = default;
+  // image: 8-bit, 1 or 3 (BGR) channels. Returns at most num_keypoints features (fewer when a
+  // descriptor drops points too close to the border, e.g. ORB/BRISK).
+  virtual Features Extract(const cv::Mat& image) = 0;
+  virtual const FeatureOptions& options() const = 0;
+};
+
+// Describes given keypoints (OpenCV convention) with the named descriptor: the shared step used
+// by every detector. Points the descriptor cannot describe are removed from *points (and from
+// *scores when non-null).
+cv::Mat DescribePoints(const cv::Mat& gray,
+                       const std::string& descriptor,
+                       float patch_size,
+                       std::vector<cv::Point2f>* points,
+                       std::vector<float>* scores);
+
+}  // namespace ness
