@@ -4,6 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
 
 #include "ness/device.hpp"
 
@@ -12,7 +13,16 @@ namespace ness::cli {
 // Adds --device and --kernel-dir to a subcommand, filling `options`.
 void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
 
+// The subcommand `name` of `parent`, created on first use: lets several files add their own
+// subcommands under one group (`ness eval homography` / `ness eval pose`, `ness make-benchmark`).
+CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::string& help);
+
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
+// `ness eval homography`, `ness make-benchmark homography`, `ness report` (cli/eval_homography.cpp,
+// cli/make_benchmark_homography.cpp, cli/report_command.cpp).
+void RegisterEvalHomographyCommand(CLI::App& app);
+void RegisterMakeBenchmarkHomographyCommand(CLI::App& app);
+void RegisterReportCommand(CLI::App& app);
 
 }  // namespace ness::cli

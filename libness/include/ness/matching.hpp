@@ -58,4 +58,11 @@ std::vector<Match> MatchDescriptors(const cv::Mat& descriptors1,
                                     const cv::Mat& descriptors2,
                                     const MatchOptions& options = {});
 
+// The matching rule applied to precomputed searches: nn12 = FindTwoNearest(d1, d2) and
+// nn21 = FindTwoNearest(d2, d1). Lets a caller sweep the ratio without searching again
+// (tuning). Same result as MatchDescriptors with the same options.
+std::vector<Match> MatchFromNeighbors(const NeighborPairs& nn12,
+                                      const NeighborPairs& nn21,
+                                      const MatchOptions& options);
+
 }  // namespace ness

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Mutual nearest-neighbour matching with a two-sided Lowe ratio (ness/matching.hpp): exact L2
 // search with a FLANN linear index, queries split over std::threads. FLANN's L2 distances are
-// SQUARED, so the ratio test compares d1^2 < r^2 * d2^2 and reported distances are sqrt'ed.
+// SQUARED: they are sqrt'ed once after the search, and the ratio test and the reported
+// distances use the true distances.
 #include "ness/matching.hpp"
 
 #include <algorithm>
@@ -131,6 +132,34 @@ NeighborPairs FindTwoNearest(const cv::Mat& query, const cv::Mat& reference, int
   return out;
 }
 
+std::vector<Match> MatchFromNeighbors(const NeighborPairs& nn12,
+                                      const NeighborPairs& nn21,
+                                      const MatchOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  const int n1 = static_cast<int>(nn12.first.size());
+  const int n2 = static_cast<int>(nn21.first.size());
+  // Strict d1 < r * d2, compared on the (sqrt'ed) distances; d2 = +inf always passes.
+  const double r = options.ratio;
+  auto passes = [&](const NeighborPairs& nn, int i) {
+    if (!options.use_ratio) return true;
+    const double d2 = nn.second_distance[i];
+    if (std::isinf(d2)) return true;
+    return static_cast<double>(nn.first_distance[i]) < r * d2;
+  };
+  std::vector<Match> matches;
+  for (int i = 0; i < n1; ++i) {
+    const int j = nn12.first[i];
+    if (j < 0) continue;
+    if (j >= n2) throw InvalidArgument("MatchFromNeighbors: nn12 refers past the end of nn21");
+    if (options.mutual && nn21.first[j] != i) continue;
+    if (!passes(nn12, i)) continue;
+    if (options.use_ratio && !passes(nn21, j)) continue;
+    matches.push_back({i, j, nn12.first_distance[i]});
+  }
+  return matches;
+}
+
 std::vector<Match> MatchDescriptors(const cv::Mat& descriptors1,
                                     const cv::Mat& descriptors2,
                                     const MatchOptions& options) {
@@ -138,35 +167,15 @@ std::vector<Match> MatchDescriptors(const cv::Mat& descriptors1,
   if (!options.Check(&error)) throw InvalidArgument(error);
   CheckDescriptors(descriptors1, "descriptors1");
   CheckDescriptors(descriptors2, "descriptors2");
-  std::vector<Match> matches;
-  if (descriptors1.empty() || descriptors2.empty()) return matches;
+  if (descriptors1.empty() || descriptors2.empty()) return {};
   if (descriptors1.cols != descriptors2.cols) {
     throw InvalidArgument("MatchDescriptors: descriptors1 has " +
                           std::to_string(descriptors1.cols) + " columns, descriptors2 " +
                           std::to_string(descriptors2.cols));
   }
-  std::vector<int> idx12, idx21;
-  std::vector<float> sq12, sq21;
-  SearchSquared(descriptors1, descriptors2, options.num_threads, &idx12, &sq12);
-  const bool need_reverse = options.mutual || options.use_ratio;
-  if (need_reverse) SearchSquared(descriptors2, descriptors1, options.num_threads, &idx21, &sq21);
-  const float r2 = static_cast<float>(options.ratio * options.ratio);
-  // Strict d1 < r * d2 in squared form; d2 = +inf (single reference) always passes.
-  auto passes = [&](const std::vector<float>& sq, int i) {
-    if (!options.use_ratio) return true;
-    const float d2 = sq[2 * i + 1];
-    if (std::isinf(d2)) return true;
-    return sq[2 * i] < r2 * d2;
-  };
-  for (int i = 0; i < descriptors1.rows; ++i) {
-    const int j = idx12[2 * i];
-    if (j < 0) continue;
-    if (options.mutual && idx21[2 * j] != i) continue;
-    if (!passes(sq12, i)) continue;
-    if (options.use_ratio && !passes(sq21, j)) continue;
-    matches.push_back({i, j, std::sqrt(sq12[2 * i])});
-  }
-  return matches;
+  const NeighborPairs nn12 = FindTwoNearest(descriptors1, descriptors2, options.num_threads);
+  const NeighborPairs nn21 = FindTwoNearest(descriptors2, descriptors1, options.num_threads);
+  return MatchFromNeighbors(nn12, nn21, options);
 }
 
 }  // namespace ness

@@ -1,0 +1,144 @@
+// SPDX-License-Identifier: MIT
+// `ness eval homography`: the HPatches protocol on a folder in HPatches layout or a pair list,
+// for one detector with the shared descriptor; `--tune` sweeps ratio then threshold on the given
+// (validation) pairs and writes the chosen values, which `--params` feeds to the test run.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "ness/error.hpp"
+#include "ness/eval_result.hpp"
+#include "ness/homography_eval.hpp"
+
+#include "cli/commands.hpp"
+
+namespace ness::cli {
+namespace {
+
+struct Args {
+  std::string root, pairs, output, params, dataset;
+  bool tune = false, quiet = false;
+  double ratio = -1, threshold = -1;
+  HomographyEvalOptions eval;
+};
+
+void ApplyParams(const std::string& path, Args* a) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open tuned parameters");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    throw IoError(path + ": not valid JSON: " + e.what());
+  }
+  if (!j.contains("lowe_ratio") || !j["lowe_ratio"].is_number() ||
+      !j.contains("inlier_threshold_px") || !j["inlier_threshold_px"].is_number())
+    throw IoError(path + ": needs numbers 'lowe_ratio' and 'inlier_threshold_px'");
+  if (a->ratio < 0) a->eval.ratio = j["lowe_ratio"].get<double>();
+  if (a->threshold < 0) a->eval.ransac.threshold = j["inlier_threshold_px"].get<double>();
+}
+
+void Run(Args& a) {
+  if (a.ratio >= 0) a.eval.ratio = a.ratio;
+  if (a.threshold >= 0) a.eval.ransac.threshold = a.threshold;
+  if (!a.params.empty()) ApplyParams(a.params, &a);
+  a.eval.progress = !a.quiet;
+  const auto pairs =
+      a.pairs.empty() ? ScanHPatchesFolder(a.root) : ReadHomographyPairList(a.pairs, a.root);
+  a.eval.dataset = a.dataset;
+  if (a.dataset.empty()) {
+    const std::string base = a.pairs.empty() ? a.root : a.pairs;
+    a.eval.dataset = std::filesystem::path(base).filename().replace_extension("").string();
+  }
+  std::fprintf(stderr,
+               "[ness eval] homography: %zu pairs, detector %s, descriptor %s\n",
+               pairs.size(),
+               a.eval.features.detector.c_str(),
+               a.eval.features.descriptor.c_str());
+  if (a.tune) {
+    TuningTrace trace;
+    const auto tuned =
+        TuneHomography(pairs, a.eval, DefaultRatioGrid(), DefaultThresholdGrid(), &trace);
+    nlohmann::json j;
+    j["method"] = a.eval.features.detector + "+" + a.eval.features.descriptor;
+    j["dataset"] = a.eval.dataset;
+    j["objective"] = "h_maa";
+    j["lowe_ratio"] = tuned.ratio;
+    j["inlier_threshold_px"] = tuned.ransac.threshold;
+    j["best_h_maa"] = trace.best_maa;
+    j["ratio_grid"] = trace.ratio_grid;
+    j["ratio_h_maa"] = trace.ratio_maa;
+    j["threshold_grid"] = trace.threshold_grid;
+    j["threshold_h_maa"] = trace.threshold_maa;
+    WriteFileAtomic(a.output, j.dump(2) + "\n");
+    std::printf("tuned %s: lowe_ratio %.2f, inlier_threshold_px %.1f (H-mAA %.4f) -> %s\n",
+                j["method"].get<std::string>().c_str(),
+                tuned.ratio,
+                tuned.ransac.threshold,
+                trace.best_maa,
+                a.output.c_str());
+    return;
+  }
+  const EvalResult r = EvaluateHomography(pairs, a.eval);
+  WriteEvalResult(a.output, r);
+  const auto& m = r.summaries.at("h_maa");
+  auto get = [&](const char* k) { return m.count(k) ? m.at(k) : std::nan(""); };
+  std::printf(
+      "%s on %s: %d pairs, %d failures, H-mAA all %.4f illumination %.4f viewpoint "
+      "%.4f, MMA@3 %.4f, rep@3 %.4f, %.1f s -> %s\n",
+      r.method.c_str(),
+      r.dataset.c_str(),
+      r.num_pairs,
+      r.num_failures,
+      get("all"),
+      get("illumination"),
+      get("viewpoint"),
+      r.curves.at("mma").values.at("all")[2],
+      r.curves.at("repeatability").values.at("all")[2],
+      r.timing.at("total_s"),
+      a.output.c_str());
+}
+
+}  // namespace
+
+void RegisterEvalHomographyCommand(CLI::App& app) {
+  CLI::App* group = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
+  auto a = std::make_shared<Args>();
+  CLI::App* c = group->add_subcommand(
+      "homography", "HPatches protocol: MMA, repeatability, homography accuracy and mAA");
+  c->add_option("--root", a->root, "dataset root (HPatches layout, or the base of --pairs paths)")
+      ->required();
+  c->add_option("--pairs",
+                a->pairs,
+                "pair list CSV (,scene_name,image1,image2,h1,h2), e.g. "
+                "data_lists/hpatches/test_pairs.csv; default: every sequence under --root");
+  c->add_option("--detector", a->eval.features.detector, "detector name")->required();
+  c->add_option("--num-keypoints", a->eval.features.num_keypoints, "top-k keypoints (2048)");
+  c->add_option("--descriptor",
+                a->eval.features.descriptor,
+                "shared descriptor: rootsift (default), sift, orb, brisk");
+  c->add_option("--patch-size",
+                a->eval.features.patch_size,
+                "descriptor support size in px (cv::KeyPoint::size, default 12)");
+  c->add_option("--model", a->eval.features.model, "NeSS-ST model (default: shipped)");
+  c->add_option("--ratio", a->ratio, "Lowe ratio for the homography (default 0.99)");
+  c->add_option("--threshold", a->threshold, "RANSAC inlier threshold, px (default 5.4)");
+  c->add_option("--params", a->params, "tuned parameters JSON written by --tune");
+  c->add_flag("--tune",
+              a->tune,
+              "sweep the Lowe ratio, then the threshold, on these (validation) pairs; --output "
+              "receives the chosen values");
+  c->add_option("--cache", a->eval.cache_path, "HDF5 feature cache (resumes when present)");
+  c->add_option("--threads", a->eval.num_threads, "worker threads (0 = all cores)");
+  c->add_option("--dataset", a->dataset, "dataset name for the result (default: from paths)");
+  c->add_flag("--quiet", a->quiet, "no progress on stderr");
+  c->add_option("--output", a->output, "result JSON (or tuned parameters with --tune)")->required();
+  AddDeviceOptions(c, &a->eval.features.device);
+  c->callback([a] { Run(*a); });
+}
+
+}  // namespace ness::cli

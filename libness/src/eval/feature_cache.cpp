@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: MIT
+// HDF5 feature cache (feature_cache.hpp) on the HDF5 C API.
+#include "feature_cache.hpp"
+
+#include <hdf5.h>
+
+#include <filesystem>
+#include <vector>
+
+#include "ness/error.hpp"
+
+namespace ness::eval {
+namespace {
+
+// HDF5 group names may not contain '/'; '.' alone is reserved.
+std::string GroupName(const std::string& key) {
+  std::string out = "img:";
+  for (char c : key) out += c == '/' ? '|' : c;
+  return out;
+}
+
+void WriteFloats(hid_t group, const char* name, const float* data, hsize_t rows, hsize_t cols) {
+  hsize_t dims[2] = {rows, cols};
+  hid_t space = H5Screate_simple(2, dims, nullptr);
+  hid_t set =
+      H5Dcreate2(group, name, H5T_NATIVE_FLOAT, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (rows * cols > 0) H5Dwrite(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(set);
+  H5Sclose(space);
+}
+
+bool ReadFloats(
+    hid_t group, const char* name, std::vector<float>* out, hsize_t* rows, hsize_t* cols) {
+  hid_t set = H5Dopen2(group, name, H5P_DEFAULT);
+  if (set < 0) return false;
+  hid_t space = H5Dget_space(set);
+  hsize_t dims[2] = {0, 0};
+  const int nd = H5Sget_simple_extent_dims(space, dims, nullptr);
+  bool ok = nd == 2;
+  if (ok) {
+    out->resize(dims[0] * dims[1]);
+    if (!out->empty())
+      ok = H5Dread(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) >= 0;
+    *rows = dims[0];
+    *cols = dims[1];
+  }
+  H5Sclose(space);
+  H5Dclose(set);
+  return ok;
+}
+
+void WriteIntAttr(hid_t obj, const char* name, int v) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t attr = H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(attr, H5T_NATIVE_INT, &v);
+  H5Aclose(attr);
+  H5Sclose(space);
+}
+
+int ReadIntAttr(hid_t obj, const char* name) {
+  int v = 0;
+  hid_t attr = H5Aopen(obj, name, H5P_DEFAULT);
+  if (attr < 0) return -1;
+  H5Aread(attr, H5T_NATIVE_INT, &v);
+  H5Aclose(attr);
+  return v;
+}
+
+std::string ReadSignature(hid_t file) {
+  hid_t attr = H5Aopen(file, "signature", H5P_DEFAULT);
+  if (attr < 0) return "";
+  hid_t type = H5Aget_type(attr);
+  const size_t n = H5Tget_size(type);
+  std::string s(n, '\0');
+  H5Aread(attr, type, s.data());
+  H5Tclose(type);
+  H5Aclose(attr);
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+void WriteSignature(hid_t file, const std::string& sig) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, sig.size() + 1);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t attr = H5Acreate2(file, "signature", type, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(attr, type, sig.c_str());
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+}  // namespace
+
+FeatureCache::FeatureCache(const std::string& path, const std::string& signature) : path_(path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes here
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (file_ < 0) throw IoError(path + ": not a readable HDF5 feature cache");
+    const std::string stored = ReadSignature(file_);
+    if (stored != signature) {
+      H5Fclose(file_);
+      throw IoError(path + ": feature cache of another method or parameters ('" + stored +
+                    "', wanted '" + signature + "'); delete it or choose another --cache");
+    }
+  } else {
+    if (std::filesystem::path(path).has_parent_path())
+      std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+    file_ = H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
+    if (file_ < 0) throw IoError(path + ": cannot create HDF5 feature cache");
+    WriteSignature(file_, signature);
+  }
+}
+
+FeatureCache::~FeatureCache() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+bool FeatureCache::Load(const std::string& key, Features* f) {
+  const std::string name = GroupName(key);
+  if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) <= 0) return false;
+  hid_t g = H5Gopen2(file_, name.c_str(), H5P_DEFAULT);
+  if (g < 0) return false;
+  std::vector<float> pts, sc, desc;
+  hsize_t pr = 0, pc = 0, sr = 0, scols = 0, dr = 0, dc = 0;
+  const bool ok = ReadFloats(g, "points", &pts, &pr, &pc) &&
+                  ReadFloats(g, "scores", &sc, &sr, &scols) &&
+                  ReadFloats(g, "descriptors", &desc, &dr, &dc) && pc == 2 && sr == pr && dr == pr;
+  f->width = ReadIntAttr(g, "width");
+  f->height = ReadIntAttr(g, "height");
+  H5Gclose(g);
+  if (!ok || f->width < 0 || f->height < 0) return false;  // incomplete entry: recompute
+  f->points.resize(pr);
+  f->scores.assign(sc.begin(), sc.end());
+  for (hsize_t i = 0; i < pr; ++i) f->points[i] = {pts[2 * i], pts[2 * i + 1]};
+  f->descriptors = cv::Mat(static_cast<int>(dr), static_cast<int>(dc), CV_32F);
+  if (!desc.empty()) std::copy(desc.begin(), desc.end(), f->descriptors.ptr<float>());
+  return true;
+}
+
+void FeatureCache::Store(const std::string& key, const Features& f) {
+  const std::string name = GroupName(key);
+  if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(file_, name.c_str(), H5P_DEFAULT);
+  hid_t g = H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) throw IoError(path_ + ": cannot write features of " + key);
+  std::vector<float> pts;
+  for (const auto& p : f.points) {
+    pts.push_back(p.x);
+    pts.push_back(p.y);
+  }
+  cv::Mat d = f.descriptors.isContinuous() ? f.descriptors : f.descriptors.clone();
+  WriteFloats(g, "points", pts.data(), f.points.size(), 2);
+  WriteFloats(g, "scores", f.scores.data(), f.scores.size(), 1);
+  WriteFloats(g, "descriptors", d.empty() ? nullptr : d.ptr<float>(), d.rows, d.cols);
+  WriteIntAttr(g, "width", f.width);
+  WriteIntAttr(g, "height", f.height);
+  H5Gclose(g);
+  H5Fflush(file_, H5F_SCOPE_GLOBAL);
+}
+
+}  // namespace ness::eval
