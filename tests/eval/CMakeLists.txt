@@ -1,3 +1,8 @@
 # SPDX-License-Identifier: MIT
 # Evaluation tests: matching, metrics, list parsing, benchmark maker, reports.
 ness_add_test(NAME eval/matching_test SRCS matching_test.cpp)
+ness_add_test(NAME eval/homography_metrics_test SRCS homography_metrics_test.cpp)
+ness_add_test(NAME eval/hpatches_test SRCS hpatches_test.cpp)
+ness_add_test(NAME eval/graf_test SRCS graf_test.cpp LABELS device)
+ness_add_test(NAME eval/benchmark_maker_test SRCS benchmark_maker_test.cpp)
+ness_add_test(NAME eval/report_test SRCS report_test.cpp)

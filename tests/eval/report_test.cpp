@@ -1,0 +1,130 @@
+// SPDX-License-Identifier: MIT
+// EvalResult JSON round trip and lenient reading (pose results as the pose protocol writes
+// them), malformed files naming the file, and report generation (tables, best three, ranking,
+// inline SVG, Markdown beside the HTML).
+#include "ness/report.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "ness/error.hpp"
+#include "ness/eval_result.hpp"
+
+#include "tests/test_util.hpp"
+
+namespace ness {
+namespace {
+
+EvalResult Homography(const std::string& method, double maa) {
+  EvalResult r;
+  r.method = method;
+  r.dataset = "synth";
+  r.protocol = "homography";
+  r.num_pairs = 40;
+  r.num_failures = 1;
+  r.summaries["h_maa"] = {{"all", maa}, {"illumination", maa - 0.1}, {"viewpoint", maa + 0.1}};
+  r.curves["h_acc"].thresholds = {1, 2, 3, 4, 5};
+  r.curves["h_acc"].values["all"] = {maa / 2, maa, maa, maa, 1};
+  r.curves["mma"].thresholds = {1, 2, 3};
+  r.curves["mma"].values["all"] = {0.2, 0.5, maa};
+  r.timing["total_s"] = 12.5;
+  r.text_parameters["detector"] = method;
+  r.numeric_parameters["lowe_ratio"] = 0.99;
+  r.versions["opencv"] = "4.6.0";
+  return r;
+}
+
+TEST(EvalResult, JsonRoundTrip) {
+  EvalResult r = Homography("a<b>", 0.5);
+  r.curves["h_acc"].values["all"][0] = std::numeric_limits<double>::quiet_NaN();
+  const EvalResult back = ParseEvalResult(ToJson(r), "mem");
+  EXPECT_EQ(back.method, "a<b>");
+  EXPECT_EQ(back.num_pairs, 40);
+  EXPECT_EQ(back.num_failures, 1);
+  EXPECT_EQ(back.summaries, r.summaries);
+  EXPECT_EQ(back.curves.at("mma").values, r.curves.at("mma").values);
+  EXPECT_TRUE(std::isnan(back.curves.at("h_acc").values.at("all")[0]));
+  EXPECT_EQ(back.text_parameters.at("detector"), "a<b>");
+  EXPECT_EQ(back.numeric_parameters.at("lowe_ratio"), 0.99);
+}
+
+TEST(EvalResult, ReadsPoseResultsWithBareNumbersAndArrays) {
+  const std::string pose = R"({"method": "sift+rootsift", "dataset": "imcpt-test",
+    "num_pairs": 10, "num_failures": 2, "parameters": {"estimator": "fundamental", "ratio": 0.99},
+    "timing": {"total_s": 3}, "r_maa": 0.61, "t_maa": 0.42,
+    "r_acc": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+    "t_acc": {"thresholds": [1, 2], "all": [0.3, 0.5]}})";
+  const EvalResult r = ParseEvalResult(pose, "p.json");
+  EXPECT_EQ(r.protocol, "pose");
+  EXPECT_DOUBLE_EQ(r.summaries.at("r_maa").at("all"), 0.61);
+  EXPECT_EQ(r.curves.at("r_acc").thresholds.size(), 10u);
+  EXPECT_DOUBLE_EQ(r.curves.at("r_acc").thresholds[9], 10.0);
+  EXPECT_EQ(r.curves.at("t_acc").values.at("all").size(), 2u);
+  EXPECT_EQ(r.text_parameters.at("estimator"), "fundamental");
+}
+
+TEST(EvalResult, MalformedFilesNameTheFile) {
+  const auto dir = test::ScratchDir();
+  const std::string f = (dir / "bad.json").string();
+  std::ofstream(f) << "{\"method\": 1}";
+  try {
+    ReadEvalResult(f);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find(f), std::string::npos);
+  }
+  std::ofstream(f) << "{not json";
+  EXPECT_THROW(ReadEvalResult(f), IoError);
+  std::ofstream(f) << R"({"method":"m","dataset":"d","num_pairs":1,
+                        "mma":{"thresholds":[1,2],"all":[0.5]}})";
+  try {
+    ReadEvalResult(f);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("mma.all"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReadEvalResult((dir / "missing.json").string()), IoError);
+}
+
+TEST(Report, TablesBestThreeRankingAndCurves) {
+  std::vector<EvalResult> rs = {Homography("m1", 0.40),
+                                Homography("m2", 0.70),
+                                Homography("m3", 0.55),
+                                Homography("m4", 0.10)};
+  EvalResult pose;
+  pose.method = "m2";
+  pose.dataset = "pose-synth";
+  pose.protocol = "pose";
+  pose.num_pairs = 5;
+  pose.summaries["r_maa"]["all"] = 0.3;
+  pose.summaries["t_maa"]["all"] = 0.2;
+  pose.curves["r_acc"].thresholds = {1, 2};
+  pose.curves["r_acc"].values["all"] = {0.1, 0.5};
+  rs.push_back(pose);
+  const Report rep = MakeReport(rs, "T");
+  // Best of H-mAA all is m2 (0.700), second m3, third m1; m4 unmarked.
+  EXPECT_NE(rep.html.find("<td class=\"r0\">0.700</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td class=\"r1\">0.550</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td class=\"r2\">0.400</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td>0.100</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<svg"), std::string::npos);
+  EXPECT_NE(rep.html.find("Rotation accuracy"), std::string::npos);
+  EXPECT_EQ(rep.html.find("<script"), std::string::npos);  // self-contained, static
+  EXPECT_EQ(rep.html.find("<link"), std::string::npos);    // no external resources
+  EXPECT_EQ(rep.html.find("src="), std::string::npos);
+  EXPECT_NE(rep.markdown.find("| m2 | **0.700** (1) |"), std::string::npos) << rep.markdown;
+  EXPECT_NE(rep.markdown.find("## Ranking across datasets"), std::string::npos);
+  // m2 ranks 1 on both datasets: first row of the ranking with mean rank 1.00.
+  const auto rank_pos = rep.markdown.find("## Ranking across datasets");
+  const auto m2_row = rep.markdown.find("| m2 | 1 | 1 | 1.00 |", rank_pos);
+  EXPECT_NE(m2_row, std::string::npos) << rep.markdown.substr(rank_pos);
+  EXPECT_THROW(MakeReport({}), InvalidArgument);
+  const auto dir = test::ScratchDir();
+  WriteReport(rep, (dir / "r.html").string());
+  EXPECT_TRUE(std::filesystem::exists(dir / "r.html"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "report.md"));
+}
+
+}  // namespace
+}  // namespace ness
