@@ -13,10 +13,14 @@
 
 namespace {
 
+// The seed is taken at test start: OnTestPartResult runs under GoogleTest's UnitTest mutex,
+// so calling current_test_info() (TestSeed()) there would deadlock on the first failure.
 class SeedPrinter : public ::testing::EmptyTestEventListener {
+  void OnTestStart(const ::testing::TestInfo&) override { seed_ = ness::test::TestSeed(); }
   void OnTestPartResult(const ::testing::TestPartResult& result) override {
-    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", ness::test::TestSeed());
+    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", seed_);
   }
+  unsigned seed_ = 0;
 };
 
 }  // namespace

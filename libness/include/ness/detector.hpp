@@ -3,13 +3,25 @@
 // (section 5) and NeSS-ST (section 3 with the U-Net of section 6) as they land.
 // Create a Detector from validated DetectorOptions; it keeps its device, programs and buffers
 // between calls, so reuse one for many images. A Detector is not thread-safe.
+//
+// Base score maps S (grey g in [0, 1], Dx = [[-.5,0,.5],[-1,0,1],[-.5,0,.5]], Dy = Dx^T, every
+// filter a cross-correlation with zero padding; A, B, C = 3x3 Gaussian window, covariance 2,
+// normalised, of Ix^2, IxIy, Iy^2, with products 0 outside the image):
+//   shi-tomasi  smallest eigenvalue (A + C - sqrt((A - C)^2 + 4 B^2)) / 2 (spec section 2).
+//   harris      (A C - B^2) - harris_k (A + C)^2, harris_k = 0.04 by default.
+//   doh         Ixx Iyy - Ixy^2 with Ixx = Dx*Ix, Iyy = Dy*Iy, Ixy = Dy*Ix (Ix, Iy 0 outside the
+//               image): the determinant of the Hessian; blobs are its positive maxima.
+//   log         |Ixx + Iyy|, the magnitude of the Laplacian (dark and bright blobs alike).
+// Selection (spec section 3): a pixel is a candidate when it is the first maximum in raster order
+// of its nms_size x nms_size window (outside the image counts as -infinity), S > score_threshold
+// and it is at least `border` pixels from every edge; the best k candidates by S, ties by raster
+// order (row, then column). Any image size; no padding or cropping is visible in the results.
 #pragma once
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "ness/device.hpp"
 #include "ness/keypoint.hpp"
@@ -17,6 +29,14 @@
 namespace ness {
 
 enum class DetectorKind { kShiTomasi, kHarris, kDoH, kLoG, kSsSt, kRsSt, kNessSt };
+
+// What the sub-pixel step does with a Newton offset whose |dx| or |dy| exceeds 0.5 pixel (the
+// quadratic model failed; the authors keep such offsets unbounded).
+enum class SubpixelOutlier {
+  kKeep,     // use the offset as it is (the authors' behaviour)
+  kClamp,    // clamp each component to [-0.5, 0.5]
+  kDiscard,  // drop the offset: the keypoint stays at its pixel centre
+};
 
 // "shi-tomasi", "harris", "doh", "log", "ss-st", "rs-st", "ness-st".
 std::string ToString(DetectorKind kind);
@@ -36,15 +56,20 @@ struct DetectorOptions {
   int border = 2;
   // Sub-pixel Newton step on the base score (spec section 4).
   bool subpixel = true;
+  SubpixelOutlier subpixel_outlier = SubpixelOutlier::kDiscard;
+  // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
+  float harris_k = 0.04f;
   DeviceOptions device;
 
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
-  // constraint: nms_size is odd and >= 1") when an option is invalid.
+  // constraint: nms_size is odd and >= 1") when an option is invalid. Constraints:
+  // num_keypoints >= 1; nms_size odd in [1, 31]; border >= 0; score_threshold finite;
+  // harris_k finite; device.Check.
   bool Check(std::string* error) const;
 };
 
 struct Detection {
-  int width = 0;   // of the input image, pixels
+  int width = 0;  // of the input image, pixels
   int height = 0;
   std::vector<Keypoint> keypoints;  // sorted by score, descending (ties: raster order)
   // The dense base score map (CV_32FC1, height x width) when DetectOptions::keep_maps is set.
@@ -53,6 +78,17 @@ struct Detection {
 
 struct DetectOptions {
   bool keep_maps = false;
+};
+
+// Milliseconds spent in the last Detect call, by stage (device times from profiling events).
+struct DetectTimings {
+  double upload_ms = 0;    // host wall time of the (blocking) upload and kernel enqueues
+  double grey_ms = 0;      // detector_grey kernel
+  double score_ms = 0;     // detector_score kernel
+  double nms_ms = 0;       // detector_nms kernel (NMS + sub-pixel of every candidate)
+  double select_ms = 0;    // host wall time of the top-k selection
+  double total_ms = 0;     // host wall time of the whole Detect call
+  int num_candidates = 0;  // NMS survivors before top-k
 };
 
 class Detector {
@@ -70,6 +106,8 @@ class Detector {
 
   virtual const DetectorOptions& options() const = 0;
   virtual const DeviceInfo& device() const = 0;
+  // Stage timings of the last Detect (zeros where a detector does not measure them).
+  virtual DetectTimings last_timings() const { return {}; }
 };
 
 }  // namespace ness

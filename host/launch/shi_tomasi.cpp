@@ -1,0 +1,284 @@
+// SPDX-License-Identifier: MIT
+// Shi-Tomasi family launcher: buffer management, kernel variants, host top-k (see the header).
+#include "host/launch/shi_tomasi.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+
+#include "ness/error.hpp"
+
+namespace ness::host {
+namespace {
+
+constexpr int kCols = 16;     // lanes per work-item (float16)
+constexpr int kGreyPad = 2;   // DETECTOR_GREY_PAD
+constexpr int kGreyRows = 8;  // GREY_ROWS
+
+float BitsToFloat(uint32_t bits) {
+  float f;
+  std::memcpy(&f, &bits, sizeof(f));
+  return f;
+}
+
+int KindIndex(DetectorKind kind) {
+  switch (kind) {
+    case DetectorKind::kShiTomasi:
+      return 0;
+    case DetectorKind::kHarris:
+      return 1;
+    case DetectorKind::kDoH:
+      return 2;
+    case DetectorKind::kLoG:
+      return 3;
+    default:
+      throw InvalidArgument("ShiTomasiPipeline: detector '" + ToString(kind) +
+                            "' has no base score map (use shi-tomasi, harris, doh or log)");
+  }
+}
+
+// Candidates are at least nms radius + 1 apart (Chebyshev), so each (r+1) x (r+1) block holds
+// at most one: a capacity that can never overflow.
+size_t CandidateCapacity(int width, int height, int radius) {
+  const size_t b = static_cast<size_t>(radius) + 1;
+  return ((width + b - 1) / b) * ((height + b - 1) / b);
+}
+
+}  // namespace
+
+void SelectTopK(std::vector<CandidateRecord>* records, int k) {
+  auto better = [](const CandidateRecord& a, const CandidateRecord& b) {
+    const float sa = BitsToFloat(a.score_bits);
+    const float sb = BitsToFloat(b.score_bits);
+    if (sa != sb) return sa > sb;
+    return a.index < b.index;
+  };
+  if (k < 0 || static_cast<size_t>(k) >= records->size()) {
+    std::sort(records->begin(), records->end(), better);
+    return;
+  }
+  std::nth_element(records->begin(), records->begin() + k, records->end(), better);
+  records->resize(k);
+  std::sort(records->begin(), records->end(), better);
+}
+
+std::string CheckDetectorImage(const cv::Mat& image) {
+  if (image.empty() || image.cols < 1 || image.rows < 1) return "the image is empty (0 x 0)";
+  if (image.dims != 2) return "the image has " + std::to_string(image.dims) + " dimensions, not 2";
+  const int depth = image.depth();
+  if (depth != CV_8U && depth != CV_16U && depth != CV_32F)
+    return "unsupported pixel depth " + std::to_string(depth) + " (need CV_8U, CV_16U or CV_32F)";
+  const int ch = image.channels();
+  if (ch != 1 && ch != 3 && ch != 4)
+    return "unsupported channel count " + std::to_string(ch) + " (need 1, 3 or 4)";
+  if (static_cast<double>(image.cols) * image.rows >= 2147483647.0)
+    return "the image has too many pixels (" + std::to_string(image.cols) + " x " +
+           std::to_string(image.rows) + "; limit 2^31 - 1)";
+  return "";
+}
+
+ShiTomasiPipeline::ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
+                                     const ShiTomasiConfig& config)
+    : runtime_(std::move(runtime)), config_(config) {
+  if (config.nms_size < 1 || config.nms_size > 31 || config.nms_size % 2 == 0)
+    throw InvalidArgument("ShiTomasiPipeline: nms_size = " + std::to_string(config.nms_size) +
+                          " must be odd and in [1, 31]");
+  if (config.score_rows < 1) throw InvalidArgument("ShiTomasiPipeline: score_rows must be >= 1");
+  const int kind = KindIndex(config.kind);
+  const std::string rows = " -DROWS=" + std::to_string(config.score_rows);
+  score_kernel_ = runtime_->GetKernel(
+      "detector/score.cl", "detector_score", "-DKIND=" + std::to_string(kind) + rows);
+  nms_kernel_ = runtime_->GetKernel("detector/nms.cl",
+                                    "detector_nms",
+                                    "-DNMS_RADIUS=" + std::to_string(config.nms_size / 2) + rows);
+  count_ = DeviceBuffer<uint32_t>(runtime_->context(), 1);
+}
+
+cl::Kernel& ShiTomasiPipeline::GreyKernel(int depth, int channels) {
+  const int key = depth * 8 + channels;
+  auto it = grey_kernels_.find(key);
+  if (it != grey_kernels_.end()) return it->second;
+  const int depth_code = depth == CV_8U ? 0 : depth == CV_16U ? 1 : 2;
+  const std::string options = "-DDEPTH=" + std::to_string(depth_code) +
+                              " -DCHANNELS=" + std::to_string(channels) +
+                              " -DGREY_ROWS=" + std::to_string(kGreyRows);
+  return grey_kernels_[key] = runtime_->GetKernel("detector/grey.cl", "detector_grey", options);
+}
+
+namespace {
+template <typename T, typename P>
+void FillTail(cl::CommandQueue& queue, DeviceBuffer<T>& buffer, size_t from, const P& pattern) {
+  if (buffer.size() <= from) return;
+  NESS_CL_CHECK(queue.enqueueFillBuffer(
+                    buffer.buffer(), pattern, from * sizeof(T), (buffer.size() - from) * sizeof(T)),
+                "clEnqueueFillBuffer",
+                "guard band");
+}
+}  // namespace
+
+void ShiTomasiPipeline::FillScoreBits(uint32_t bits) {
+  NESS_CL_CHECK(runtime_->queue().enqueueFillBuffer(score_.buffer(), bits, 0, score_.bytes()),
+                "clEnqueueFillBuffer",
+                "score");
+}
+
+void ShiTomasiPipeline::Reallocate(int width, int height) {
+  if (width == grey_layout_.width && height == grey_layout_.height) return;
+  const int radius = config_.nms_size / 2;
+  const int cols = static_cast<int>(RoundUp(width, kCols));
+  grey_layout_ = {width, height, kGreyPad, cols + kCols};
+  score_layout_ = {width, height, radius, static_cast<int>(RoundUp(cols + 2 * radius, kCols))};
+  const size_t guard = static_cast<size_t>(std::max(config_.guard, 0));
+  auto& queue = runtime_->queue();
+  grey_ = DeviceBuffer<float>(runtime_->context(), grey_layout_.size() + guard);
+  FillTail(queue, grey_, grey_layout_.size(), kGuardBits);
+  score_ = DeviceBuffer<float>(runtime_->context(), score_layout_.size() + guard);
+  // The score kernel writes only the image rows; the halo stays -INFINITY (max-pool padding).
+  FillTail(queue, score_, 0, -std::numeric_limits<float>::infinity());
+  FillTail(queue, score_, score_layout_.size(), kGuardBits);
+  capacity_ = CandidateCapacity(width, height, radius);
+  candidates_ = DeviceBuffer<CandidateRecord>(runtime_->context(), capacity_ + guard);
+  const CandidateRecord guard_record{kGuardBits, kGuardBits, kGuardBits, kGuardBits};
+  FillTail(queue, candidates_, capacity_, guard_record);
+}
+
+void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
+  const std::string problem = CheckDetectorImage(image);
+  if (!problem.empty()) throw InvalidArgument("Detector: " + problem);
+  Reallocate(image.cols, image.rows);
+  cv::Mat continuous = image.isContinuous() ? image : image.clone();
+  const size_t bytes = continuous.total() * continuous.elemSize();
+  if (raw_.size() < bytes) raw_ = DeviceBuffer<uint8_t>(runtime_->context(), bytes);
+  auto& queue = runtime_->queue();
+  raw_.Write(queue, continuous.data, bytes);
+
+  cl::Kernel& grey = GreyKernel(image.depth(), image.channels());
+  const int in_step = image.cols * image.channels();  // elements
+  SetArgs(grey, raw_, in_step, image.cols, image.rows, grey_, grey_layout_.pitch);
+  Launch(queue,
+         grey,
+         cl::NDRange(grey_layout_.pitch / kCols,
+                     RoundUp(image.rows + 2 * kGreyPad, kGreyRows) / kGreyRows),
+         cl::NullRange,
+         timer);
+
+  SetArgs(score_kernel_,
+          grey_,
+          grey_layout_.pitch,
+          score_,
+          score_layout_.pitch,
+          score_layout_.pad,
+          image.cols,
+          image.rows,
+          config_.harris_k);
+  Launch(queue,
+         score_kernel_,
+         cl::NDRange(RoundUp(image.cols, kCols) / kCols,
+                     RoundUp(image.rows, config_.score_rows) / config_.score_rows),
+         cl::NullRange,
+         timer);
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
+                                                           float threshold,
+                                                           KernelTimer* timer) {
+  if (grey_layout_.width == 0) throw InvalidArgument("ShiTomasiPipeline: ComputeMaps first");
+  if (border < 0) throw InvalidArgument("ShiTomasiPipeline: border must be >= 0");
+  auto& queue = runtime_->queue();
+  count_.Fill(queue, 0u);
+  const uint32_t capacity = static_cast<uint32_t>(capacity_);
+  SetArgs(nms_kernel_,
+          score_,
+          score_layout_.pitch,
+          width(),
+          height(),
+          border,
+          threshold,
+          candidates_,
+          count_,
+          capacity);
+  Launch(queue,
+         nms_kernel_,
+         cl::NDRange(RoundUp(width(), kCols) / kCols,
+                     RoundUp(height(), config_.score_rows) / config_.score_rows),
+         cl::NullRange,
+         timer);
+  uint32_t count = 0;
+  count_.Read(queue, &count, 1);
+  if (count > capacity)
+    throw DeviceError("detector_nms produced more candidates than the proven bound", 0, "nms");
+  std::vector<CandidateRecord> records(count);
+  candidates_.Read(queue, records.data(), count);
+  return records;
+}
+
+Candidate ShiTomasiPipeline::ToCandidate(const CandidateRecord& r) const {
+  Candidate c;
+  c.x = static_cast<int>(r.index % static_cast<uint32_t>(width()));
+  c.y = static_cast<int>(r.index / static_cast<uint32_t>(width()));
+  c.score = BitsToFloat(r.score_bits);
+  c.dx = BitsToFloat(r.dx_bits);
+  c.dy = BitsToFloat(r.dy_bits);
+  return c;
+}
+
+std::vector<Candidate> ShiTomasiPipeline::Candidates(int border,
+                                                     float threshold,
+                                                     KernelTimer* timer) {
+  return TopK(-1, border, threshold, timer);
+}
+
+std::vector<Candidate> ShiTomasiPipeline::TopK(int k,
+                                               int border,
+                                               float threshold,
+                                               KernelTimer* timer) {
+  auto records = NmsRecords(border, threshold, timer);
+  SelectTopK(&records, k);
+  std::vector<Candidate> out;
+  out.reserve(records.size());
+  for (const auto& r : records) out.push_back(ToCandidate(r));
+  return out;
+}
+
+namespace {
+cv::Mat ReadPadded(cl::CommandQueue& queue,
+                   const DeviceBuffer<float>& buffer,
+                   const PaddedLayout& layout) {
+  cv::Mat out(layout.height, layout.width, CV_32FC1);
+  const size_t row_bytes = layout.pitch * sizeof(float);
+  NESS_CL_CHECK(queue.enqueueReadBufferRect(
+                    buffer.buffer(),
+                    CL_TRUE,
+                    {layout.pad * sizeof(float), static_cast<size_t>(layout.pad), 0},
+                    {0, 0, 0},
+                    {layout.width * sizeof(float), static_cast<size_t>(layout.height), 1},
+                    row_bytes,
+                    0,
+                    out.step[0],
+                    0,
+                    out.data),
+                "clEnqueueReadBufferRect",
+                "padded map");
+  return out;
+}
+}  // namespace
+
+cv::Mat ShiTomasiPipeline::GreyToHost() {
+  return ReadPadded(runtime_->queue(), grey_, grey_layout_);
+}
+cv::Mat ShiTomasiPipeline::ScoreToHost() {
+  return ReadPadded(runtime_->queue(), score_, score_layout_);
+}
+
+NmsCandidates ComputeShiTomasiCandidates(ShiTomasiPipeline& pipeline,
+                                         const cv::Mat& image,
+                                         int border,
+                                         float threshold) {
+  pipeline.ComputeMaps(image);
+  NmsCandidates out;
+  out.candidates = pipeline.Candidates(border, threshold);
+  out.grey = pipeline.GreyToHost();
+  return out;
+}
+
+}  // namespace ness::host

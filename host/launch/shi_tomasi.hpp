@@ -1,0 +1,154 @@
+// SPDX-License-Identifier: MIT
+// Launcher of the Shi-Tomasi family kernels (kernels/detector/: grey.cl, score.cl, nms.cl):
+// device grey conversion, dense base score map S (spec section 2), 5x5 NMS with threshold and
+// border, and the sub-pixel Newton step (section 4), plus exact top-k selection on the host.
+// INTERNAL (ness::host): libness's Detector uses it, and so can SS-ST / NeSS-ST code that needs
+// the NMS candidates and the grey image. Not thread-safe: one pipeline per thread.
+//
+// Device layouts (row-major float, padded so that the kernels never bounds-check):
+//   grey:  PaddedLayout{pad = 2}, grey(x, y) at [(y + 2) * pitch + x + 2], 0 outside the image.
+//   score: PaddedLayout{pad = nms_size / 2}, -INFINITY outside the image.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "ness/detector.hpp"
+
+#include "host/buffer.hpp"
+#include "host/launch/launch_util.hpp"
+#include "host/runtime.hpp"
+
+namespace ness::host {
+
+// A padded W x H float map: element (x, y) at Index(x, y), for x in [-pad, pitch - pad),
+// y in [-pad, height + pad).
+struct PaddedLayout {
+  int width = 0;
+  int height = 0;
+  int pad = 0;
+  int pitch = 0;  // elements per padded row, a multiple of 16
+  size_t Index(int x, int y) const {
+    return static_cast<size_t>(y + pad) * pitch + static_cast<size_t>(x + pad);
+  }
+  size_t size() const { return static_cast<size_t>(height + 2 * pad) * pitch; }
+};
+
+// One NMS survivor. (x, y): integer pixel (its centre is (x + 0.5, y + 0.5)); score: S there;
+// (dx, dy): the raw, unbounded Newton offset of spec section 4 (0, 0 when det H <= 1e-3).
+struct Candidate {
+  int x = 0;
+  int y = 0;
+  float score = 0;
+  float dx = 0;
+  float dy = 0;
+};
+
+// The kernels' output record (uint4): S bits, y * width + x, dx bits, dy bits.
+struct CandidateRecord {
+  uint32_t score_bits;
+  uint32_t index;
+  uint32_t dx_bits;
+  uint32_t dy_bits;
+};
+
+// Orders records by score descending, then raster index ascending (a strict total order, so the
+// result never depends on the order the device produced them in). Keeps the first k (all when
+// k < 0 or k >= size). Never pads.
+void SelectTopK(std::vector<CandidateRecord>* records, int k);
+
+struct ShiTomasiConfig {
+  DetectorKind kind = DetectorKind::kShiTomasi;  // kShiTomasi, kHarris, kDoH or kLoG
+  int nms_size = 5;                              // odd, 1..31
+  float harris_k = 0.04f;
+  int score_rows = 32;  // rows per work-item of score.cl / nms.cl (tuning)
+  // Test hook: extra elements after the end of the grey, score and candidate buffers, filled
+  // with kGuardBits when allocated; kernels must never write them.
+  int guard = 0;
+};
+
+// NaN payload used for guard bands.
+constexpr uint32_t kGuardBits = 0x7fc00badu;
+
+class ShiTomasiPipeline {
+ public:
+  // Throws InvalidArgument on a bad config.
+  ShiTomasiPipeline(std::shared_ptr<Runtime> runtime, const ShiTomasiConfig& config);
+
+  // Uploads `image` (CV_8U / CV_16U / CV_32F, 1, 3 (BGR) or 4 (BGRA) channels, >= 1 x 1) and
+  // enqueues grey conversion and the score map. Asynchronous; throws InvalidArgument on a bad
+  // image. Buffers are reused while the image size stays the same.
+  void ComputeMaps(const cv::Mat& image, KernelTimer* timer = nullptr);
+
+  // Runs NMS (threshold: S > threshold; border: pixels closer than `border` to an edge are
+  // never candidates) on the current score map and returns the records, unsorted.
+  std::vector<CandidateRecord> NmsRecords(int border,
+                                          float threshold,
+                                          KernelTimer* timer = nullptr);
+  // All NMS candidates, sorted by score descending, ties by raster order (y, then x).
+  std::vector<Candidate> Candidates(int border, float threshold, KernelTimer* timer = nullptr);
+  // The best k of them (exactly min(k, #candidates)), same order.
+  std::vector<Candidate> TopK(int k, int border, float threshold, KernelTimer* timer = nullptr);
+
+  // Valid after ComputeMaps.
+  int width() const { return grey_layout_.width; }
+  int height() const { return grey_layout_.height; }
+  const PaddedLayout& grey_layout() const { return grey_layout_; }
+  const PaddedLayout& score_layout() const { return score_layout_; }
+  const DeviceBuffer<float>& grey() const { return grey_; }
+  const DeviceBuffer<float>& score() const { return score_; }
+  // Blocking copies of the image part (CV_32FC1, height x width).
+  cv::Mat GreyToHost();
+  cv::Mat ScoreToHost();
+  // Test hook: sets every element of the score buffer (halo and guard included) to `bits`.
+  // The NMS relies on a -INFINITY halo, so only ComputeMaps + ScoreToHost are meaningful after.
+  void FillScoreBits(uint32_t bits);
+  // Whole buffers, padding and guard included (for guard-band tests).
+  std::vector<CandidateRecord> CandidateBufferToHost() {
+    return candidates_.ToHost(runtime_->queue());
+  }
+  std::vector<float> PaddedGreyToHost() { return grey_.ToHost(runtime_->queue()); }
+  std::vector<float> PaddedScoreToHost() { return score_.ToHost(runtime_->queue()); }
+
+  Runtime& runtime() { return *runtime_; }
+  const ShiTomasiConfig& config() const { return config_; }
+
+ private:
+  void Reallocate(int width, int height);
+  cl::Kernel& GreyKernel(int depth, int channels);
+  Candidate ToCandidate(const CandidateRecord& r) const;
+
+  std::shared_ptr<Runtime> runtime_;
+  ShiTomasiConfig config_;
+  PaddedLayout grey_layout_;
+  PaddedLayout score_layout_;
+  DeviceBuffer<uint8_t> raw_;
+  DeviceBuffer<float> grey_;
+  DeviceBuffer<float> score_;
+  DeviceBuffer<CandidateRecord> candidates_;
+  size_t capacity_ = 0;
+  DeviceBuffer<uint32_t> count_;
+  std::map<int, cl::Kernel> grey_kernels_;
+  cl::Kernel score_kernel_;
+  cl::Kernel nms_kernel_;
+};
+
+// For SS-ST: the grey image (CV_32FC1 in [0, 1]) and every NMS candidate of `image` on the
+// Shi-Tomasi score (nms_size window, S > threshold, border), sorted as Candidates() sorts.
+struct NmsCandidates {
+  cv::Mat grey;
+  std::vector<Candidate> candidates;
+};
+NmsCandidates ComputeShiTomasiCandidates(ShiTomasiPipeline& pipeline,
+                                         const cv::Mat& image,
+                                         int border,
+                                         float threshold);
+
+// Checks the image contract of ComputeMaps; returns "" or the reason it is rejected.
+std::string CheckDetectorImage(const cv::Mat& image);
+
+}  // namespace ness::host

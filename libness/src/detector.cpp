@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: MIT
+// Detector kinds, option validation and the Detector factory (ness/detector.hpp).
+#include "ness/detector.hpp"
+
+#include <cmath>
+
+#include "ness/error.hpp"
+
+#include "libness/src/base_detector.hpp"
+
+namespace ness {
+namespace {
+
+struct KindName {
+  DetectorKind kind;
+  const char* name;
+};
+constexpr KindName kKindNames[] = {
+    {DetectorKind::kShiTomasi, "shi-tomasi"},
+    {DetectorKind::kHarris, "harris"},
+    {DetectorKind::kDoH, "doh"},
+    {DetectorKind::kLoG, "log"},
+    {DetectorKind::kSsSt, "ss-st"},
+    {DetectorKind::kRsSt, "rs-st"},
+    {DetectorKind::kNessSt, "ness-st"},
+};
+
+bool Fail(std::string* error,
+          const std::string& field,
+          const std::string& value,
+          const std::string& constraint) {
+  if (error) {
+    *error = "Invalid DetectorOptions::" + field + " = " + value +
+             ". Violated constraint: " + constraint;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::string ToString(DetectorKind kind) {
+  for (const auto& k : kKindNames)
+    if (k.kind == kind) return k.name;
+  return "unknown";
+}
+
+DetectorKind ParseDetectorKind(const std::string& name) {
+  std::string valid;
+  for (const auto& k : kKindNames) {
+    if (name == k.name) return k.kind;
+    valid += valid.empty() ? "" : ", ";
+    valid += k.name;
+  }
+  throw InvalidArgument("Unknown detector '" + name + "'; valid detectors: " + valid);
+}
+
+bool DetectorOptions::Check(std::string* error) const {
+  if (num_keypoints < 1)
+    return Fail(error, "num_keypoints", std::to_string(num_keypoints), "num_keypoints >= 1");
+  if (nms_size < 1 || nms_size % 2 == 0 || nms_size > 31)
+    return Fail(error, "nms_size", std::to_string(nms_size), "nms_size is odd and in [1, 31]");
+  if (border < 0) return Fail(error, "border", std::to_string(border), "border >= 0");
+  if (!std::isfinite(score_threshold))
+    return Fail(error, "score_threshold", std::to_string(score_threshold), "finite");
+  if (!std::isfinite(harris_k)) return Fail(error, "harris_k", std::to_string(harris_k), "finite");
+  std::string device_error;
+  if (!device.Check(&device_error)) {
+    if (error) *error = "Invalid DetectorOptions::device: " + device_error;
+    return false;
+  }
+  return true;
+}
+
+std::unique_ptr<Detector> Detector::Create(const DetectorOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  switch (options.kind) {
+    case DetectorKind::kShiTomasi:
+    case DetectorKind::kHarris:
+    case DetectorKind::kDoH:
+    case DetectorKind::kLoG:
+      return internal::CreateBaseDetector(options);
+    default:
+      throw InvalidArgument("Detector '" + ToString(options.kind) +
+                            "' is not built in yet (available: shi-tomasi, harris, doh, log)");
+  }
+}
+
+std::vector<Detection> Detector::DetectBatch(const std::vector<cv::Mat>& images,
+                                             const DetectOptions& options) {
+  std::vector<Detection> out;
+  out.reserve(images.size());
+  for (const auto& image : images) out.push_back(Detect(image, options));
+  return out;
+}
+
+}  // namespace ness
