@@ -122,6 +122,27 @@ void ShiTomasiPipeline::FillScoreBits(uint32_t bits) {
                 "score");
 }
 
+void ShiTomasiPipeline::UploadScoreForTest(const cv::Mat& score) {
+  if (score.type() != CV_32FC1 || score.empty())
+    throw InvalidArgument("UploadScoreForTest: need a non-empty CV_32FC1 map");
+  Reallocate(score.cols, score.rows);
+  cv::Mat m = score.isContinuous() ? score : score.clone();
+  const size_t row_bytes = score_layout_.pitch * sizeof(float);
+  NESS_CL_CHECK(runtime_->queue().enqueueWriteBufferRect(
+                    score_.buffer(),
+                    CL_TRUE,
+                    {score_layout_.pad * sizeof(float), static_cast<size_t>(score_layout_.pad), 0},
+                    {0, 0, 0},
+                    {m.cols * sizeof(float), static_cast<size_t>(m.rows), 1},
+                    row_bytes,
+                    0,
+                    m.step[0],
+                    0,
+                    m.data),
+                "clEnqueueWriteBufferRect",
+                "score");
+}
+
 void ShiTomasiPipeline::Reallocate(int width, int height) {
   if (width == grey_layout_.width && height == grey_layout_.height) return;
   const int radius = config_.nms_size / 2;
@@ -196,7 +217,8 @@ std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
           threshold,
           candidates_,
           count_,
-          capacity);
+          capacity,
+          config_.subpixel_min_det);
   Launch(queue,
          nms_kernel_,
          cl::NDRange(RoundUp(width(), kCols) / kCols,

@@ -39,7 +39,7 @@ struct PaddedLayout {
 };
 
 // One NMS survivor. (x, y): integer pixel (its centre is (x + 0.5, y + 0.5)); score: S there;
-// (dx, dy): the raw, unbounded Newton offset of spec section 4 (0, 0 when det H <= 1e-3).
+// (dx, dy): the raw, unbounded Newton offset of spec section 4 (0, 0 when det H <= min det).
 struct Candidate {
   int x = 0;
   int y = 0;
@@ -65,6 +65,8 @@ struct ShiTomasiConfig {
   DetectorKind kind = DetectorKind::kShiTomasi;  // kShiTomasi, kHarris, kDoH or kLoG
   int nms_size = 5;                              // odd, 1..31
   float harris_k = 0.04f;
+  // The Newton step is taken only where det H > subpixel_min_det (spec section 4: 1e-3).
+  float subpixel_min_det = 1e-3f;
   int score_rows = 32;  // rows per work-item of score.cl / nms.cl (tuning)
   // Test hook: extra elements after the end of the grey, score and candidate buffers, filled
   // with kGuardBits when allocated; kernels must never write them.
@@ -104,6 +106,9 @@ class ShiTomasiPipeline {
   // Blocking copies of the image part (CV_32FC1, height x width).
   cv::Mat GreyToHost();
   cv::Mat ScoreToHost();
+  // Test hook: replaces the score map by `score` (CV_32FC1, any size >= 1 x 1; the halo stays
+  // -INFINITY), so that NMS and the sub-pixel step can be run on an analytic surface.
+  void UploadScoreForTest(const cv::Mat& score);
   // Test hook: sets every element of the score buffer (halo and guard included) to `bits`.
   // The NMS relies on a -INFINITY halo, so only ComputeMaps + ScoreToHost are meaningful after.
   void FillScoreBits(uint32_t bits);

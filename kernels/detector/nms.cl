@@ -7,7 +7,7 @@
 // score: [(y + NMS_RADIUS) * score_pitch + (x + NMS_RADIUS)] (detector/score.cl).
 // out:   cand_gm[i] = (as_uint(S), y * width + x, as_uint(dx), as_uint(dy)) for i < *count_gm, in
 //        an order that depends on scheduling (the host sorts). dx, dy: the unbounded Newton offset
-//        -H^-1 g on S (S = 0 outside the image), or 0 when det H <= 1e-3.
+//        -H^-1 g on S (S = 0 outside the image), or 0 when det H <= min_det (spec: 1e-3).
 // A work-item covers 16 columns x ROWS rows and reserves output slots with one atomic per
 // STAGE candidates.
 #include "detector/detector_layout.clh"
@@ -36,7 +36,7 @@ inline float ScoreOrZero(__global const float* s, int pitch, int x, int y, int w
 
 // The Newton offset of spec section 4 at (x, y); (0, 0) when the Hessian test fails.
 inline float2 SubpixelOffset(
-    __global const float* s, int pitch, int x, int y, int width, int height) {
+    __global const float* s, int pitch, int x, int y, int width, int height, float min_det) {
   float v[3][3];
   for (int j = 0; j < 3; ++j)
     for (int i = 0; i < 3; ++i)
@@ -47,7 +47,7 @@ inline float2 SubpixelOffset(
   const float dyy = v[2][1] - 2.0f * v[1][1] + v[0][1];
   const float dxy = 0.25f * (v[0][0] - v[0][2] - v[2][0] + v[2][2]);
   const float det = fmax(dxx * dyy - dxy * dxy, 1e-8f);
-  if (!(det > 1e-3f)) return (float2)(0.0f, 0.0f);
+  if (!(det > min_det)) return (float2)(0.0f, 0.0f);
   return (float2)(-(dyy * gx - dxy * gy) / det, -(dxx * gy - dxy * gx) / det);
 }
 
@@ -67,7 +67,8 @@ __kernel void detector_nms(__global const float* score_gm,
                            const float threshold,
                            __global uint4* cand_gm,
                            __global uint* count_gm,
-                           const uint capacity) {
+                           const uint capacity,
+                           const float min_det) {
   const int x0 = get_global_id(0) * DETECTOR_COLS;
   const int y0 = max((int)get_global_id(1) * ROWS, border);
   const int y1 = min((int)get_global_id(1) * ROWS + ROWS, height - border);
@@ -105,7 +106,7 @@ __kernel void detector_nms(__global const float* score_gm,
       for (int l = 0; l < DETECTOR_COLS; ++l) {
         if (!k[l]) continue;
         const int x = x0 + l;
-        const float2 off = SubpixelOffset(s0, score_pitch, x, y, width, height);
+        const float2 off = SubpixelOffset(s0, score_pitch, x, y, width, height, min_det);
         stage[n++] = (uint4)(as_uint(v[l]), (uint)(y * width + x), as_uint(off.x), as_uint(off.y));
         if (n == STAGE) {
           Flush(stage, n, cand_gm, count_gm, capacity);

@@ -26,6 +26,7 @@ class BaseDetector : public Detector {
     config.kind = options.kind;
     config.nms_size = options.nms_size;
     config.harris_k = options.harris_k;
+    config.subpixel_min_det = options.subpixel_min_det;
     pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
   }
 

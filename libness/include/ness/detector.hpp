@@ -56,7 +56,14 @@ struct DetectorOptions {
   int border = 2;
   // Sub-pixel Newton step on the base score (spec section 4).
   bool subpixel = true;
-  SubpixelOutlier subpixel_outlier = SubpixelOutlier::kDiscard;
+  // Measured on building.jpg shifted by known sub-pixel amounts (tests/detector/subpixel_test):
+  // median errors clamp 0.18-0.36 px = keep, discard 0.19-0.37 px; clamp is kept (bounded).
+  SubpixelOutlier subpixel_outlier = SubpixelOutlier::kClamp;
+  // The Newton step is taken only where det H > subpixel_min_det (H: the Hessian of S by
+  // central differences). Spec section 4 / authors: 1e-3 for S of [0, 1] images. That bound is
+  // absolute: on smooth content S is small and almost nothing is refined; 0 refines every
+  // maximum with det H > 1e-8 (see tests/detector/subpixel_test.cpp for measurements).
+  float subpixel_min_det = 1e-3f;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
   DeviceOptions device;
