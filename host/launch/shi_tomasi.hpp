@@ -58,7 +58,11 @@ struct CandidateRecord {
 
 // Orders records by score descending, then raster index ascending (a strict total order, so the
 // result never depends on the order the device produced them in). Keeps the first k (all when
-// k < 0 or k >= size). Never pads.
+// k < 0 or k >= size). Never pads. Selection runs on the host (nth_element + sort): measured
+// 0.15 ms for 5.8k candidates at 640x480 and 0.36 ms for 41k at 1920x1080 (building.jpg,
+// benchmarks/detector_benchmark select_ms). A device selection was not implemented: it would
+// need at least one more launch + finish round trip (~0.04-0.05 ms on PoCL) and could save at
+// most these times plus the 16-byte-per-candidate readback.
 void SelectTopK(std::vector<CandidateRecord>* records, int k);
 
 struct ShiTomasiConfig {
