@@ -19,18 +19,3 @@ target_link_libraries(ness
 add_library(ness_internal INTERFACE)
 target_link_libraries(ness_internal INTERFACE ness OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(ness_internal INTERFACE ${PROJECT_SOURCE_DIR})
-
-# The evaluation harness uses ness::Detector once a source defines Detector::Create.
-set(NESS_HAVE_DETECTOR_IMPL OFF)
-foreach(f ${NESS_LIB_SOURCES})
-  if(NOT f MATCHES "/src/eval/")
-    file(STRINGS "${f}" _ness_hits REGEX "Detector> Detector::Create\\(")
-    if(_ness_hits)
-      set(NESS_HAVE_DETECTOR_IMPL ON)
-    endif()
-  endif()
-endforeach()
-if(NESS_HAVE_DETECTOR_IMPL)
-  set_source_files_properties(src/eval/eval_features.cpp PROPERTIES COMPILE_DEFINITIONS NESS_HAVE_DETECTOR=1)
-endif()
-message(STATUS "ness: evaluation with ness::Detector: ${NESS_HAVE_DETECTOR_IMPL}")

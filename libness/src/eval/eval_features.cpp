@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// FeatureExtractor (ness/eval_features.hpp): our detectors through ness::Detector when this build
-// has them (NESS_HAVE_DETECTOR, set by libness/CMakeLists.txt), OpenCV's otherwise named ones,
-// then one shared descriptor step at a fixed upright support size.
+// FeatureExtractor (ness/eval_features.hpp): our detectors through ness::Detector, OpenCV's
+// (sift, orb, akaze, cv-shi-tomasi) by name, then one shared descriptor step at a fixed upright
+// support size.
 #include "ness/eval_features.hpp"
 
 #include <algorithm>
@@ -62,18 +62,11 @@ class ExtractorImpl : public FeatureExtractor {
  public:
   explicit ExtractorImpl(const FeatureOptions& options) : options_(options) {
     if (Contains(kOurs, options.detector)) {
-#ifdef NESS_HAVE_DETECTOR
       DetectorOptions d;
       d.kind = ParseDetectorKind(options.detector);
       d.num_keypoints = options.num_keypoints;
       d.device = options.device;
       detector_ = Detector::Create(d);
-#else
-      throw InvalidArgument("detector '" + options.detector +
-                            "' needs the ness::Detector implementation, which this build lacks; "
-                            "available here: " +
-                            Join(kOpenCv));
-#endif
     }
   }
 
@@ -84,12 +77,10 @@ class ExtractorImpl : public FeatureExtractor {
     f.height = image.rows;
     std::vector<cv::KeyPoint> kps;
     if (detector_) {
-#ifdef NESS_HAVE_DETECTOR
       Detection det = detector_->Detect(image);
       for (const auto& k : det.keypoints) {
         kps.emplace_back(ToOpenCvPoint(k), options_.patch_size, -1.f, k.score);
       }
-#endif
     } else {
       kps = DetectOpenCv(gray);
     }
@@ -167,12 +158,7 @@ std::vector<std::string> EvalDetectorNames() {
 std::vector<std::string> EvalDescriptorNames() { return kDescriptors; }
 
 bool EvalDetectorAvailable(const std::string& name) {
-  if (Contains(kOpenCv, name)) return true;
-#ifdef NESS_HAVE_DETECTOR
-  return Contains(kOurs, name);
-#else
-  return false;
-#endif
+  return Contains(kOpenCv, name) || Contains(kOurs, name);
 }
 
 std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(const FeatureOptions& options) {
