@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: MIT
+// Internal: calibration readers of the pose datasets: IMC-PT HDF5 (R, T, K), MegaDepth .npy
+// (pickled dict {extrinsics, intrinsics}) and whitespace-separated matrix text (ScanNet).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace ness::pose_internal {
+
+struct Calibration {
+  cv::Matx33d K = cv::Matx33d::eye();
+  cv::Matx33d R = cv::Matx33d::eye();  // world -> camera
+  cv::Vec3d t = cv::Vec3d(0, 0, 0);
+};
+
+// A double dataset of an HDF5 file with exactly `count` elements. Throws IoError.
+std::vector<double> ReadH5Doubles(const std::string& path, const std::string& dataset, size_t count);
+
+// IMC-PT: datasets R (3x3), T (3), K (3x3).
+Calibration ReadImcPtCalibration(const std::string& path);
+// MegaDepth: np.save'd dict with 'extrinsics' (4x4 or 3x4 world->camera) and 'intrinsics' (3x3).
+Calibration ReadMegaDepthCalibration(const std::string& path);
+// A rows x cols matrix of numbers in a text file (ScanNet pose / intrinsic files).
+std::vector<double> ReadMatrixText(const std::string& path, int rows, int cols);
+
+}  // namespace ness::pose_internal
