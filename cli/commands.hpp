@@ -14,5 +14,9 @@ void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
 
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
+// `ness eval pose` (adds the `eval` group when absent).
+void RegisterEvalPoseCommand(CLI::App& app);
+// `ness make-benchmark pose` (adds the `make-benchmark` group when absent).
+void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
 
 }  // namespace ness::cli

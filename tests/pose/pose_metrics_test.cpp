@@ -7,6 +7,8 @@
 
 #include <cmath>
 
+#include "ness/eval_result.hpp"
+
 #include "tests/pose/synthetic_scene.hpp"
 
 namespace ness {
@@ -49,7 +51,7 @@ TEST(PoseMetrics, FailureCountsAs180) {
 
 TEST(PoseMetrics, AccuracyCurveIsInclusiveAndMaaIsTheMean) {
   const std::vector<double> errors = {0.5, 1.0, 1.5, 3.0, 10.0, 180.0, 10.01, 2.0};
-  const std::vector<double> acc = AccuracyCurve(errors, 10);
+  const std::vector<double> acc = AccuracyCurve(errors, PoseThresholdsDeg(10));
   ASSERT_EQ(acc.size(), 10u);
   const double n = 8;
   const double expected[10] = {
@@ -59,9 +61,9 @@ TEST(PoseMetrics, AccuracyCurveIsInclusiveAndMaaIsTheMean) {
     EXPECT_DOUBLE_EQ(acc[k], expected[k]) << "threshold " << k + 1;
     mean += expected[k] / 10;
   }
-  EXPECT_NEAR(MeanAverageAccuracy(acc), mean, 1e-12);
-  EXPECT_EQ(AccuracyCurve({}, 10), std::vector<double>(10, 0.0));
-  EXPECT_EQ(MeanAverageAccuracy({}), 0.0);
+  EXPECT_NEAR(MeanOf(acc), mean, 1e-12);
+  EXPECT_EQ(AccuracyCurve({}, PoseThresholdsDeg(10)), std::vector<double>(10, 0.0));
+  EXPECT_EQ(PoseThresholdsDeg(3), (std::vector<double>{1, 2, 3}));
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 // Relative-pose error metrics (spec evaluation.md section 4): rotation angle of R_est^T R_gt and
 // the angle between translation directions (signed: a flipped t is 180 degrees, no abs), both in
 // degrees; a failed estimate counts as 180 degrees for both. Accuracy at integer thresholds
-// 1..N degrees (inclusive) and mAA = their plain mean.
+// 1..N degrees (inclusive, through ness::AccuracyCurve) and mAA = their plain mean.
 #pragma once
 
 #include <vector>
@@ -27,10 +27,8 @@ struct PoseError {
 // Both errors of an estimate, or 180/180 when !estimate.success.
 PoseError ComputePoseError(const PoseEstimate& estimate, const RelativePose& ground_truth);
 
-// acc(k) = fraction of errors <= k for k = 1..max_threshold_deg (index k-1). Empty input: zeros.
-std::vector<double> AccuracyCurve(const std::vector<double>& errors_deg,
-                                  int max_threshold_deg = 10);
-// The mean of an accuracy curve (0 for an empty curve).
-double MeanAverageAccuracy(const std::vector<double>& accuracy_curve);
+// The pose accuracy thresholds 1, 2, ..., max_threshold_deg degrees (spec 4.3); with
+// ness::AccuracyCurve (eval_result.hpp, inclusive) and ness::MeanOf they give acc(k) and mAA.
+std::vector<double> PoseThresholdsDeg(int max_threshold_deg = 10);
 
 }  // namespace ness

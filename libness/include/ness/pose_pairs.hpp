@@ -6,10 +6,9 @@
 // ScanNet (pose txt camera->world, intrinsic/intrinsic_color.txt).
 #pragma once
 
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "ness/pose.hpp"
 

@@ -8,8 +8,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "libness/src/pose/npy_reader.hpp"
 #include "ness/error.hpp"
+
+#include "libness/src/pose/npy_reader.hpp"
 
 namespace ness::pose_internal {
 namespace {
@@ -24,7 +25,9 @@ cv::Matx33d ToMatx33(const std::vector<double>& v, size_t offset, size_t stride)
 
 }  // namespace
 
-std::vector<double> ReadH5Doubles(const std::string& path, const std::string& dataset, size_t count) {
+std::vector<double> ReadH5Doubles(const std::string& path,
+                                  const std::string& dataset,
+                                  size_t count) {
   H5E_auto2_t old_func;
   void* old_data;
   H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
@@ -106,8 +109,9 @@ std::vector<double> ReadMatrixText(const std::string& path, int rows, int cols) 
     }
   }
   if (out.size() != static_cast<size_t>(rows * cols)) {
-    throw IoError("'" + path + "': expected a " + std::to_string(rows) + "x" + std::to_string(cols) +
-                  " matrix, found " + std::to_string(out.size()) + " numbers");
+    throw IoError("'" + path + "': expected a " + std::to_string(rows) + "x" +
+                  std::to_string(cols) + " matrix, found " + std::to_string(out.size()) +
+                  " numbers");
   }
   return out;
 }

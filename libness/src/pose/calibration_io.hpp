@@ -3,10 +3,9 @@
 // (pickled dict {extrinsics, intrinsics}) and whitespace-separated matrix text (ScanNet).
 #pragma once
 
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 namespace ness::pose_internal {
 
@@ -17,7 +16,9 @@ struct Calibration {
 };
 
 // A double dataset of an HDF5 file with exactly `count` elements. Throws IoError.
-std::vector<double> ReadH5Doubles(const std::string& path, const std::string& dataset, size_t count);
+std::vector<double> ReadH5Doubles(const std::string& path,
+                                  const std::string& dataset,
+                                  size_t count);
 
 // IMC-PT: datasets R (3x3), T (3), K (3x3).
 Calibration ReadImcPtCalibration(const std::string& path);

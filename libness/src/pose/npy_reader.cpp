@@ -22,7 +22,9 @@ std::string ReadAll(const std::string& path) {
 }
 
 // Converts raw little/big-endian bytes of a dtype ('<f8', '|u1', ...) to doubles.
-std::vector<double> Convert(const std::string& raw, const std::string& descr, size_t count,
+std::vector<double> Convert(const std::string& raw,
+                            const std::string& descr,
+                            size_t count,
                             const std::string& what) {
   if (descr.size() < 3) throw IoError(what + ": unsupported dtype '" + descr + "'");
   const char order = descr[0], kind = descr[1];
@@ -63,14 +65,27 @@ std::vector<double> Convert(const std::string& raw, const std::string& descr, si
 struct Obj;
 using Ref = std::shared_ptr<Obj>;
 struct Obj {
-  enum Kind { kNone, kBool, kInt, kFloat, kStr, kBytes, kTuple, kList, kDict, kGlobal, kObject, kMark };
+  enum Kind {
+    kNone,
+    kBool,
+    kInt,
+    kFloat,
+    kStr,
+    kBytes,
+    kTuple,
+    kList,
+    kDict,
+    kGlobal,
+    kObject,
+    kMark
+  };
   Kind kind = kNone;
   long long i = 0;
   double f = 0;
-  std::string s;  // str, bytes, global name ("module.name")
-  std::vector<Ref> items;                  // tuple / list
-  std::vector<std::pair<Ref, Ref>> dict;   // dict
-  Ref callable, args, state;               // object built by REDUCE / BUILD
+  std::string s;                          // str, bytes, global name ("module.name")
+  std::vector<Ref> items;                 // tuple / list
+  std::vector<std::pair<Ref, Ref>> dict;  // dict
+  Ref callable, args, state;              // object built by REDUCE / BUILD
 };
 
 Ref Make(Obj::Kind k) {
@@ -87,22 +102,54 @@ class Unpickler {
     while (true) {
       const unsigned char op = U8();
       switch (op) {
-        case 0x80: U8(); break;                // PROTO
-        case 0x95: Bytes(8); break;            // FRAME
-        case 0x94: memo_[memo_.size()] = Top(); break;  // MEMOIZE
-        case 'q': memo_[U8()] = Top(); break;  // BINPUT
-        case 'r': memo_[U32()] = Top(); break; // LONG_BINPUT
-        case 'h': Push(Memo(U8())); break;     // BINGET
-        case 'j': Push(Memo(U32())); break;    // LONG_BINGET
-        case 0x8c: PushStr(Obj::kStr, U8()); break;   // SHORT_BINUNICODE
-        case 'X': PushStr(Obj::kStr, U32()); break;   // BINUNICODE
-        case 'U': PushStr(Obj::kStr, U8()); break;    // SHORT_BINSTRING
-        case 'T': PushStr(Obj::kStr, U32()); break;   // BINSTRING
-        case 'C': PushStr(Obj::kBytes, U8()); break;  // SHORT_BINBYTES
-        case 'B': PushStr(Obj::kBytes, U32()); break; // BINBYTES
-        case 'K': PushInt(U8()); break;
-        case 'M': PushInt(U8() | (U8() << 8)); break;
-        case 'J': PushInt(static_cast<int32_t>(U32())); break;
+        case 0x80:
+          U8();
+          break;  // PROTO
+        case 0x95:
+          Bytes(8);
+          break;  // FRAME
+        case 0x94:
+          memo_[memo_.size()] = Top();
+          break;  // MEMOIZE
+        case 'q':
+          memo_[U8()] = Top();
+          break;  // BINPUT
+        case 'r':
+          memo_[U32()] = Top();
+          break;  // LONG_BINPUT
+        case 'h':
+          Push(Memo(U8()));
+          break;  // BINGET
+        case 'j':
+          Push(Memo(U32()));
+          break;  // LONG_BINGET
+        case 0x8c:
+          PushStr(Obj::kStr, U8());
+          break;  // SHORT_BINUNICODE
+        case 'X':
+          PushStr(Obj::kStr, U32());
+          break;  // BINUNICODE
+        case 'U':
+          PushStr(Obj::kStr, U8());
+          break;  // SHORT_BINSTRING
+        case 'T':
+          PushStr(Obj::kStr, U32());
+          break;  // BINSTRING
+        case 'C':
+          PushStr(Obj::kBytes, U8());
+          break;  // SHORT_BINBYTES
+        case 'B':
+          PushStr(Obj::kBytes, U32());
+          break;  // BINBYTES
+        case 'K':
+          PushInt(U8());
+          break;
+        case 'M':
+          PushInt(U8() | (U8() << 8));
+          break;
+        case 'J':
+          PushInt(static_cast<int32_t>(U32()));
+          break;
         case 'G': {  // BINFLOAT, big-endian double
           uint64_t v = 0;
           for (int k = 0; k < 8; ++k) v = (v << 8) | U8();
@@ -111,7 +158,9 @@ class Unpickler {
           Push(o);
           break;
         }
-        case 'N': Push(Make(Obj::kNone)); break;
+        case 'N':
+          Push(Make(Obj::kNone));
+          break;
         case 0x88:
         case 0x89: {
           auto o = Make(Obj::kBool);
@@ -119,8 +168,12 @@ class Unpickler {
           Push(o);
           break;
         }
-        case '(': Push(Make(Obj::kMark)); break;
-        case ')': Push(Make(Obj::kTuple)); break;
+        case '(':
+          Push(Make(Obj::kMark));
+          break;
+        case ')':
+          Push(Make(Obj::kTuple));
+          break;
         case 0x85:
         case 0x86:
         case 0x87: {
@@ -138,12 +191,17 @@ class Unpickler {
           Push(t);
           break;
         }
-        case ']': Push(Make(Obj::kList)); break;
-        case '}': Push(Make(Obj::kDict)); break;
+        case ']':
+          Push(Make(Obj::kList));
+          break;
+        case '}':
+          Push(Make(Obj::kDict));
+          break;
         case 'd': {
           auto d = Make(Obj::kDict);
           auto items = PopToMark();
-          for (size_t k = 0; k + 1 < items.size(); k += 2) d->dict.emplace_back(items[k], items[k + 1]);
+          for (size_t k = 0; k + 1 < items.size(); k += 2)
+            d->dict.emplace_back(items[k], items[k + 1]);
           Push(d);
           break;
         }
@@ -164,7 +222,8 @@ class Unpickler {
         }
         case 'u': {
           auto items = PopToMark();
-          for (size_t k = 0; k + 1 < items.size(); k += 2) Top()->dict.emplace_back(items[k], items[k + 1]);
+          for (size_t k = 0; k + 1 < items.size(); k += 2)
+            Top()->dict.emplace_back(items[k], items[k + 1]);
           break;
         }
         case 0x93: {  // STACK_GLOBAL
@@ -193,7 +252,8 @@ class Unpickler {
           Top()->state = state;
           break;
         }
-        case '.': return Pop();
+        case '.':
+          return Pop();
         default: {
           std::ostringstream s;
           s << what_ << ": unsupported pickle opcode 0x" << std::hex << static_cast<int>(op)
@@ -269,7 +329,8 @@ class Unpickler {
 };
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 bool IsNdarray(const Ref& o) {
@@ -295,7 +356,8 @@ bool ToArray(const Ref& o, const std::string& what, NpyArray* out) {
     order = dtype->state->items[1]->s;
   }
   if (order == "|" || order == "=") order = "<";
-  if (st[3]->kind == Obj::kBool && st[3]->i) throw IoError(what + ": Fortran-order arrays are not supported");
+  if (st[3]->kind == Obj::kBool && st[3]->i)
+    throw IoError(what + ": Fortran-order arrays are not supported");
   size_t count = 1;
   out->shape.clear();
   for (const Ref& d : shape->items) {
@@ -325,7 +387,8 @@ struct NpyHeader {
 };
 
 NpyHeader ParseHeader(const std::string& b, const std::string& path) {
-  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) throw IoError("'" + path + "' is not a .npy file");
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0)
+    throw IoError("'" + path + "' is not a .npy file");
   const int major = static_cast<unsigned char>(b[6]);
   size_t len = 0, start = 0;
   if (major == 1) {
@@ -333,7 +396,8 @@ NpyHeader ParseHeader(const std::string& b, const std::string& path) {
     start = 10;
   } else {
     if (b.size() < 12) throw IoError("'" + path + "': truncated .npy header");
-    for (int k = 0; k < 4; ++k) len |= static_cast<size_t>(static_cast<unsigned char>(b[8 + k])) << (8 * k);
+    for (int k = 0; k < 4; ++k)
+      len |= static_cast<size_t>(static_cast<unsigned char>(b[8 + k])) << (8 * k);
     start = 12;
   }
   if (start + len > b.size()) throw IoError("'" + path + "': truncated .npy header");

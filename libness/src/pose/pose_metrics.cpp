@@ -35,23 +35,10 @@ PoseError ComputePoseError(const PoseEstimate& estimate, const RelativePose& gro
   return e;
 }
 
-std::vector<double> AccuracyCurve(const std::vector<double>& errors_deg, int max_threshold_deg) {
-  std::vector<double> acc(static_cast<size_t>(std::max(max_threshold_deg, 0)), 0.0);
-  if (errors_deg.empty()) return acc;
-  for (size_t k = 0; k < acc.size(); ++k) {
-    const double threshold = static_cast<double>(k + 1);
-    const auto n = std::count_if(
-        errors_deg.begin(), errors_deg.end(), [&](double e) { return e <= threshold; });
-    acc[k] = static_cast<double>(n) / static_cast<double>(errors_deg.size());
-  }
-  return acc;
-}
-
-double MeanAverageAccuracy(const std::vector<double>& accuracy_curve) {
-  if (accuracy_curve.empty()) return 0.0;
-  double sum = 0;
-  for (double a : accuracy_curve) sum += a;
-  return sum / static_cast<double>(accuracy_curve.size());
+std::vector<double> PoseThresholdsDeg(int max_threshold_deg) {
+  std::vector<double> t;
+  for (int k = 1; k <= max_threshold_deg; ++k) t.push_back(k);
+  return t;
 }
 
 }  // namespace ness

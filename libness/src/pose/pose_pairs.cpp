@@ -3,6 +3,8 @@
 // CSV lists with their calibration files (spec evaluation.md 5.1, 6, 7.1).
 #include "ness/pose_pairs.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,10 +12,9 @@
 #include <map>
 #include <sstream>
 
-#include <unistd.h>
+#include "ness/error.hpp"
 
 #include "libness/src/pose/calibration_io.hpp"
-#include "ness/error.hpp"
 
 namespace ness {
 namespace {
@@ -24,7 +25,8 @@ using pose_internal::Calibration;
 std::string Where(const std::string& path, int line) { return path + ":" + std::to_string(line); }
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 std::vector<std::string> SplitCsv(const std::string& line) {
@@ -64,13 +66,14 @@ CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& requir
     if (t.columns.empty()) {
       for (size_t i = 0; i < cells.size(); ++i) t.columns[cells[i]] = i;
       for (const auto& r : required) {
-        if (!t.columns.count(r)) throw IoError(Where(path, line_no) + ": header lacks column '" + r + "'");
+        if (!t.columns.count(r))
+          throw IoError(Where(path, line_no) + ": header lacks column '" + r + "'");
       }
       continue;
     }
     if (cells.size() != t.columns.size()) {
-      throw IoError(Where(path, line_no) + ": " + std::to_string(cells.size()) + " fields, header has " +
-                    std::to_string(t.columns.size()));
+      throw IoError(Where(path, line_no) + ": " + std::to_string(cells.size()) +
+                    " fields, header has " + std::to_string(t.columns.size()));
     }
     t.rows.push_back(std::move(cells));
     t.line_numbers.push_back(line_no);
@@ -98,7 +101,8 @@ std::vector<PosePair> LoadPairsText(const std::string& path) {
     std::string x;
     while (s >> x) tok.push_back(x);
     if (tok.size() != 38) {
-      throw IoError(Where(path, line_no) + ": expected 38 fields (name0 name1 rot0 rot1 K0(9) K1(9) " +
+      throw IoError(Where(path, line_no) +
+                    ": expected 38 fields (name0 name1 rot0 rot1 K0(9) K1(9) " +
                     "T_0to1(16)), found " + std::to_string(tok.size()));
     }
     std::vector<double> v;
@@ -152,7 +156,9 @@ std::vector<PosePair> LoadCsv(const std::string& path, const std::string& root, 
   std::vector<std::string> required = {"scene_name", "image1", "image2", "calib1", "calib2"};
   if (layout == PoseLayout::kScanNet) required.push_back("frame_interval");
   const CsvTable t = ReadCsv(path, required);
-  auto col = [&](const std::vector<std::string>& row, const char* name) { return row[t.columns.at(name)]; };
+  auto col = [&](const std::vector<std::string>& row, const char* name) {
+    return row[t.columns.at(name)];
+  };
   std::vector<PosePair> pairs;
   std::map<std::string, cv::Matx33d> scannet_intrinsics;  // per scene directory
   for (size_t r = 0; r < t.rows.size(); ++r) {
@@ -185,7 +191,8 @@ std::vector<PosePair> LoadCsv(const std::string& path, const std::string& root, 
           }
           // intrinsic/intrinsic_color.txt of the scene: <scene>/pose/<n>.txt -> <scene>/intrinsic/.
           const std::string intr =
-              (fs::path(calib).parent_path().parent_path() / "intrinsic" / "intrinsic_color.txt").string();
+              (fs::path(calib).parent_path().parent_path() / "intrinsic" / "intrinsic_color.txt")
+                  .string();
           auto it = scannet_intrinsics.find(intr);
           if (it == scannet_intrinsics.end()) {
             const auto k44 = pose_internal::ReadMatrixText(intr, 4, 4);
@@ -210,18 +217,26 @@ std::vector<PosePair> LoadCsv(const std::string& path, const std::string& root, 
 
 std::string ToString(PoseLayout layout) {
   switch (layout) {
-    case PoseLayout::kAuto: return "auto";
-    case PoseLayout::kPairsText: return "pairs";
-    case PoseLayout::kImcPt: return "imcpt";
-    case PoseLayout::kMegaDepth: return "megadepth";
-    case PoseLayout::kScanNet: return "scannet";
+    case PoseLayout::kAuto:
+      return "auto";
+    case PoseLayout::kPairsText:
+      return "pairs";
+    case PoseLayout::kImcPt:
+      return "imcpt";
+    case PoseLayout::kMegaDepth:
+      return "megadepth";
+    case PoseLayout::kScanNet:
+      return "scannet";
   }
   return "unknown";
 }
 
 PoseLayout ParsePoseLayout(const std::string& name) {
-  for (PoseLayout l : {PoseLayout::kAuto, PoseLayout::kPairsText, PoseLayout::kImcPt,
-                       PoseLayout::kMegaDepth, PoseLayout::kScanNet}) {
+  for (PoseLayout l : {PoseLayout::kAuto,
+                       PoseLayout::kPairsText,
+                       PoseLayout::kImcPt,
+                       PoseLayout::kMegaDepth,
+                       PoseLayout::kScanNet}) {
     if (ToString(l) == name) return l;
   }
   throw InvalidArgument("unknown pose list layout '" + name +
@@ -248,14 +263,17 @@ PoseLayout DetectPoseLayout(const std::string& list_path) {
     const auto cells = SplitCsv(row);
     if (calib >= cells.size()) break;
     if (EndsWith(cells[calib], ".h5")) return PoseLayout::kImcPt;
-    if (EndsWith(cells[calib], ".npy") || EndsWith(cells[calib], ".npz")) return PoseLayout::kMegaDepth;
+    if (EndsWith(cells[calib], ".npy") || EndsWith(cells[calib], ".npz"))
+      return PoseLayout::kMegaDepth;
     break;
   }
   throw IoError("pair list '" + list_path +
                 "': cannot tell its layout (calib1 is neither .h5 nor .npy); pass --layout");
 }
 
-std::vector<PosePair> LoadPosePairs(const std::string& list_path, const std::string& root, PoseLayout layout) {
+std::vector<PosePair> LoadPosePairs(const std::string& list_path,
+                                    const std::string& root,
+                                    PoseLayout layout) {
   if (layout == PoseLayout::kAuto) layout = DetectPoseLayout(list_path);
   if (layout == PoseLayout::kPairsText) return LoadPairsText(list_path);
   const std::string base = root.empty() ? fs::path(list_path).parent_path().string() : root;
