@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 
 struct EvalPoseArgs {
   std::string pairs, root, layout = "auto", estimator = "fundamental", output, method, dataset;
-  std::string usac = "default";
+  std::string usac = "magsac";
   FeatureOptions features;
   double ratio = -1, threshold = -1, pixel_offset = -1;
   int max_iterations = -1, threads = 0, limit = 0;
@@ -236,7 +236,7 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--model", a->features.model, "NeSS-ST model file");
   c->add_option("--ratio", a->ratio, "Lowe ratio (default 0.99 fundamental, 0.90 essential)");
   c->add_option("--threshold", a->threshold, "inlier threshold px (default 0.6 F, 2.2 E)");
-  c->add_option("--usac", a->usac, "USAC preset for F: default, accurate, magsac");
+  c->add_option("--usac", a->usac, "USAC preset for F: default, accurate, magsac (default magsac)");
   c->add_option(
       "--max-iterations", a->max_iterations, "RANSAC iterations (default 200000 F, 10000 E)");
   c->add_option("--pixel-offset",

@@ -32,7 +32,10 @@ struct FundamentalOptions {
   int max_iterations = 200000;
   int min_matches = 8;  // fewer matches: failure (before RANSAC)
   int min_inliers = 7;  // fewer RANSAC inliers: failure
-  UsacPreset preset = UsacPreset::kDefault;
+  // MAGSAC++: the preset closest to pydegensac on dominant-plane scenes
+  // (pose/degensac_compare_test: mean t error 0.99 vs 0.86 deg; USAC_DEFAULT 1.56,
+  // USAC_ACCURATE 1.45).
+  UsacPreset preset = UsacPreset::kMagsac;
 
   bool Check(std::string* error) const;
 };

@@ -235,7 +235,8 @@ class Unpickler {
         }
         case 'c': {  // GLOBAL
           auto g = Make(Obj::kGlobal);
-          g->s = Line() + "." + Line();
+          const std::string module = Line();  // two statements: operand order is unspecified
+          g->s = module + "." + Line();
           Push(g);
           break;
         }
@@ -339,13 +340,40 @@ bool IsNdarray(const Ref& o) {
          o->state->items.size() >= 5;
 }
 
+// Protocol-2 pickles from Python 3 store bytes as _codecs.encode(str, 'latin1'): undo it
+// (the str is UTF-8 in the pickle; every code point is < 256).
+bool LatinBytes(const Ref& o, std::string* out) {
+  if (o->kind == Obj::kBytes) {
+    *out = o->s;
+    return true;
+  }
+  if (o->kind != Obj::kObject || !o->callable || o->callable->s != "_codecs.encode" || !o->args ||
+      o->args->items.empty() || o->args->items[0]->kind != Obj::kStr) {
+    return false;
+  }
+  const std::string& u = o->args->items[0]->s;
+  out->clear();
+  for (size_t i = 0; i < u.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(u[i]);
+    if (c < 0x80) {
+      out->push_back(static_cast<char>(c));
+    } else if ((c & 0xe0) == 0xc0 && i + 1 < u.size()) {
+      out->push_back(
+          static_cast<char>(((c & 0x1f) << 6) | (static_cast<unsigned char>(u[++i]) & 0x3f)));
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
 // A numeric ndarray object -> NpyArray; returns false for object arrays.
 bool ToArray(const Ref& o, const std::string& what, NpyArray* out) {
   const auto& st = o->state->items;
   const Ref& shape = st[1];
   const Ref& dtype = st[2];
-  const Ref& data = st[4];
-  if (data->kind != Obj::kBytes) return false;
+  std::string raw;
+  if (!LatinBytes(st[4], &raw)) return false;
   if (!dtype || dtype->kind != Obj::kObject || !dtype->args || dtype->args->items.empty()) {
     throw IoError(what + ": ndarray without a dtype");
   }
@@ -364,7 +392,7 @@ bool ToArray(const Ref& o, const std::string& what, NpyArray* out) {
     out->shape.push_back(static_cast<int>(d->i));
     count *= static_cast<size_t>(d->i);
   }
-  out->data = Convert(data->s, order + code, count, what);
+  out->data = Convert(raw, order + code, count, what);
   return true;
 }
 
