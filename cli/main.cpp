@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   ness::cli::RegisterEvalHomographyCommand(app);
   ness::cli::RegisterMakeBenchmarkHomographyCommand(app);
   ness::cli::RegisterReportCommand(app);
+  ness::cli::RegisterEvalPoseCommand(app);
+  ness::cli::RegisterMakeBenchmarkPoseCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -18,4 +18,5 @@ add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
 add_subdirectory(detector)
+add_subdirectory(pose)
 add_subdirectory(eval)
