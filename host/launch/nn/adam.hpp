@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: MIT
+// Adam (PyTorch torch.optim.Adam semantics, algorithm.md section 7: lr 1e-4): for step t >= 1,
+//   m = b1 m + (1 - b1) g;  v = b2 v + (1 - b2) g^2;
+//   p -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)   (eps after the square root)
+// with optional L2 weight decay g += wd * p (PyTorch's Adam, not AdamW). Kernel:
+// kernels/nn/adam.cl.
+#pragma once
+
+#include <string>
+
+#include "host/launch/nn/nn_context.hpp"
+
+namespace ness::host::nn {
+
+struct AdamOptions {
+  double lr = 1e-4;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double eps = 1e-8;
+  double weight_decay = 0.0;
+  bool Check(std::string* error) const;
+};
+
+// params, grads, m, v: equal counts (m, v start at 0 for t = 1). step: t, 1-based.
+void AdamStep(NnContext& ctx,
+              const SpanView& params,
+              const SpanView& grads,
+              const SpanView& m,
+              const SpanView& v,
+              long long step,
+              const AdamOptions& options = {});
+
+}  // namespace ness::host::nn

@@ -1,0 +1,158 @@
+// SPDX-License-Identifier: MIT
+// Launchers of kernels/nn/conv3x3.cl: validate shapes, choose tiles, set arguments, launch.
+#include "host/launch/nn/conv3x3.hpp"
+
+#include "host/launch/nn/nn_internal.hpp"
+
+namespace ness::host::nn {
+
+using internal::Require;
+using internal::RequireShape;
+using internal::RequireSpan;
+using internal::ToInt;
+
+namespace {
+
+int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }
+
+// The shared fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out).
+void LaunchConv(NnContext& ctx,
+                const TensorView& in,
+                const SpanView& packed,
+                const SpanView* bias,
+                const TensorView& out,
+                bool accumulate,
+                const char* where) {
+  Require(in.buffer() != out.buffer() || in.offset + size_t(in.n) * in.image_stride <= out.offset ||
+              out.offset + size_t(out.n) * out.image_stride <= in.offset,
+          where,
+          "input and output must not share storage");
+  RequireSpan(packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, where, "weights");
+  const int owb = ctx.tiles().conv_owb;
+  cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, "-DOWB=" + std::to_string(owb));
+  const int ocbs = out.blocks();
+  SetArgs(k,
+          in.buffer,
+          ToInt(in.offset, where),
+          ToInt(in.image_stride, where),
+          in.c,
+          packed.buffer,
+          ToInt(packed.offset, where),
+          bias ? bias->buffer : packed.buffer,
+          bias ? ToInt(bias->offset, where) : 0,
+          bias ? out.c : 0,
+          out.buffer,
+          ToInt(out.offset, where),
+          ToInt(out.image_stride, where),
+          ocbs,
+          int(accumulate),
+          in.h,
+          in.w);
+  ctx.Run(k, cl::NDRange((in.w + owb - 1) / owb, in.h, size_t(in.n) * ocbs));
+}
+
+}  // namespace
+
+size_t Conv3x3PackedForwardCount(int c_in, int c_out) {
+  return size_t(Blocks(c_out)) * kChannelBlock * c_in * 9;
+}
+size_t Conv3x3PackedBackwardCount(int c_in, int c_out) {
+  return size_t(Blocks(c_in)) * kChannelBlock * c_out * 9;
+}
+
+void Conv3x3PackForwardWeights(
+    NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
+  internal::PackWeights(
+      ctx, weights, c_in, c_out, 9, true, false, false, packed, "Conv3x3PackForwardWeights");
+}
+
+void Conv3x3PackBackwardWeights(
+    NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
+  internal::PackWeights(
+      ctx, weights, c_in, c_out, 9, true, true, true, packed, "Conv3x3PackBackwardWeights");
+}
+
+void Conv3x3Forward(NnContext& ctx,
+                    const TensorView& x,
+                    const SpanView& packed_forward,
+                    const SpanView& bias,
+                    const TensorView& y) {
+  const char* where = "Conv3x3Forward";
+  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
+  RequireShape(y, x.n, -1, x.h, x.w, x.real, where, "y");
+  RequireSpan(bias, size_t(y.c), x.real, where, "bias");
+  LaunchConv(ctx, x, packed_forward, &bias, y, false, where);
+}
+
+void Conv3x3BackwardData(NnContext& ctx,
+                         const TensorView& dy,
+                         const SpanView& packed_backward,
+                         const TensorView& dx,
+                         bool accumulate) {
+  const char* where = "Conv3x3BackwardData";
+  RequireShape(dy, -1, -1, -1, -1, dy.real, where, "dy");
+  RequireShape(dx, dy.n, -1, dy.h, dy.w, dy.real, where, "dx");
+  LaunchConv(ctx, dy, packed_backward, nullptr, dx, accumulate, where);
+}
+
+namespace {
+struct BwdWeightsPlan {
+  int icb, groups, c_padded, ocbs;
+  internal::RowSplit split;
+  size_t part_count, bpart_count;
+};
+BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
+  BwdWeightsPlan p;
+  p.icb = ctx.tiles().bwdw_icb;
+  p.groups = (x.c + p.icb - 1) / p.icb;
+  p.c_padded = p.groups * p.icb;
+  p.ocbs = Blocks(c_out);
+  p.split = internal::ChooseRowSplit(x.n * x.h, p.groups * p.ocbs, ctx.tiles().bwdw_min_items);
+  p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
+  p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
+  return p;
+}
+}  // namespace
+
+size_t Conv3x3BackwardWeightsScratchCount(NnContext& ctx, const TensorView& x, int c_out) {
+  const BwdWeightsPlan p = PlanBwdWeights(ctx, x, c_out);
+  return p.part_count + p.bpart_count;
+}
+
+void Conv3x3BackwardWeights(NnContext& ctx,
+                            const TensorView& x,
+                            const TensorView& dy,
+                            const SpanView& dweights,
+                            const SpanView& dbias,
+                            const SpanView& scratch) {
+  const char* where = "Conv3x3BackwardWeights";
+  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
+  RequireShape(dy, x.n, -1, x.h, x.w, x.real, where, "dy");
+  const BwdWeightsPlan p = PlanBwdWeights(ctx, x, dy.c);
+  RequireSpan(dweights, size_t(dy.c) * x.c * 9, x.real, where, "dweights");
+  RequireSpan(dbias, size_t(dy.c), x.real, where, "dbias");
+  RequireSpan(scratch, p.part_count + p.bpart_count, x.real, where, "scratch");
+  cl::Kernel& k = ctx.Kernel(
+      "conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, "-DICB=" + std::to_string(p.icb));
+  SetArgs(k,
+          x.buffer,
+          ToInt(x.offset, where),
+          ToInt(x.image_stride, where),
+          x.c,
+          dy.buffer,
+          ToInt(dy.offset, where),
+          ToInt(dy.image_stride, where),
+          p.ocbs,
+          x.n,
+          x.h,
+          x.w,
+          p.split.rows_per_chunk,
+          scratch.buffer,
+          ToInt(scratch.offset, where),
+          ToInt(scratch.offset + p.part_count, where));
+  ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks));
+  internal::ReduceWeightPartials(
+      ctx, scratch, p.part_count, p.split.chunks, x.c, p.c_padded, dy.c, 9, true, dweights, dbias);
+}
+
+}  // namespace ness::host::nn

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: MIT
+// Internal helpers of the nn launchers: precondition checks with clear messages, int argument
+// conversion, weight packing and the shared weight-gradient reduction (kernels/nn/weights.cl).
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "host/launch/nn/nn_context.hpp"
+
+namespace ness::host::nn::internal {
+
+// Throws InvalidArgument("<where>: <what>") when !ok.
+void Require(bool ok, const char* where, const std::string& what);
+// The value as a kernel int; throws when it does not fit.
+int ToInt(size_t value, const char* where);
+// Tensor has shape (n, c, h, w) (any of them -1: not checked) and the given element type.
+void RequireShape(const TensorView& t,
+                  int n,
+                  int c,
+                  int h,
+                  int w,
+                  Real real,
+                  const char* where,
+                  const char* name);
+// Span holds at least `count` elements of `real`.
+void RequireSpan(const SpanView& s, size_t count, Real real, const char* where, const char* name);
+
+// Packs canonical weights (T taps) into the forward or backward layout of weights.cl.
+void PackWeights(NnContext& ctx,
+                 const SpanView& weights,
+                 int c_in,
+                 int c_out,
+                 int taps,
+                 bool oc_major,
+                 bool backward,
+                 bool flip,
+                 const SpanView& packed,
+                 const char* where);
+
+// Row chunks for a row-split reduction with `groups` work-items per chunk over `rows` rows.
+struct RowSplit {
+  int chunks = 1;
+  int rows_per_chunk = 1;
+};
+RowSplit ChooseRowSplit(int rows, int groups, int min_items);
+
+// Sums the partials in scratch [part: chunks*ocbs*Cp*T*16][bpart: chunks*ocbs*16] into the
+// canonical dweights and dbias.
+void ReduceWeightPartials(NnContext& ctx,
+                          const SpanView& scratch,
+                          size_t bpart_offset,
+                          int chunks,
+                          int c_in,
+                          int c_padded,
+                          int c_out,
+                          int taps,
+                          bool oc_major,
+                          const SpanView& dweights,
+                          const SpanView& dbias);
+
+}  // namespace ness::host::nn::internal

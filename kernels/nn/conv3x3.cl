@@ -1,0 +1,174 @@
+// SPDX-License-Identifier: MIT
+// 3x3 convolution, stride 1, zero padding 1 (the U-Net conv, algorithm.md section 6), CPU
+// profile (engine.md 5.2): one work-item = OWB output pixels of one row x 16 output channels,
+// OWB float16 accumulators, scalar broadcast x float16 weight FMAs, no __local, no barriers.
+// Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l], plane = (H+2)*PITCH(W)*16.
+// Forward weights wf[(((ocb*C + c)*3 + ky)*3 + kx)*16 + l]; the same kernel computes bwd-data
+// with the flipped, transposed packing. Backward weights: row-split partials + fixed-order sum.
+#include "nn/real.clh"
+
+#ifndef OWB
+#define OWB 16
+#endif
+#if OWB < 1 || OWB > 16
+#error "OWB must be in [1, 16]"
+#endif
+#ifndef ICB
+#define ICB 2
+#endif
+#if ICB != 1 && ICB != 2 && ICB != 4
+#error "ICB must be 1, 2 or 4"
+#endif
+
+// out(n, ocb, y, x0..x0+OWB) (+)= bias + sum_c sum_ky,kx in(n, c, y+ky-1, x+kx-1) * w.
+// global: (ceil(W/OWB), H, N*ocbs).
+__kernel void conv3x3_fwd(__global const REAL* in_gm,
+                          const int in_off,
+                          const int in_img,
+                          const int C,
+                          __global const REAL* w_gm,
+                          const int w_off,
+                          __global const REAL* bias_gm,
+                          const int bias_off,
+                          const int bias_count,
+                          __global REAL* out_gm,
+                          const int out_off,
+                          const int out_img,
+                          const int ocbs,
+                          const int accumulate,
+                          const int H,
+                          const int W) {
+  const int x0 = get_global_id(0) * OWB;
+  const int y = get_global_id(1);
+  const int n = get_global_id(2) / ocbs;
+  const int ocb = get_global_id(2) % ocbs;
+  if (x0 >= W || y >= H) return;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+
+  REAL bias_pm[CB];
+  for (int l = 0; l < CB; ++l) {
+    const int oc = ocb * CB + l;
+    bias_pm[l] = oc < bias_count ? bias_gm[bias_off + oc] : (REAL)0;
+  }
+  REAL16 acc_pm[OWB];
+  const REAL16 b = vload16(0, bias_pm);
+#pragma unroll
+  for (int i = 0; i < OWB; ++i) acc_pm[i] = b;
+
+  __global const REAL* wp = w_gm + w_off + ocb * C * 9 * CB;
+  __global const REAL* ip = in_gm + in_off + n * in_img + (y * pitch + x0) * CB;
+  for (int c = 0; c < C; ++c) {
+    __global const REAL* p = ip + (c >> 4) * plane + (c & 15);
+    __global const REAL* wc = wp + c * 9 * CB;
+#pragma unroll
+    for (int ky = 0; ky < 3; ++ky) {
+      REAL r_pm[OWB + 2];
+#pragma unroll
+      for (int j = 0; j < OWB + 2; ++j) r_pm[j] = p[(ky * pitch + j) * CB];
+#pragma unroll
+      for (int kx = 0; kx < 3; ++kx) {
+        const REAL16 wv = vload16(ky * 3 + kx, wc);
+#pragma unroll
+        for (int i = 0; i < OWB; ++i) acc_pm[i] = fma((REAL16)(r_pm[i + kx]), wv, acc_pm[i]);
+      }
+    }
+  }
+
+  __global REAL* op =
+      out_gm + out_off + n * out_img + ocb * plane + ((y + 1) * pitch + x0 + 1) * CB;
+#pragma unroll
+  for (int i = 0; i < OWB; ++i) {
+    if (x0 + i < W) {
+      REAL16 v = acc_pm[i];
+      if (accumulate) v += vload16(i, op);
+      vstore16(v, i, op);
+    }
+  }
+}
+
+// Partial weight gradients of one row chunk: a work-item owns ICB input channels x 9 taps x
+// 16 output channels. part[((chunk*ocbs + ocb)*Cp + c)*9 + t][16], Cp = ceil(C/ICB)*ICB; the
+// bias partial (from the work-items of channel group 0) at bpart[(chunk*ocbs + ocb)*16 + l].
+// Rows r = n*H + y in [chunk*rows_per_chunk, ...). global: (ceil(C/ICB)*ocbs, chunks).
+__kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
+                                          const int x_off,
+                                          const int x_img,
+                                          const int C,
+                                          __global const REAL* dy_gm,
+                                          const int dy_off,
+                                          const int dy_img,
+                                          const int ocbs,
+                                          const int N,
+                                          const int H,
+                                          const int W,
+                                          const int rows_per_chunk,
+                                          __global REAL* part_gm,
+                                          const int part_off,
+                                          const int bpart_off) {
+  const int groups = (C + ICB - 1) / ICB;
+  const int g = get_global_id(0) % groups;
+  const int ocb = get_global_id(0) / groups;
+  const int chunk = get_global_id(1);
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+  const int r0 = chunk * rows_per_chunk;
+  const int r1 = min(r0 + rows_per_chunk, N * H);
+
+  REAL16 acc_pm[ICB][9];
+#pragma unroll
+  for (int i = 0; i < ICB; ++i)
+#pragma unroll
+    for (int t = 0; t < 9; ++t) acc_pm[i][t] = (REAL16)(0);
+  REAL16 bacc = (REAL16)(0);
+
+  for (int r = r0; r < r1; ++r) {
+    const int n = r / H;
+    const int y = r % H;
+    __global const REAL* dp =
+        dy_gm + dy_off + n * dy_img + ocb * plane + ((y + 1) * pitch + 1) * CB;
+    // Window top-left (padded row y, padded column x) for output pixel (y, x).
+    __global const REAL* xp = x_gm + x_off + n * x_img + (y * pitch) * CB;
+    REAL win_pm[ICB][3][3];
+#pragma unroll
+    for (int i = 0; i < ICB; ++i) {
+      const int c = g * ICB + i;
+      __global const REAL* p = xp + (c >> 4) * plane + (c & 15);
+#pragma unroll
+      for (int ky = 0; ky < 3; ++ky) {
+        win_pm[i][ky][1] = p[(ky * pitch + 0) * CB];
+        win_pm[i][ky][2] = p[(ky * pitch + 1) * CB];
+      }
+    }
+    for (int x = 0; x < W; ++x) {
+      const REAL16 d = vload16(x, dp);
+      bacc += d;
+#pragma unroll
+      for (int i = 0; i < ICB; ++i) {
+        const int c = g * ICB + i;
+        __global const REAL* p = xp + (c >> 4) * plane + (c & 15);
+#pragma unroll
+        for (int ky = 0; ky < 3; ++ky) {
+          win_pm[i][ky][0] = win_pm[i][ky][1];
+          win_pm[i][ky][1] = win_pm[i][ky][2];
+          win_pm[i][ky][2] = p[(ky * pitch + x + 2) * CB];
+        }
+#pragma unroll
+        for (int ky = 0; ky < 3; ++ky)
+#pragma unroll
+          for (int kx = 0; kx < 3; ++kx)
+            acc_pm[i][ky * 3 + kx] = fma((REAL16)(win_pm[i][ky][kx]), d, acc_pm[i][ky * 3 + kx]);
+      }
+    }
+  }
+
+  const int cp = groups * ICB;
+#pragma unroll
+  for (int i = 0; i < ICB; ++i) {
+    const int c = g * ICB + i;
+    __global REAL* out = part_gm + part_off + (((chunk * ocbs + ocb) * cp + c) * 9) * CB;
+#pragma unroll
+    for (int t = 0; t < 9; ++t) vstore16(acc_pm[i][t], t, out);
+  }
+  if (g == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
+}
