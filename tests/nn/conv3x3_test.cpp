@@ -1,0 +1,228 @@
+// SPDX-License-Identifier: MIT
+// kernels/nn/conv3x3.cl through host/launch/nn/conv3x3.hpp: forward, backward-data and
+// backward-weights vs the double reference on odd shapes and tile tails, guard bands, the
+// adjoint identity, finite differences in double and bitwise determinism.
+#include "host/launch/nn/conv3x3.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "tests/nn/nn_test_util.hpp"
+
+namespace ness {
+namespace {
+
+using host::nn::NnContext;
+using host::nn::NnTiles;
+using test::GuardedArray;
+using test::GuardedTensor;
+
+struct Shape {
+  int n, c, oc, h, w;
+};
+std::string Name(const Shape& s) {
+  return "n" + std::to_string(s.n) + "_c" + std::to_string(s.c) + "_oc" + std::to_string(s.oc) +
+         "_" + std::to_string(s.h) + "x" + std::to_string(s.w);
+}
+const Shape kShapes[] = {{1, 1, 1, 1, 1},
+                         {1, 3, 16, 5, 7},
+                         {3, 15, 17, 9, 13},
+                         {1, 16, 16, 16, 16},
+                         {3, 17, 33, 7, 19},
+                         {1, 33, 15, 3, 33},
+                         {1, 16, 1, 6, 20},
+                         {3, 1, 3, 2, 1}};
+
+// Everything one layer needs, on the device, in type T.
+template <typename T>
+struct Layer {
+  Shape s;
+  std::vector<double> x, w, b, g;
+  GuardedArray<T> wd, bd, wf, wb;
+  Layer(host::Runtime& rt, const Shape& shape, std::mt19937& rng)
+      : s(shape),
+        x(test::RandomVec(size_t(s.n) * s.c * s.h * s.w, rng)),
+        w(test::RandomVec(size_t(s.oc) * s.c * 9, rng)),
+        b(test::RandomVec(s.oc, rng)),
+        g(test::RandomVec(size_t(s.n) * s.oc * s.h * s.w, rng)),
+        wd(rt, w),
+        bd(rt, b),
+        wf(rt, host::nn::Conv3x3PackedForwardCount(s.c, s.oc)),
+        wb(rt, host::nn::Conv3x3PackedBackwardCount(s.c, s.oc)) {}
+  void Pack(NnContext& ctx) {
+    host::nn::Conv3x3PackForwardWeights(ctx, wd.span(), s.c, s.oc, wf.span());
+    host::nn::Conv3x3PackBackwardWeights(ctx, wd.span(), s.c, s.oc, wb.span());
+  }
+};
+
+class Conv3x3 : public ::testing::TestWithParam<std::tuple<Shape, int>> {
+ protected:
+  NnContext Ctx() {
+    NnContext ctx(test::TestRuntime());
+    NnTiles tiles = ctx.tiles();
+    const int variant = std::get<1>(GetParam());
+    if (variant == 1) {
+      tiles.conv_owb = 5;
+      tiles.bwdw_icb = 1;
+      tiles.bwdw_min_items = 1;
+    } else if (variant == 2) {
+      tiles.conv_owb = 8;
+      tiles.bwdw_icb = 4;
+      tiles.bwdw_min_items = 1000;
+    }
+    ctx.set_tiles(tiles);
+    return ctx;
+  }
+};
+
+TEST_P(Conv3x3, ForwardMatchesReference) {
+  auto& rt = test::TestRuntime();
+  NnContext ctx = Ctx();
+  const Shape s = std::get<0>(GetParam());
+  auto rng = test::TestRng();
+  Layer<float> layer(rt, s, rng);
+  layer.Pack(ctx);
+  GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
+  GuardedTensor<float> y(rt, s.n, s.oc, s.h, s.w);
+  host::nn::Conv3x3Forward(ctx, x.view(), layer.wf.span(), layer.bd.span(), y.view());
+  const auto want = reference::Conv3x3Forward(layer.x, layer.w, layer.b, s.n, s.c, s.oc, s.h, s.w);
+  EXPECT_LT(test::Nmse(y.Get(rt), want), test::kNmseForward);
+  EXPECT_EQ(y.CountViolations(rt), 0u);
+  EXPECT_EQ(x.CountViolations(rt), 0u);
+  EXPECT_TRUE(layer.wf.GuardsIntact(rt) && layer.wb.GuardsIntact(rt));
+}
+
+TEST_P(Conv3x3, BackwardDataMatchesReference) {
+  auto& rt = test::TestRuntime();
+  NnContext ctx = Ctx();
+  const Shape s = std::get<0>(GetParam());
+  auto rng = test::TestRng();
+  Layer<float> layer(rt, s, rng);
+  layer.Pack(ctx);
+  GuardedTensor<float> dy(rt, s.n, s.oc, s.h, s.w, layer.g);
+  const auto prior = test::RandomVec(size_t(s.n) * s.c * s.h * s.w, rng);
+  GuardedTensor<float> dx(rt, s.n, s.c, s.h, s.w, prior);
+  GuardedTensor<float> dx_acc(rt, s.n, s.c, s.h, s.w, prior);
+  host::nn::Conv3x3BackwardData(ctx, dy.view(), layer.wb.span(), dx.view());
+  host::nn::Conv3x3BackwardData(ctx, dy.view(), layer.wb.span(), dx_acc.view(), true);
+  auto want = reference::Conv3x3BackwardData(layer.g, layer.w, s.n, s.c, s.oc, s.h, s.w);
+  EXPECT_LT(test::Nmse(dx.Get(rt), want), test::kNmseBackward);
+  for (size_t i = 0; i < want.size(); ++i) want[i] += double(float(prior[i]));
+  EXPECT_LT(test::Nmse(dx_acc.Get(rt), want), test::kNmseBackward);
+  EXPECT_EQ(dx.CountViolations(rt), 0u);
+  EXPECT_EQ(dx_acc.CountViolations(rt), 0u);
+}
+
+TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
+  auto& rt = test::TestRuntime();
+  NnContext ctx = Ctx();
+  const Shape s = std::get<0>(GetParam());
+  auto rng = test::TestRng();
+  Layer<float> layer(rt, s, rng);
+  GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
+  GuardedTensor<float> dy(rt, s.n, s.oc, s.h, s.w, layer.g);
+  GuardedArray<float> dw(rt, size_t(s.oc) * s.c * 9), db(rt, s.oc);
+  GuardedArray<float> scratch(rt,
+                              host::nn::Conv3x3BackwardWeightsScratchCount(ctx, x.view(), s.oc));
+  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), dw.span(), db.span(), scratch.span());
+  std::vector<double> want_w, want_b;
+  reference::Conv3x3BackwardWeights(layer.x, layer.g, s.n, s.c, s.oc, s.h, s.w, &want_w, &want_b);
+  const auto got_w = dw.Get(rt);
+  const auto got_b = db.Get(rt);
+  EXPECT_LT(test::Nmse(got_w, want_w), test::kNmseBackward);
+  EXPECT_LT(test::Nmse(got_b, want_b), test::kNmseBackward);
+  EXPECT_TRUE(dw.GuardsIntact(rt) && db.GuardsIntact(rt) && scratch.GuardsIntact(rt));
+  // A second identical run gives bitwise the same result.
+  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), dw.span(), db.span(), scratch.span());
+  const auto again_w = dw.Get(rt);
+  EXPECT_EQ(std::memcmp(again_w.data(), got_w.data(), got_w.size() * sizeof(double)), 0);
+  EXPECT_EQ(db.Get(rt), got_b);
+}
+
+TEST_P(Conv3x3, AdjointIdentity) {
+  auto& rt = test::TestRuntime();
+  NnContext ctx = Ctx();
+  const Shape s = std::get<0>(GetParam());
+  auto rng = test::TestRng();
+  Layer<float> layer(rt, s, rng);
+  layer.Pack(ctx);
+  GuardedArray<float> zero_bias(rt, s.oc);
+  GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
+  GuardedTensor<float> y(rt, s.n, s.oc, s.h, s.w);
+  GuardedTensor<float> g(rt, s.n, s.oc, s.h, s.w, layer.g);
+  GuardedTensor<float> dx(rt, s.n, s.c, s.h, s.w);
+  host::nn::Conv3x3Forward(ctx, x.view(), layer.wf.span(), zero_bias.span(), y.view());
+  host::nn::Conv3x3BackwardData(ctx, g.view(), layer.wb.span(), dx.view());
+  const double lhs = test::Dot(y.Get(rt), layer.g);
+  const double rhs = test::Dot(layer.x, dx.Get(rt));
+  const double scale = std::sqrt(double(layer.x.size()) * layer.g.size());
+  EXPECT_NEAR(lhs, rhs, 1e-5 * scale) << lhs << " vs " << rhs;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes,
+                         Conv3x3,
+                         ::testing::Combine(::testing::ValuesIn(kShapes),
+                                            ::testing::Values(0, 1, 2)),
+                         [](const auto& info) {
+                           return Name(std::get<0>(info.param)) + "_tiles" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
+
+// Finite differences in double: L = <conv(x, w) + b, g>; dL/dx, dL/dw, dL/db from the
+// backward kernels (REAL=double) against central differences of the forward kernel.
+TEST(Conv3x3Gradient, FiniteDifferencesInDouble) {
+  auto& rt = test::TestRuntime();
+  NnContext ctx(rt);
+  const Shape s{2, 5, 17, 4, 6};
+  auto rng = test::TestRng();
+  Layer<double> layer(rt, s, rng);
+  layer.Pack(ctx);
+  GuardedTensor<double> x(rt, s.n, s.c, s.h, s.w, layer.x);
+  GuardedTensor<double> y(rt, s.n, s.oc, s.h, s.w);
+  GuardedTensor<double> g(rt, s.n, s.oc, s.h, s.w, layer.g);
+  GuardedTensor<double> dx(rt, s.n, s.c, s.h, s.w);
+  GuardedArray<double> dw(rt, size_t(s.oc) * s.c * 9), db(rt, s.oc);
+  GuardedArray<double> scratch(rt,
+                               host::nn::Conv3x3BackwardWeightsScratchCount(ctx, x.view(), s.oc));
+  host::nn::Conv3x3BackwardData(ctx, g.view(), layer.wb.span(), dx.view());
+  host::nn::Conv3x3BackwardWeights(ctx, x.view(), g.view(), dw.span(), db.span(), scratch.span());
+  const auto gx = dx.Get(rt), gw = dw.Get(rt), gb = db.Get(rt);
+
+  auto loss = [&](const std::vector<double>& xv,
+                  const std::vector<double>& wv,
+                  const std::vector<double>& bv) {
+    GuardedArray<double> w(rt, wv), b(rt, bv);
+    GuardedArray<double> wf(rt, host::nn::Conv3x3PackedForwardCount(s.c, s.oc));
+    host::nn::Conv3x3PackForwardWeights(ctx, w.span(), s.c, s.oc, wf.span());
+    x.Set(rt, xv);
+    host::nn::Conv3x3Forward(ctx, x.view(), wf.span(), b.span(), y.view());
+    return test::Dot(y.Get(rt), layer.g);
+  };
+  const double h = 1e-6;
+  double asym = 0;
+  int count = 0;
+  std::uniform_int_distribution<size_t> pick_x(0, layer.x.size() - 1),
+      pick_w(0, layer.w.size() - 1);
+  for (int k = 0; k < 6; ++k) {
+    auto xp = layer.x, xm = layer.x;
+    const size_t i = pick_x(rng);
+    xp[i] += h;
+    xm[i] -= h;
+    asym += std::abs((loss(xp, layer.w, layer.b) - loss(xm, layer.w, layer.b)) / (2 * h) - gx[i]);
+    auto wp = layer.w, wm = layer.w;
+    const size_t j = pick_w(rng);
+    wp[j] += h;
+    wm[j] -= h;
+    asym += std::abs((loss(layer.x, wp, layer.b) - loss(layer.x, wm, layer.b)) / (2 * h) - gw[j]);
+    auto bp = layer.b, bm = layer.b;
+    bp[k] += h;
+    bm[k] -= h;
+    asym += std::abs((loss(layer.x, layer.w, bp) - loss(layer.x, layer.w, bm)) / (2 * h) - gb[k]);
+    count += 3;
+  }
+  EXPECT_LT(asym / count, test::kFiniteDifference);
+}
+
+}  // namespace
+}  // namespace ness
