@@ -8,6 +8,25 @@
 
 #include "host/launch/nn/nn_context.hpp"
 
+namespace ness::host::nn {
+// A floating-point kernel argument of the tensor's Real type (float or double).
+struct RealArg {
+  double value;
+  Real real;
+};
+}  // namespace ness::host::nn
+
+namespace ness::host::internal {
+template <>
+inline void SetOne(cl::Kernel& kernel, cl_uint index, const nn::RealArg& value) {
+  if (value.real == nn::Real::kFloat) {
+    SetOne(kernel, index, static_cast<float>(value.value));
+  } else {
+    SetOne(kernel, index, value.value);
+  }
+}
+}  // namespace ness::host::internal
+
 namespace ness::host::nn::internal {
 
 // Throws InvalidArgument("<where>: <what>") when !ok.

@@ -1,0 +1,184 @@
+// SPDX-License-Identifier: MIT
+// Launchers of kernels/nn/conv_transpose2x2.cl.
+#include "host/launch/nn/conv_transpose2x2.hpp"
+
+#include "host/launch/nn/nn_internal.hpp"
+
+namespace ness::host::nn {
+
+using internal::Require;
+using internal::RequireShape;
+using internal::RequireSpan;
+using internal::ToInt;
+
+namespace {
+int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }
+constexpr int kIcbT = 4;  // channels per work-item of the weight-gradient kernel (ICBT)
+
+bool Disjoint(const TensorView& a, const TensorView& b) {
+  return a.buffer() != b.buffer() || a.offset + size_t(a.n) * a.image_stride <= b.offset ||
+         b.offset + size_t(b.n) * b.image_stride <= a.offset;
+}
+}  // namespace
+
+size_t ConvTranspose2x2PackedForwardCount(int c_in, int c_out) {
+  return size_t(Blocks(c_out)) * kChannelBlock * c_in * 4;
+}
+size_t ConvTranspose2x2PackedBackwardCount(int c_in, int c_out) {
+  return size_t(Blocks(c_in)) * kChannelBlock * c_out * 4;
+}
+
+void ConvTranspose2x2PackForwardWeights(
+    NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
+  internal::PackWeights(ctx,
+                        weights,
+                        c_in,
+                        c_out,
+                        4,
+                        false,
+                        false,
+                        false,
+                        packed,
+                        "ConvTranspose2x2PackForwardWeights");
+}
+
+void ConvTranspose2x2PackBackwardWeights(
+    NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
+  internal::PackWeights(ctx,
+                        weights,
+                        c_in,
+                        c_out,
+                        4,
+                        false,
+                        true,
+                        false,
+                        packed,
+                        "ConvTranspose2x2PackBackwardWeights");
+}
+
+void ConvTranspose2x2Forward(NnContext& ctx,
+                             const TensorView& x,
+                             const SpanView& packed_forward,
+                             const SpanView& bias,
+                             const TensorView& y) {
+  const char* where = "ConvTranspose2x2Forward";
+  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
+  RequireShape(y, x.n, -1, 2 * x.h, 2 * x.w, x.real, where, "y");
+  Require(Disjoint(x, y), where, "x and y must not share storage");
+  RequireSpan(
+      packed_forward, ConvTranspose2x2PackedForwardCount(x.c, y.c), x.real, where, "weights");
+  RequireSpan(bias, size_t(y.c), x.real, where, "bias");
+  const int owb = ctx.tiles().convt_owb;
+  cl::Kernel& k =
+      ctx.Kernel("conv_transpose2x2.cl", "convt2x2_fwd", x.real, "-DOWBT=" + std::to_string(owb));
+  const int ocbs = y.blocks();
+  SetArgs(k,
+          x.buffer,
+          ToInt(x.offset, where),
+          ToInt(x.image_stride, where),
+          x.c,
+          packed_forward.buffer,
+          ToInt(packed_forward.offset, where),
+          bias.buffer,
+          ToInt(bias.offset, where),
+          y.c,
+          y.buffer,
+          ToInt(y.offset, where),
+          ToInt(y.image_stride, where),
+          ocbs,
+          x.h,
+          x.w);
+  ctx.Run(k, cl::NDRange((x.w + owb - 1) / owb, x.h, size_t(x.n) * ocbs));
+}
+
+void ConvTranspose2x2BackwardData(NnContext& ctx,
+                                  const TensorView& dy,
+                                  const SpanView& packed_backward,
+                                  const TensorView& dx,
+                                  bool accumulate) {
+  const char* where = "ConvTranspose2x2BackwardData";
+  RequireShape(dx, -1, -1, -1, -1, dy.real, where, "dx");
+  RequireShape(dy, dx.n, -1, 2 * dx.h, 2 * dx.w, dx.real, where, "dy");
+  Require(Disjoint(dx, dy), where, "dx and dy must not share storage");
+  RequireSpan(
+      packed_backward, ConvTranspose2x2PackedBackwardCount(dx.c, dy.c), dx.real, where, "weights");
+  const int owb = ctx.tiles().convt_bwd_owb;
+  cl::Kernel& k = ctx.Kernel(
+      "conv_transpose2x2.cl", "convt2x2_bwd_data", dx.real, "-DOWBD=" + std::to_string(owb));
+  const int cbs = dx.blocks();
+  SetArgs(k,
+          dy.buffer,
+          ToInt(dy.offset, where),
+          ToInt(dy.image_stride, where),
+          dy.c,
+          packed_backward.buffer,
+          ToInt(packed_backward.offset, where),
+          dx.buffer,
+          ToInt(dx.offset, where),
+          ToInt(dx.image_stride, where),
+          cbs,
+          int(accumulate),
+          dx.h,
+          dx.w);
+  ctx.Run(k, cl::NDRange((dx.w + owb - 1) / owb, dx.h, size_t(dx.n) * cbs));
+}
+
+namespace {
+struct Plan {
+  int groups, c_padded, ocbs;
+  internal::RowSplit split;
+  size_t part_count, bpart_count;
+};
+Plan MakePlan(NnContext& ctx, const TensorView& x, int c_out) {
+  Plan p;
+  p.groups = (x.c + kIcbT - 1) / kIcbT;
+  p.c_padded = p.groups * kIcbT;
+  p.ocbs = Blocks(c_out);
+  p.split = internal::ChooseRowSplit(x.n * x.h, p.groups * p.ocbs, ctx.tiles().bwdw_min_items);
+  p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 4 * kChannelBlock;
+  p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
+  return p;
+}
+}  // namespace
+
+size_t ConvTranspose2x2BackwardWeightsScratchCount(NnContext& ctx, const TensorView& x, int c_out) {
+  const Plan p = MakePlan(ctx, x, c_out);
+  return p.part_count + p.bpart_count;
+}
+
+void ConvTranspose2x2BackwardWeights(NnContext& ctx,
+                                     const TensorView& x,
+                                     const TensorView& dy,
+                                     const SpanView& dweights,
+                                     const SpanView& dbias,
+                                     const SpanView& scratch) {
+  const char* where = "ConvTranspose2x2BackwardWeights";
+  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
+  RequireShape(dy, x.n, -1, 2 * x.h, 2 * x.w, x.real, where, "dy");
+  const Plan p = MakePlan(ctx, x, dy.c);
+  RequireSpan(dweights, size_t(x.c) * dy.c * 4, x.real, where, "dweights");
+  RequireSpan(dbias, size_t(dy.c), x.real, where, "dbias");
+  RequireSpan(scratch, p.part_count + p.bpart_count, x.real, where, "scratch");
+  cl::Kernel& k = ctx.Kernel("conv_transpose2x2.cl", "convt2x2_bwd_weights_partial", x.real);
+  SetArgs(k,
+          x.buffer,
+          ToInt(x.offset, where),
+          ToInt(x.image_stride, where),
+          x.c,
+          dy.buffer,
+          ToInt(dy.offset, where),
+          ToInt(dy.image_stride, where),
+          p.ocbs,
+          x.n,
+          x.h,
+          x.w,
+          p.split.rows_per_chunk,
+          scratch.buffer,
+          ToInt(scratch.offset, where),
+          ToInt(scratch.offset + p.part_count, where));
+  ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks));
+  internal::ReduceWeightPartials(
+      ctx, scratch, p.part_count, p.split.chunks, x.c, p.c_padded, dy.c, 4, false, dweights, dbias);
+}
+
+}  // namespace ness::host::nn
