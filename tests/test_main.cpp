@@ -13,10 +13,14 @@
 
 namespace {
 
+// Prints the seed of a failing test. The seed is taken in OnTestStart: OnTestPartResult runs
+// under gtest's UnitTest mutex, so calling current_test_info() there deadlocks.
 class SeedPrinter : public ::testing::EmptyTestEventListener {
+  void OnTestStart(const ::testing::TestInfo& /*info*/) override { seed_ = ness::test::TestSeed(); }
   void OnTestPartResult(const ::testing::TestPartResult& result) override {
-    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", ness::test::TestSeed());
+    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", seed_);
   }
+  uint32_t seed_ = 0;
 };
 
 }  // namespace
