@@ -129,35 +129,21 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
         dy_gm + dy_off + n * dy_img + ocb * plane + ((y + 1) * pitch + 1) * CB;
     // Window top-left (padded row y, padded column x) for output pixel (y, x).
     __global const REAL* xp = x_gm + x_off + n * x_img + (y * pitch) * CB;
-    REAL win_pm[ICB][3][3];
-#pragma unroll
-    for (int i = 0; i < ICB; ++i) {
-      const int c = g * ICB + i;
-      __global const REAL* p = xp + (c >> 4) * plane + (c & 15);
-#pragma unroll
-      for (int ky = 0; ky < 3; ++ky) {
-        win_pm[i][ky][1] = p[(ky * pitch + 0) * CB];
-        win_pm[i][ky][2] = p[(ky * pitch + 1) * CB];
-      }
-    }
     for (int x = 0; x < W; ++x) {
       const REAL16 d = vload16(x, dp);
       bacc += d;
+      // Scalars are broadcast straight from memory (a load-port operation): keeping a sliding
+      // window in registers instead costs a register-to-vector shuffle per FMA.
 #pragma unroll
       for (int i = 0; i < ICB; ++i) {
         const int c = g * ICB + i;
-        __global const REAL* p = xp + (c >> 4) * plane + (c & 15);
-#pragma unroll
-        for (int ky = 0; ky < 3; ++ky) {
-          win_pm[i][ky][0] = win_pm[i][ky][1];
-          win_pm[i][ky][1] = win_pm[i][ky][2];
-          win_pm[i][ky][2] = p[(ky * pitch + x + 2) * CB];
-        }
+        __global const REAL* p = xp + (c >> 4) * plane + (c & 15) + x * CB;
 #pragma unroll
         for (int ky = 0; ky < 3; ++ky)
 #pragma unroll
           for (int kx = 0; kx < 3; ++kx)
-            acc_pm[i][ky * 3 + kx] = fma((REAL16)(win_pm[i][ky][kx]), d, acc_pm[i][ky * 3 + kx]);
+            acc_pm[i][ky * 3 + kx] =
+                fma((REAL16)(p[(ky * pitch + kx) * CB]), d, acc_pm[i][ky * 3 + kx]);
       }
     }
   }
