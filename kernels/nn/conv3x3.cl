@@ -87,6 +87,74 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
   }
 }
 
+#ifndef OWB1
+#define OWB1 8
+#endif
+
+inline REAL nn_hsum16(REAL16 v) {
+  const NN_CAT(REAL, 8) a = v.lo + v.hi;
+  const REAL4 b = a.lo + a.hi;
+  const NN_CAT(REAL, 2) c = b.lo + b.hi;
+  return c.lo + c.hi;
+}
+
+// OC == 1 (the U-Net's last conv): lanes = input channels, so one float16 FMA covers 16 input
+// channels of one tap and each output is a fixed-order horizontal sum. Weights packed
+// [cb][ky][kx][16] = w[0][16*cb + l][ky][kx]. A work-item: OWB1 pixels of a row.
+// global: (ceil(W/OWB1), H, N).
+__kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
+                              const int in_off,
+                              const int in_img,
+                              const int C,
+                              __global const REAL* w_gm,
+                              const int w_off,
+                              __global const REAL* bias_gm,
+                              const int bias_off,
+                              __global REAL* out_gm,
+                              const int out_off,
+                              const int out_img,
+                              const int accumulate,
+                              const int H,
+                              const int W) {
+  const int x0 = get_global_id(0) * OWB1;
+  const int y = get_global_id(1);
+  const int n = get_global_id(2);
+  if (x0 >= W || y >= H) return;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+  REAL16 acc_pm[OWB1];
+#pragma unroll
+  for (int i = 0; i < OWB1; ++i) acc_pm[i] = (REAL16)(0);
+  const int cbs = (C + CB - 1) / CB;
+  for (int cb = 0; cb < cbs; ++cb) {
+    __global const REAL* p = in_gm + in_off + n * in_img + cb * plane + (y * pitch + x0) * CB;
+    __global const REAL* wc = w_gm + w_off + cb * 9 * CB;
+#pragma unroll
+    for (int ky = 0; ky < 3; ++ky) {
+      REAL16 r_pm[OWB1 + 2];
+#pragma unroll
+      for (int j = 0; j < OWB1 + 2; ++j) r_pm[j] = vload16(ky * pitch + j, p);
+#pragma unroll
+      for (int kx = 0; kx < 3; ++kx) {
+        const REAL16 wv = vload16(ky * 3 + kx, wc);
+#pragma unroll
+        for (int i = 0; i < OWB1; ++i) acc_pm[i] = fma(r_pm[i + kx], wv, acc_pm[i]);
+      }
+    }
+  }
+  const REAL b = bias_gm[bias_off];
+  __global REAL* op = out_gm + out_off + n * out_img + ((y + 1) * pitch + x0 + 1) * CB;
+#pragma unroll
+  for (int i = 0; i < OWB1; ++i) {
+    if (x0 + i < W) {
+      REAL16 v = (REAL16)(0);
+      v.s0 = b + nn_hsum16(acc_pm[i]);
+      if (accumulate) v += vload16(i, op);
+      vstore16(v, i, op);
+    }
+  }
+}
+
 // Partial weight gradients of one row chunk: a work-item owns ICB input channels x 9 taps x
 // 16 output channels. part[((chunk*ocbs + ocb)*Cp + c)*9 + t][16], Cp = ceil(C/ICB)*ICB; the
 // bias partial (from the work-items of channel group 0) at bpart[(chunk*ocbs + ocb)*16 + l].

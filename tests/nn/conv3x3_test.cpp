@@ -32,7 +32,8 @@ const Shape kShapes[] = {{1, 1, 1, 1, 1},
                          {3, 17, 33, 7, 19},
                          {1, 33, 15, 3, 33},
                          {1, 16, 1, 6, 20},
-                         {3, 1, 3, 2, 1}};
+                         {3, 1, 3, 2, 1},
+                         {3, 20, 1, 5, 11}};
 
 // Everything one layer needs, on the device, in type T.
 template <typename T>

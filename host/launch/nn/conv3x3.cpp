@@ -15,6 +15,13 @@ namespace {
 
 int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }
 
+void RequireDisjoint(const TensorView& in, const TensorView& out, const char* where) {
+  Require(in.buffer() != out.buffer() || in.offset + size_t(in.n) * in.image_stride <= out.offset ||
+              out.offset + size_t(out.n) * out.image_stride <= in.offset,
+          where,
+          "input and output must not share storage");
+}
+
 // The shared fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out).
 void LaunchConv(NnContext& ctx,
                 const TensorView& in,
@@ -23,10 +30,7 @@ void LaunchConv(NnContext& ctx,
                 const TensorView& out,
                 bool accumulate,
                 const char* where) {
-  Require(in.buffer() != out.buffer() || in.offset + size_t(in.n) * in.image_stride <= out.offset ||
-              out.offset + size_t(out.n) * out.image_stride <= in.offset,
-          where,
-          "input and output must not share storage");
+  RequireDisjoint(in, out, where);
   RequireSpan(packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, where, "weights");
   const int owb = ctx.tiles().conv_owb;
   cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, "-DOWB=" + std::to_string(owb));
@@ -54,6 +58,7 @@ void LaunchConv(NnContext& ctx,
 }  // namespace
 
 size_t Conv3x3PackedForwardCount(int c_in, int c_out) {
+  if (c_out == 1) return size_t(Blocks(c_in)) * kChannelBlock * 9;
   return size_t(Blocks(c_out)) * kChannelBlock * c_in * 9;
 }
 size_t Conv3x3PackedBackwardCount(int c_in, int c_out) {
@@ -62,8 +67,10 @@ size_t Conv3x3PackedBackwardCount(int c_in, int c_out) {
 
 void Conv3x3PackForwardWeights(
     NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
+  // OC == 1 uses the lanes-over-input-channels packing of conv3x3_fwd_oc1 (= the backward
+  // layout without the flip).
   internal::PackWeights(
-      ctx, weights, c_in, c_out, 9, true, false, false, packed, "Conv3x3PackForwardWeights");
+      ctx, weights, c_in, c_out, 9, true, c_out == 1, false, packed, "Conv3x3PackForwardWeights");
 }
 
 void Conv3x3PackBackwardWeights(
@@ -81,6 +88,28 @@ void Conv3x3Forward(NnContext& ctx,
   RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
   RequireShape(y, x.n, -1, x.h, x.w, x.real, where, "y");
   RequireSpan(bias, size_t(y.c), x.real, where, "bias");
+  if (y.c == 1) {
+    RequireDisjoint(x, y, where);
+    RequireSpan(packed_forward, Conv3x3PackedForwardCount(x.c, 1), x.real, where, "weights");
+    cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd_oc1", x.real);
+    SetArgs(k,
+            x.buffer,
+            ToInt(x.offset, where),
+            ToInt(x.image_stride, where),
+            x.c,
+            packed_forward.buffer,
+            ToInt(packed_forward.offset, where),
+            bias.buffer,
+            ToInt(bias.offset, where),
+            y.buffer,
+            ToInt(y.offset, where),
+            ToInt(y.image_stride, where),
+            0,
+            x.h,
+            x.w);
+    ctx.Run(k, cl::NDRange((x.w + 7) / 8, x.h, x.n));
+    return;
+  }
   LaunchConv(ctx, x, packed_forward, &bias, y, false, where);
 }
 

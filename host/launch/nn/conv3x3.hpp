@@ -7,6 +7,8 @@
 //   canonical (PyTorch, what Adam updates):  w[((oc*C + c)*3 + ky)*3 + kx], bias b[oc]
 //   packed forward:   wf[(((ocb*C + c)*3 + ky)*3 + kx)*16 + l] = w[16*ocb + l][c][ky][kx]
 //                     (0 for 16*ocb + l >= OC); count Conv3x3PackedForwardCount(C, OC)
+//                     except OC == 1 (the last layer): wf[((cb*3 + ky)*3 + kx)*16 + l] =
+//                     w[0][16*cb + l][ky][kx] (lanes over input channels, no 16x padding)
 //   packed bwd-data:  wb[(((cb*OC + oc)*3 + ky)*3 + kx)*16 + l] = w[oc][16*cb + l][2-ky][2-kx]
 //                     (0 for 16*cb + l >= C); count Conv3x3PackedBackwardCount(C, OC)
 // Repack after every weight update (cheap: one pass over the weights).
