@@ -226,3 +226,81 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
   }
   if (g == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
 }
+
+// OC == 1 weight gradient, lanes over input channels: a work-item owns one input-channel
+// block x 9 taps over a chunk of rows: part[((chunk*cbs + cb)*9 + t)*16 + l] =
+// sum x[16*cb + l][y+ky-1][x+kx-1] * dy[0][y][x]; bias partial bpart[chunk] (from cb == 0).
+// global: (cbs, chunks).
+__kernel void conv3x3_bwd_weights_oc1_partial(__global const REAL* x_gm,
+                                              const int x_off,
+                                              const int x_img,
+                                              const int C,
+                                              __global const REAL* dy_gm,
+                                              const int dy_off,
+                                              const int dy_img,
+                                              const int N,
+                                              const int H,
+                                              const int W,
+                                              const int rows_per_chunk,
+                                              __global REAL* part_gm,
+                                              const int part_off,
+                                              const int bpart_off) {
+  const int cb = get_global_id(0);
+  const int chunk = get_global_id(1);
+  const int cbs = (C + CB - 1) / CB;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+  const int r0 = chunk * rows_per_chunk;
+  const int r1 = min(r0 + rows_per_chunk, N * H);
+  REAL16 acc_pm[9];
+#pragma unroll
+  for (int t = 0; t < 9; ++t) acc_pm[t] = (REAL16)(0);
+  REAL bacc = (REAL)0;
+  for (int r = r0; r < r1; ++r) {
+    const int n = r / H;
+    const int y = r % H;
+    __global const REAL* dp = dy_gm + dy_off + n * dy_img + ((y + 1) * pitch + 1) * CB;
+    __global const REAL* xp = x_gm + x_off + n * x_img + cb * plane + (y * pitch) * CB;
+    for (int x = 0; x < W; ++x) {
+      const REAL d = dp[x * CB];
+      bacc += d;
+      const REAL16 dv = (REAL16)(d);
+#pragma unroll
+      for (int ky = 0; ky < 3; ++ky)
+#pragma unroll
+        for (int kx = 0; kx < 3; ++kx)
+          acc_pm[ky * 3 + kx] = fma(vload16(ky * pitch + x + kx, xp), dv, acc_pm[ky * 3 + kx]);
+    }
+  }
+  __global REAL* out = part_gm + part_off + ((chunk * cbs + cb) * 9) * CB;
+#pragma unroll
+  for (int t = 0; t < 9; ++t) vstore16(acc_pm[t], t, out);
+  if (cb == 0) part_gm[bpart_off + chunk] = bacc;
+}
+
+// dw[c*9 + t] = sum over chunks (in order) of the OC == 1 partials; db[0] = sum of the bias
+// partials. global: C*9 + 1.
+__kernel void conv3x3_reduce_oc1(__global const REAL* part_gm,
+                                 const int part_off,
+                                 const int bpart_off,
+                                 const int chunks,
+                                 const int C,
+                                 __global REAL* dw_gm,
+                                 const int dw_off,
+                                 __global REAL* db_gm,
+                                 const int db_off) {
+  const int e = get_global_id(0);
+  const int cbs = (C + CB - 1) / CB;
+  if (e < C * 9) {
+    const int c = e / 9;
+    const int t = e % 9;
+    REAL s = (REAL)0;
+    for (int k = 0; k < chunks; ++k)
+      s += part_gm[part_off + ((k * cbs + c / CB) * 9 + t) * CB + c % CB];
+    dw_gm[dw_off + e] = s;
+  } else if (e == C * 9) {
+    REAL s = (REAL)0;
+    for (int k = 0; k < chunks; ++k) s += part_gm[bpart_off + k];
+    db_gm[db_off] = s;
+  }
+}

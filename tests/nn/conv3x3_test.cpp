@@ -172,10 +172,12 @@ INSTANTIATE_TEST_SUITE_P(Shapes,
 
 // Finite differences in double: L = <conv(x, w) + b, g>; dL/dx, dL/dw, dL/db from the
 // backward kernels (REAL=double) against central differences of the forward kernel.
-TEST(Conv3x3Gradient, FiniteDifferencesInDouble) {
+class Conv3x3Gradient : public ::testing::TestWithParam<Shape> {};
+
+TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
   auto& rt = test::TestRuntime();
   NnContext ctx(rt);
-  const Shape s{2, 5, 17, 4, 6};
+  const Shape s = GetParam();
   auto rng = test::TestRng();
   Layer<double> layer(rt, s, rng);
   layer.Pack(ctx);
@@ -217,13 +219,20 @@ TEST(Conv3x3Gradient, FiniteDifferencesInDouble) {
     wm[j] -= h;
     asym += std::abs((loss(layer.x, wp, layer.b) - loss(layer.x, wm, layer.b)) / (2 * h) - gw[j]);
     auto bp = layer.b, bm = layer.b;
-    bp[k] += h;
-    bm[k] -= h;
-    asym += std::abs((loss(layer.x, layer.w, bp) - loss(layer.x, layer.w, bm)) / (2 * h) - gb[k]);
+    const int o = k % s.oc;
+    bp[o] += h;
+    bm[o] -= h;
+    asym += std::abs((loss(layer.x, layer.w, bp) - loss(layer.x, layer.w, bm)) / (2 * h) - gb[o]);
     count += 3;
   }
   EXPECT_LT(asym / count, test::kFiniteDifference);
 }
+
+// OC = 17: the general kernels; OC = 1: the last-layer kernels (lanes over input channels).
+INSTANTIATE_TEST_SUITE_P(Shapes,
+                         Conv3x3Gradient,
+                         ::testing::Values(Shape{2, 5, 17, 4, 6}, Shape{2, 18, 1, 3, 5}),
+                         [](const auto& info) { return Name(info.param); });
 
 }  // namespace
 }  // namespace ness

@@ -132,6 +132,16 @@ struct BwdWeightsPlan {
 };
 BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   BwdWeightsPlan p;
+  if (c_out == 1) {  // conv3x3_bwd_weights_oc1_partial: one channel block per work-item
+    p.icb = 0;
+    p.groups = x.blocks();
+    p.c_padded = x.blocks() * kChannelBlock;
+    p.ocbs = 1;
+    p.split = internal::ChooseRowSplit(x.n * x.h, p.groups, ctx.tiles().bwdw_min_items);
+    p.part_count = size_t(p.split.chunks) * p.groups * 9 * kChannelBlock;
+    p.bpart_count = size_t(p.split.chunks);
+    return p;
+  }
   p.icb = ctx.tiles().bwdw_icb;
   p.groups = (x.c + p.icb - 1) / p.icb;
   p.c_padded = p.groups * p.icb;
@@ -140,6 +150,47 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
   p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
   return p;
+}
+}  // namespace
+
+namespace {
+void BackwardWeightsOc1(NnContext& ctx,
+                        const TensorView& x,
+                        const TensorView& dy,
+                        const SpanView& dweights,
+                        const SpanView& dbias,
+                        const SpanView& scratch,
+                        const BwdWeightsPlan& p) {
+  const char* where = "Conv3x3BackwardWeights";
+  cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_bwd_weights_oc1_partial", x.real);
+  SetArgs(k,
+          x.buffer,
+          ToInt(x.offset, where),
+          ToInt(x.image_stride, where),
+          x.c,
+          dy.buffer,
+          ToInt(dy.offset, where),
+          ToInt(dy.image_stride, where),
+          x.n,
+          x.h,
+          x.w,
+          p.split.rows_per_chunk,
+          scratch.buffer,
+          ToInt(scratch.offset, where),
+          ToInt(scratch.offset + p.part_count, where));
+  ctx.Run(k, cl::NDRange(p.groups, p.split.chunks));
+  cl::Kernel& r = ctx.Kernel("conv3x3.cl", "conv3x3_reduce_oc1", x.real);
+  SetArgs(r,
+          scratch.buffer,
+          ToInt(scratch.offset, where),
+          ToInt(scratch.offset + p.part_count, where),
+          p.split.chunks,
+          x.c,
+          dweights.buffer,
+          ToInt(dweights.offset, where),
+          dbias.buffer,
+          ToInt(dbias.offset, where));
+  ctx.Run(r, cl::NDRange(RoundUp(size_t(x.c) * 9 + 1, 64)));
 }
 }  // namespace
 
@@ -161,6 +212,10 @@ void Conv3x3BackwardWeights(NnContext& ctx,
   RequireSpan(dweights, size_t(dy.c) * x.c * 9, x.real, where, "dweights");
   RequireSpan(dbias, size_t(dy.c), x.real, where, "dbias");
   RequireSpan(scratch, p.part_count + p.bpart_count, x.real, where, "scratch");
+  if (dy.c == 1) {
+    BackwardWeightsOc1(ctx, x, dy, dweights, dbias, scratch, p);
+    return;
+  }
   cl::Kernel& k = ctx.Kernel(
       "conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, "-DICB=" + std::to_string(p.icb));
   SetArgs(k,
