@@ -146,13 +146,14 @@ void ConvShapes(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_Conv3x3)->Apply(ConvShapes)->UseManualTime()->Unit(benchmark::kMillisecond);
 
-// Tile sweep of the weight gradient: args C, OC, H, W, ICB, minimum work-items.
+// Tile sweep of the weight gradient: args C, OC, H, W, ICB, minimum work-items, chunk bytes.
 void BM_Conv3x3BwdWeightsTiles(benchmark::State& state) {
   auto& rt = Rt();
   NnContext ctx(rt);
   auto tiles = ctx.tiles();
   tiles.bwdw_icb = state.range(4);
   tiles.bwdw_min_items = state.range(5);
+  tiles.bwdw_chunk_bytes = state.range(6);
   ctx.set_tiles(tiles);
   const int c = state.range(0), oc = state.range(1), h = state.range(2), w = state.range(3);
   Tensor<float> x(rt.context(), rt.queue(), 1, c, h, w);
@@ -167,8 +168,9 @@ void BM_Conv3x3BwdWeightsTiles(benchmark::State& state) {
   TimeAgainstPeak(state, 2.0 * h * w * c * oc * 9, run);
 }
 BENCHMARK(BM_Conv3x3BwdWeightsTiles)
-    ->ArgsProduct({{16}, {16}, {480}, {640}, {1, 2, 4}, {32, 96, 384}})
-    ->ArgsProduct({{64}, {64}, {120}, {160}, {1, 2, 4}, {32, 96, 384}})
+    ->ArgsProduct({{16}, {16}, {480}, {640}, {1, 2, 4}, {32, 96, 384}, {0, 1 << 20}})
+    ->ArgsProduct({{64}, {64}, {120}, {160}, {1, 2, 4}, {32, 96, 384}, {0, 1 << 20}})
+    ->ArgsProduct({{80}, {80}, {480}, {640}, {2}, {96}, {0, 1 << 19, 1 << 20, 1 << 21}})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -130,6 +130,10 @@ struct BwdWeightsPlan {
   internal::RowSplit split;
   size_t part_count, bpart_count;
 };
+// Bytes of one row of x (all blocks) plus one row of dy (all blocks).
+size_t RowBytes(const TensorView& x, int c_out) {
+  return size_t(x.pitch()) * kChannelBlock * RealBytes(x.real) * (x.blocks() + Blocks(c_out));
+}
 BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   BwdWeightsPlan p;
   if (c_out == 1) {  // conv3x3_bwd_weights_oc1_partial: one channel block per work-item
@@ -137,7 +141,8 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
     p.groups = x.blocks();
     p.c_padded = x.blocks() * kChannelBlock;
     p.ocbs = 1;
-    p.split = internal::ChooseRowSplit(x.n * x.h, p.groups, ctx.tiles().bwdw_min_items);
+    p.split = internal::ChooseRowSplit(
+        x.n * x.h, p.groups, ctx.tiles(), RowBytes(x, 1), size_t(p.groups) * 9 * kChannelBlock);
     p.part_count = size_t(p.split.chunks) * p.groups * 9 * kChannelBlock;
     p.bpart_count = size_t(p.split.chunks);
     return p;
@@ -146,7 +151,11 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   p.groups = (x.c + p.icb - 1) / p.icb;
   p.c_padded = p.groups * p.icb;
   p.ocbs = Blocks(c_out);
-  p.split = internal::ChooseRowSplit(x.n * x.h, p.groups * p.ocbs, ctx.tiles().bwdw_min_items);
+  p.split = internal::ChooseRowSplit(x.n * x.h,
+                                     p.groups * p.ocbs,
+                                     ctx.tiles(),
+                                     RowBytes(x, c_out),
+                                     size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
   p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
   p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
   return p;

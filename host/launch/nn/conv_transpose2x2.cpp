@@ -134,7 +134,14 @@ Plan MakePlan(NnContext& ctx, const TensorView& x, int c_out) {
   p.groups = (x.c + kIcbT - 1) / kIcbT;
   p.c_padded = p.groups * kIcbT;
   p.ocbs = Blocks(c_out);
-  p.split = internal::ChooseRowSplit(x.n * x.h, p.groups * p.ocbs, ctx.tiles().bwdw_min_items);
+  // One input row pairs with two output rows of twice the width.
+  const size_t row_bytes =
+      size_t(x.pitch()) * kChannelBlock * RealBytes(x.real) * (x.blocks() + 4 * size_t(p.ocbs));
+  p.split = internal::ChooseRowSplit(x.n * x.h,
+                                     p.groups * p.ocbs,
+                                     ctx.tiles(),
+                                     row_bytes,
+                                     size_t(p.ocbs) * p.c_padded * 4 * kChannelBlock);
   p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 4 * kChannelBlock;
   p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
   return p;

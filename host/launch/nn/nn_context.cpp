@@ -19,6 +19,8 @@ bool NnTiles::Check(std::string* error) const {
   if (conv_owb < 1 || conv_owb > 16) return fail("conv_owb must be in [1, 16]");
   if (bwdw_icb != 1 && bwdw_icb != 2 && bwdw_icb != 4) return fail("bwdw_icb must be 1, 2 or 4");
   if (bwdw_min_items < 1) return fail("bwdw_min_items must be >= 1");
+  if (bwdw_chunk_bytes < 0) return fail("bwdw_chunk_bytes must be >= 0");
+  if (bwdw_max_partials < 1) return fail("bwdw_max_partials must be >= 1");
   if (convt_owb < 1 || convt_owb > 8) return fail("convt_owb must be in [1, 8]");
   if (convt_bwd_owb < 1 || convt_bwd_owb > 16) return fail("convt_bwd_owb must be in [1, 16]");
   return true;

@@ -20,8 +20,14 @@ struct NnTiles {
   int conv_owb = 16;        // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
   int bwdw_icb = 2;         // conv3x3 bwd-weights: input channels per work-item (1, 2 or 4)
   int bwdw_min_items = 96;  // conv3x3 / convT bwd-weights: minimum work-items (row split)
-  int convt_owb = 4;        // convT 2x2 fwd: input pixels per work-item (1..8)
-  int convt_bwd_owb = 8;    // convT 2x2 bwd-data: input pixels per work-item (1..16)
+  // conv3x3 / convT bwd-weights: rows per chunk are also limited so that one chunk's input and
+  // gradient rows (all channel blocks) fit this many bytes: the work-items of a chunk run one
+  // after another and then reuse those rows from cache. 0: no limit.
+  int bwdw_chunk_bytes = 1 << 21;
+  // ... but never more partial elements than this (scratch memory bound).
+  int bwdw_max_partials = 1 << 24;
+  int convt_owb = 4;      // convT 2x2 fwd: input pixels per work-item (1..8)
+  int convt_bwd_owb = 8;  // convT 2x2 bwd-data: input pixels per work-item (1..16)
   // Profile for the device (today the CPU profile everywhere; a GPU profile is future work).
   static NnTiles ForDevice(const Runtime& rt);
   bool Check(std::string* error) const;

@@ -81,9 +81,21 @@ void PackWeights(NnContext& ctx,
   ctx.Run(k, cl::NDRange(RoundUp(count, 64)));
 }
 
-RowSplit ChooseRowSplit(int rows, int groups, int min_items) {
+RowSplit ChooseRowSplit(
+    int rows, int groups, const NnTiles& tiles, size_t row_bytes, size_t partials_per_chunk) {
+  rows = std::max(rows, 1);
+  long long chunks = (tiles.bwdw_min_items + groups - 1) / std::max(groups, 1);
+  if (tiles.bwdw_chunk_bytes > 0) {
+    const long long rows_fit = std::max<long long>(
+        1, static_cast<long long>(tiles.bwdw_chunk_bytes / std::max<size_t>(row_bytes, 1)));
+    const long long by_cache = (rows + rows_fit - 1) / rows_fit;
+    const long long by_memory = std::max<long long>(
+        1,
+        static_cast<long long>(tiles.bwdw_max_partials / std::max<size_t>(partials_per_chunk, 1)));
+    chunks = std::max(chunks, std::min(by_cache, by_memory));
+  }
   RowSplit split;
-  split.chunks = std::clamp((min_items + groups - 1) / std::max(groups, 1), 1, std::max(rows, 1));
+  split.chunks = static_cast<int>(std::clamp<long long>(chunks, 1, rows));
   split.rows_per_chunk = (rows + split.chunks - 1) / split.chunks;
   split.chunks = (rows + split.rows_per_chunk - 1) / split.rows_per_chunk;
   return split;
