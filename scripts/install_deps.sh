@@ -10,6 +10,7 @@ packages=(
   pocl-opencl-icd
   libopencv-dev libeigen3-dev libflann-dev libopengv-dev
   libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
+  python3-h5py python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-format
 )

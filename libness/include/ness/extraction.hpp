@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: MIT
+// Batch feature extraction over an image collection: decoding on worker threads (bounded
+// queue) overlapping detection on the calling thread, results written in input order through
+// a FeatureWriter, one bad image never stopping the others. The detector and descriptor are
+// passed as functions so that any Detector (or a test double) can drive it.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "ness/detector.hpp"
+#include "ness/feature_io.hpp"
+#include "ness/image_input.hpp"
+
+namespace ness {
+
+struct ExtractionOptions {
+  // Decoding threads (>= 1). The detector runs on the calling thread.
+  int threads = 2;
+  // Decoded images waiting for the detector, at most (>= 1): bounds memory.
+  int queue_size = 4;
+  // Skip images the writer already Contains().
+  bool resume = false;
+  // Per image, when non-empty: the dense score map as "<save_maps_dir>/<name>.npy" (float32
+  // H x W), and a drawing as "<draw_dir>/<name with its extension replaced by .png>".
+  std::string save_maps_dir;
+  std::string draw_dir;
+
+  bool Check(std::string* error) const;
+};
+
+struct ExtractionProgress {
+  int done = 0;   // images finished (written, skipped or failed)
+  int total = 0;  // images in the run
+  int failed = 0;
+  double seconds = 0;  // since the start
+};
+
+struct ExtractionCallbacks {
+  // Required. Detects on a decoded image; keep_maps asks for Detection::score_map.
+  std::function<Detection(const cv::Mat& image, bool keep_maps)> detect;
+  // Optional: fills features->descriptors / descriptor_kind / keypoint_scale. May drop or
+  // reorder keypoints (then it updates features->keypoints to match the descriptor rows).
+  std::function<void(const cv::Mat& image, ImageFeatures* features)> describe;
+  // Optional: called after every image on the calling thread.
+  std::function<void(const ExtractionProgress&)> progress;
+  // Optional: one message per failed image ("<path>: <reason>").
+  std::function<void(const std::string& message)> on_error;
+  // Optional: when it becomes true, no new image is started; the run returns early.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+struct ExtractionSummary {
+  int total = 0;    // entries given
+  int written = 0;  // features written
+  int skipped = 0;  // already in the output (resume)
+  int failed = 0;   // errors (decoding, detection, writing)
+  bool cancelled = false;
+  double seconds = 0;
+  long long keypoints = 0;  // over the written images
+  std::vector<std::string> errors;
+};
+
+// Runs the pipeline. Per-image errors (ness::Error, cv::Exception) are counted and reported;
+// errors of the writer's Commit() and of the options throw. Does not call writer.Commit().
+ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
+                                FeatureWriter& writer,
+                                const ExtractionOptions& options,
+                                const ExtractionCallbacks& callbacks);
+
+// "<dir>/<name>" with the extension replaced by `extension` (".png"), for drawings.
+std::string ReplaceExtension(const std::string& dir,
+                             const std::string& name,
+                             const std::string& extension);
+
+}  // namespace ness

@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: MIT
+// Writing extracted features for downstream tools: an HDF5 file in the hloc layout, COLMAP's
+// feature-import text files, or one NumPy .npz per image; plus dense score maps as .npy and
+// keypoint drawings as PNG. Every file is written to a temporary file and renamed into place,
+// so an output is either absent, the previous version, or complete.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "ness/keypoint.hpp"
+
+namespace ness {
+
+enum class FeatureFormat { kHdf5, kColmap, kNpz };
+
+// "hdf5", "colmap", "npz".
+std::string ToString(FeatureFormat format);
+// Inverse of ToString; throws InvalidArgument listing the valid names.
+FeatureFormat ParseFeatureFormat(const std::string& name);
+
+// What one image produced.
+struct ImageFeatures {
+  // The image's name in the output: its path relative to the root, '/'-separated
+  // ("night/img_01.jpg"). Non-empty, no "." or ".." components, no leading '/'.
+  std::string name;
+  int width = 0;  // pixels
+  int height = 0;
+  std::vector<Keypoint> keypoints;  // ness convention: pixel (i, j) has its centre at (i+.5, j+.5)
+  // N x D CV_32F, row i describing keypoints[i]; empty when no descriptor was computed.
+  cv::Mat descriptors;
+  // "sift" (OpenCV SIFT: values are integers in [0, 255]) or "rootsift" (unit L2 norm, values in
+  // [0, 1]); decides the uint8 conversion of the COLMAP format. "" when descriptors is empty.
+  std::string descriptor_kind;
+  // The keypoint scale written to COLMAP files (pixels; the descriptor's support radius).
+  float keypoint_scale = 1.0f;
+  // Write the per-keypoint `stability` dataset (Keypoint::stability).
+  bool has_stability = false;
+};
+
+// Outputs, by format:
+//  hdf5:   one file; a group per image named ImageFeatures::name (a '/' in the name nests
+//          groups, as h5py does), holding `keypoints` N x 2 float32 (x, y), `scores` N float32,
+//          `base_scores` N float32, `descriptors` D x N float32 (when present), `stability` N
+//          float32 (when present) and `image_size` int64 (width, height). Keypoints use hloc's
+//          convention, pixel centres at integer coordinates: the ness coordinate minus 0.5
+//          (hloc adds 0.5 back when it imports into COLMAP). The file is written as
+//          "<output>.tmp.*" and renamed over <output> by Commit().
+//  colmap: a directory; "<output>/<name>.txt" per image: "N 128", then one line per keypoint
+//          "x y scale orientation d1 ... d128" with x, y in COLMAP's convention (the top-left
+//          image corner is (0, 0), the first pixel centre (0.5, 0.5): the ness coordinate
+//          unchanged), orientation 0 (upright) and uint8 descriptors (SIFT values rounded;
+//          RootSIFT scaled by 512, rounded and clamped to 255, as COLMAP converts its own).
+//          Needs 128-D descriptors.
+//  npz:    a directory; "<output>/<name>.npz" per image with the hdf5 group's arrays (same
+//          shapes, dtypes and coordinate convention), stored uncompressed.
+struct FeatureWriterOptions {
+  FeatureFormat format = FeatureFormat::kHdf5;
+  std::string output;  // file (hdf5) or directory (colmap, npz)
+  // Keep what `output` already holds (Contains() reports it) and add to it. Otherwise an
+  // existing hdf5 file is replaced at Commit(); colmap/npz files are overwritten one by one.
+  bool resume = false;
+  // Written as string attributes on the hdf5 file's root group (ignored by colmap/npz).
+  std::map<std::string, std::string> attributes;
+
+  bool Check(std::string* error) const;
+};
+
+class FeatureWriter {
+ public:
+  // Throws InvalidArgument when options.Check fails, IoError when the output cannot be opened.
+  static std::unique_ptr<FeatureWriter> Create(const FeatureWriterOptions& options);
+  // Without Commit() the hdf5 output is abandoned (its temporary file removed, any previous
+  // file untouched); colmap/npz files already written stay, each complete.
+  virtual ~FeatureWriter() = default;
+
+  // Whether the output already holds this image (from an earlier run when resuming, or from
+  // an earlier Write()).
+  virtual bool Contains(const std::string& name) const = 0;
+  // Adds one image. Throws InvalidArgument for a bad name or shape, IoError on write failure;
+  // after an error the output holds no part of this image.
+  virtual void Write(const ImageFeatures& features) = 0;
+  // Makes the output final (hdf5: close and rename). Further writes are not allowed.
+  virtual void Commit() = 0;
+  // Where the image's features go (the hdf5 file, or the per-image file).
+  virtual std::string PathFor(const std::string& name) const = 0;
+};
+
+// Writes a CV_32FC1 map as a NumPy .npy float32 array of shape (rows, cols), atomically.
+void WriteNpyMap(const std::string& path, const cv::Mat& map);
+
+// `image` (any depth, 1/3/4 channels) as 8-bit BGR with each keypoint drawn as a circle (radius
+// 3 px) at its sub-pixel position, brightest (highest score) in yellow, fading to red.
+cv::Mat DrawKeypoints(const cv::Mat& image, const std::vector<Keypoint>& keypoints);
+// Encodes `image` as PNG and writes it atomically.
+void WritePng(const std::string& path, const cv::Mat& image);
+
+}  // namespace ness

@@ -1,0 +1,213 @@
+// SPDX-License-Identifier: MIT
+// The extraction pipeline: N decoder threads fill slots indexed by input position, at most
+// queue_size ahead of the consumer; the calling thread takes slot after slot in input order,
+// detects, describes and writes. Output order and content therefore do not depend on threads.
+#include "ness/extraction.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "ness/error.hpp"
+
+namespace ness {
+
+namespace {
+
+struct Decoded {
+  cv::Mat image;
+  std::string error;  // "<path>: reason" when decoding failed
+};
+
+class DecodeQueue {
+ public:
+  DecodeQueue(const std::vector<const ImageEntry*>& jobs, int threads, int capacity)
+      : jobs_(jobs), capacity_(capacity) {
+    for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+  }
+
+  ~DecodeQueue() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+
+  // The decoded job `index` (blocks until ready). Call with index 0, 1, 2, ...
+  Decoded Take(size_t index) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return ready_.count(index) > 0; });
+    Decoded d = std::move(ready_[index]);
+    ready_.erase(index);
+    consumed_ = index + 1;
+    cv_.notify_all();
+    return d;
+  }
+
+ private:
+  void Work() {
+    for (;;) {
+      size_t index;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        cv_.wait(lock,
+                 [&] { return stop_ || next_ >= jobs_.size() || next_ < consumed_ + capacity_; });
+        if (stop_ || next_ >= jobs_.size()) return;
+        index = next_++;
+      }
+      Decoded d;
+      try {
+        d.image = LoadImage(jobs_[index]->path);
+      } catch (const Error& e) {
+        d.error = e.what();
+      } catch (const std::exception& e) {
+        d.error = jobs_[index]->path + ": " + e.what();
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ready_[index] = std::move(d);
+      }
+      cv_.notify_all();
+    }
+  }
+
+  const std::vector<const ImageEntry*>& jobs_;
+  const size_t capacity_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<size_t, Decoded> ready_;
+  size_t next_ = 0;
+  size_t consumed_ = 0;
+  bool stop_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace
+
+bool ExtractionOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what, int value, const std::string& constraint) {
+    if (error) {
+      *error = "Invalid ExtractionOptions::" + what + " = " + std::to_string(value) +
+               ". Violated constraint: " + constraint;
+    }
+    return false;
+  };
+  if (threads < 1) return fail("threads", threads, "threads >= 1");
+  if (queue_size < 1) return fail("queue_size", queue_size, "queue_size >= 1");
+  return true;
+}
+
+std::string ReplaceExtension(const std::string& dir,
+                             const std::string& name,
+                             const std::string& extension) {
+  return (std::filesystem::path(dir) / std::filesystem::path(name).replace_extension(extension))
+      .string();
+}
+
+ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
+                                FeatureWriter& writer,
+                                const ExtractionOptions& options,
+                                const ExtractionCallbacks& callbacks) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  if (!callbacks.detect) throw InvalidArgument("RunExtraction: callbacks.detect is required");
+  const auto start = std::chrono::steady_clock::now();
+  ExtractionSummary summary;
+  summary.total = static_cast<int>(images.size());
+  ExtractionProgress progress;
+  progress.total = summary.total;
+
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  auto report = [&] {
+    progress.done = summary.written + summary.skipped + summary.failed;
+    progress.failed = summary.failed;
+    progress.seconds = elapsed();
+    if (callbacks.progress) callbacks.progress(progress);
+  };
+  auto fail = [&](const std::string& message) {
+    ++summary.failed;
+    summary.errors.push_back(message);
+    if (callbacks.on_error) callbacks.on_error(message);
+  };
+
+  // Entries that fail before decoding or are already done never reach the decoders.
+  std::vector<const ImageEntry*> jobs;
+  std::vector<int> job_of(images.size(), -1);
+  for (size_t i = 0; i < images.size(); ++i) {
+    const ImageEntry& e = images[i];
+    if (e.error.empty() && !(options.resume && writer.Contains(e.name))) {
+      job_of[i] = static_cast<int>(jobs.size());
+      jobs.push_back(&e);
+    }
+  }
+  DecodeQueue queue(jobs, options.threads, options.queue_size);
+  const bool keep_maps = !options.save_maps_dir.empty();
+
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (callbacks.cancel && callbacks.cancel->load()) {
+      summary.cancelled = true;
+      break;
+    }
+    const ImageEntry& entry = images[i];
+    if (!entry.error.empty()) {
+      fail(entry.path + ": " + entry.error);
+      report();
+      continue;
+    }
+    if (job_of[i] < 0) {
+      ++summary.skipped;
+      report();
+      continue;
+    }
+    Decoded decoded = queue.Take(static_cast<size_t>(job_of[i]));
+    if (!decoded.error.empty()) {
+      fail(decoded.error);
+      report();
+      continue;
+    }
+    try {
+      Detection detection = callbacks.detect(decoded.image, keep_maps);
+      ImageFeatures features;
+      features.name = entry.name;
+      features.width = decoded.image.cols;
+      features.height = decoded.image.rows;
+      features.keypoints = std::move(detection.keypoints);
+      for (const auto& k : features.keypoints) {
+        if (!std::isnan(k.stability)) features.has_stability = true;
+      }
+      if (callbacks.describe) callbacks.describe(decoded.image, &features);
+      if (keep_maps) {
+        if (detection.score_map.empty()) {
+          throw InvalidArgument("the detector returned no score map for --save-maps");
+        }
+        WriteNpyMap((std::filesystem::path(options.save_maps_dir) / (entry.name + ".npy")).string(),
+                    detection.score_map);
+      }
+      if (!options.draw_dir.empty()) {
+        WritePng(ReplaceExtension(options.draw_dir, entry.name, ".png"),
+                 DrawKeypoints(decoded.image, features.keypoints));
+      }
+      writer.Write(features);
+      ++summary.written;
+      summary.keypoints += static_cast<long long>(features.keypoints.size());
+    } catch (const Error& e) {
+      fail(entry.path + ": " + e.what());
+    } catch (const cv::Exception& e) {
+      fail(entry.path + ": OpenCV error: " + e.what());
+    }
+    report();
+  }
+  summary.seconds = elapsed();
+  return summary;
+}
+
+}  // namespace ness

@@ -1,0 +1,276 @@
+// SPDX-License-Identifier: MIT
+// Input enumeration (files, directories, list files) and image loading with per-file reasons.
+#include "ness/image_input.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <system_error>
+
+#include "ness/error.hpp"
+
+namespace ness {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string LowerExtension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) {
+    return static_cast<char>(std::tolower(c));
+  });
+  return ext;
+}
+
+// `path` relative to `base` when it lies inside it, else "".
+std::string RelativeInside(const fs::path& path, const fs::path& base) {
+  std::error_code ec;
+  const fs::path a = fs::absolute(path, ec).lexically_normal();
+  const fs::path b = fs::absolute(base, ec).lexically_normal();
+  const fs::path rel = a.lexically_relative(b);
+  if (rel.empty() || rel == "." || *rel.begin() == "..") return "";
+  return rel.generic_string();
+}
+
+std::string Trim(const std::string& s) {
+  const auto first = s.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return "";
+  const auto last = s.find_last_not_of(" \t\r\n");
+  return s.substr(first, last - first + 1);
+}
+
+class Enumerator {
+ public:
+  explicit Enumerator(const ImageEnumerationOptions& options) : root_(options.root) {}
+
+  void AddInput(const std::string& input) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(input, ec);
+    if (!fs::exists(st)) {
+      Add(input, NameFor(input, fs::path(input).parent_path(), false), "no such file or directory");
+    } else if (fs::is_directory(st)) {
+      AddDirectory(input);
+    } else if (HasListExtension(input)) {
+      AddList(input);
+    } else {
+      Add(input, NameFor(input, fs::path(input).parent_path(), false), "");
+    }
+  }
+
+  std::vector<ImageEntry> Take() { return std::move(entries_); }
+
+ private:
+  // Name of `path`: relative to root when inside it; else relative to `base` (directory
+  // inputs) or the file name (files given directly).
+  std::string NameFor(const std::string& path, const fs::path& base, bool under_base) const {
+    if (!root_.empty()) {
+      const std::string rel = RelativeInside(path, root_);
+      if (!rel.empty()) return rel;
+    }
+    if (under_base) {
+      const std::string rel = RelativeInside(path, base);
+      if (!rel.empty()) return rel;
+    }
+    return fs::path(path).filename().generic_string();
+  }
+
+  void Add(const std::string& path, const std::string& name, std::string error) {
+    if (error.empty() && !seen_.insert(name).second) {
+      error = "duplicate image name '" + name + "' (already given by an earlier input)";
+    }
+    entries_.push_back({path, name, std::move(error)});
+  }
+
+  void AddDirectory(const std::string& dir) {
+    std::vector<std::pair<std::string, std::string>> found;  // (name, path)
+    std::error_code ec;
+    fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec),
+        end;
+    if (ec) {
+      Add(dir, fs::path(dir).filename().generic_string(), "cannot list directory: " + ec.message());
+      return;
+    }
+    for (; it != end; it.increment(ec)) {
+      if (ec) break;
+      std::error_code fec;
+      if (!it->is_regular_file(fec) || !HasImageExtension(it->path().string())) continue;
+      const std::string path = it->path().string();
+      found.emplace_back(NameFor(path, dir, true), path);
+    }
+    if (ec)
+      Add(dir, fs::path(dir).filename().generic_string(), "error while listing: " + ec.message());
+    std::sort(found.begin(), found.end());
+    for (const auto& [name, path] : found) Add(path, name, "");
+  }
+
+  void AddList(const std::string& list) {
+    std::ifstream in(list);
+    if (!in) {
+      Add(list,
+          fs::path(list).filename().generic_string(),
+          std::string("cannot read list file: ") + std::strerror(errno));
+      return;
+    }
+    std::string line;
+    int line_number = 0;
+    while (std::getline(in, line)) {
+      ++line_number;
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      const std::string entry = Trim(line);
+      if (entry.empty()) continue;
+      const fs::path path = root_.empty() ? fs::path(entry) : fs::path(root_) / entry;
+      const std::string name = fs::path(entry).lexically_normal().generic_string();
+      std::error_code ec;
+      const fs::file_status st = fs::status(path, ec);
+      std::string error;
+      if (!fs::exists(st)) {
+        error = "listed in " + list + ":" + std::to_string(line_number) + " but missing";
+      } else if (fs::is_directory(st)) {
+        error = "listed in " + list + ":" + std::to_string(line_number) + " but is a directory";
+      }
+      Add(path.string(), name, error);
+    }
+    if (in.bad()) Add(list, fs::path(list).filename().generic_string(), "read error in list file");
+  }
+
+  std::string root_;
+  std::vector<ImageEntry> entries_;
+  std::set<std::string> seen_;
+};
+
+bool EndsWith(const std::vector<uint8_t>& b, std::initializer_list<uint8_t> tail) {
+  if (b.size() < tail.size()) return false;
+  return std::equal(tail.begin(), tail.end(), b.end() - static_cast<long>(tail.size()));
+}
+
+uint32_t Be32(const std::vector<uint8_t>& b, size_t at) {
+  return (uint32_t(b[at]) << 24) | (uint32_t(b[at + 1]) << 16) | (uint32_t(b[at + 2]) << 8) |
+         uint32_t(b[at + 3]);
+}
+
+// Format-specific checks that decoders do not make (libjpeg decodes a truncated file into a
+// grey-padded image with only a warning). Returns "" or the reason.
+std::string CheckContainer(const std::vector<uint8_t>& b) {
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) {
+    // The last start-of-scan marker (FF DA) must be followed by end-of-image (FF D9). In
+    // entropy-coded data FF is always stuffed (FF 00), so neither occurs there by accident.
+    size_t sos = std::string::npos;
+    for (size_t i = 0; i + 1 < b.size(); ++i) {
+      if (b[i] == 0xFF && b[i + 1] == 0xDA) sos = i;
+    }
+    if (sos == std::string::npos) return "truncated JPEG (no image data)";
+    for (size_t i = sos + 2; i + 1 < b.size(); ++i) {
+      if (b[i] == 0xFF && b[i + 1] == 0xD9) return "";
+    }
+    return "truncated JPEG (no end-of-image marker)";
+  }
+  static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (b.size() >= 8 && std::equal(kPng, kPng + 8, b.begin())) {
+    if (b.size() >= 24 && (Be32(b, 16) == 0 || Be32(b, 20) == 0)) return "image is 0 x 0";
+    if (!EndsWith(b, {'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82})) {
+      return "truncated PNG (no IEND chunk)";
+    }
+    return "";
+  }
+  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') {
+    // PNM header: magic, width, height (comments start with '#').
+    size_t i = 2;
+    long dims[2] = {-1, -1};
+    for (long& d : dims) {
+      while (i < b.size() && (std::isspace(b[i]) || b[i] == '#')) {
+        if (b[i] == '#') {
+          while (i < b.size() && b[i] != '\n') ++i;
+        } else {
+          ++i;
+        }
+      }
+      if (i >= b.size() || !std::isdigit(b[i])) return "";
+      d = 0;
+      while (i < b.size() && std::isdigit(b[i]) && d < 1000000000) d = d * 10 + (b[i++] - '0');
+    }
+    if (dims[0] == 0 || dims[1] == 0) return "image is 0 x 0";
+  }
+  return "";
+}
+
+std::string FormatName(const std::vector<uint8_t>& b) {
+  if (b.size() >= 2 && b[0] == 0xFF && b[1] == 0xD8) return "JPEG";
+  if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P') return "PNG";
+  if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') return "BMP";
+  if (b.size() >= 4 && ((b[0] == 'I' && b[1] == 'I') || (b[0] == 'M' && b[1] == 'M')))
+    return "TIFF";
+  if (b.size() >= 12 && b[0] == 'R' && b[8] == 'W') return "WebP";
+  if (b.size() >= 2 && b[0] == 'P') return "PNM";
+  return "image";
+}
+
+}  // namespace
+
+bool HasImageExtension(const std::string& path) {
+  static const std::set<std::string> kExt = {
+      ".jpg", ".jpeg", ".png", ".ppm", ".pgm", ".pbm", ".pnm", ".bmp", ".tif", ".tiff", ".webp"};
+  return kExt.count(LowerExtension(path)) > 0;
+}
+
+bool HasListExtension(const std::string& path) {
+  const std::string ext = LowerExtension(path);
+  return ext == ".txt" || ext == ".lst" || ext == ".list";
+}
+
+bool ImageEnumerationOptions::Check(std::string* error) const {
+  std::error_code ec;
+  if (!root.empty() && !fs::is_directory(root, ec)) {
+    if (error) {
+      *error = "Invalid ImageEnumerationOptions::root = '" + root +
+               "'. Violated constraint: root is an existing directory";
+    }
+    return false;
+  }
+  return true;
+}
+
+std::vector<ImageEntry> EnumerateImages(const std::vector<std::string>& inputs,
+                                        const ImageEnumerationOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  Enumerator e(options);
+  for (const auto& input : inputs) e.AddInput(input);
+  return e.Take();
+}
+
+cv::Mat LoadImage(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) throw IoError(path + ": no such file");
+  if (fs::is_directory(st)) throw IoError(path + ": is a directory, not an image");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot read (" + std::strerror(errno) + ")");
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+  if (in.bad()) throw IoError(path + ": read error (" + std::strerror(errno) + ")");
+  if (bytes.empty()) throw IoError(path + ": empty file (0 bytes)");
+  const std::string container = CheckContainer(bytes);
+  if (!container.empty()) throw IoError(path + ": " + container);
+  cv::Mat image;
+  try {
+    image = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  } catch (const cv::Exception& e) {
+    throw IoError(path + ": corrupt " + FormatName(bytes) + " data (" + e.err + ")");
+  }
+  if (image.empty()) {
+    if (FormatName(bytes) == "image") throw IoError(path + ": not a recognised image format");
+    throw IoError(path + ": corrupt or truncated " + FormatName(bytes) + " data (decoder failed)");
+  }
+  if (image.cols == 0 || image.rows == 0) throw IoError(path + ": image is 0 x 0");
+  return image;
+}
+
+}  // namespace ness

@@ -1,0 +1,13 @@
+# SPDX-License-Identifier: MIT
+# Tests of `ness extract` and its library parts: image inputs, feature writers (read back with
+# the HDF5 C API and with Debian's python3-h5py / python3-numpy), and the extraction pipeline.
+find_program(NESS_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT NESS_TEST_PYTHON)
+  set(NESS_TEST_PYTHON /usr/bin/python3)
+endif()
+
+ness_add_test(NAME extract/image_input_test SRCS image_input_test.cpp)
+ness_add_test(NAME extract/feature_io_test SRCS feature_io_test.cpp LIBS hdf5::hdf5)
+set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
+             "NESS_TEST_PYTHON=${NESS_TEST_PYTHON}")
+ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)

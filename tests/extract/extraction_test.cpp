@@ -1,0 +1,210 @@
+// SPDX-License-Identifier: MIT
+// The extraction pipeline with a simple deterministic detector (the brightest pixels) and an
+// in-memory writer: input order kept for any thread count, per-image errors counted without
+// stopping the run, resume, cancellation, score maps and drawings.
+#include "ness/extraction.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "ness/error.hpp"
+
+#include "tests/test_util.hpp"
+
+namespace ness {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// Keypoints = the 10 brightest pixels (raster order on ties), score = grey value.
+Detection BrightestPixels(const cv::Mat& image, bool keep_maps) {
+  cv::Mat grey;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = image;
+  }
+  cv::Mat f;
+  grey.convertTo(f, CV_32F);
+  std::vector<std::pair<float, int>> all;
+  for (int i = 0; i < static_cast<int>(f.total()); ++i)
+    all.push_back({-f.at<float>(i / f.cols, i % f.cols), i});
+  std::sort(all.begin(), all.end());
+  Detection d;
+  d.width = image.cols;
+  d.height = image.rows;
+  for (size_t i = 0; i < std::min<size_t>(10, all.size()); ++i) {
+    Keypoint k;
+    k.x = static_cast<float>(all[i].second % f.cols) + 0.5f;
+    k.y = static_cast<float>(all[i].second / f.cols) + 0.5f;
+    k.score = k.base_score = -all[i].first;
+    d.keypoints.push_back(k);
+  }
+  if (keep_maps) d.score_map = f;
+  return d;
+}
+
+class MemoryWriter : public FeatureWriter {
+ public:
+  std::set<std::string> existing;
+  std::vector<ImageFeatures> written;
+  bool Contains(const std::string& name) const override { return existing.count(name) > 0; }
+  void Write(const ImageFeatures& f) override { written.push_back(f); }
+  void Commit() override {}
+  std::string PathFor(const std::string& name) const override { return name; }
+};
+
+std::vector<ImageEntry> MakeCollection(const fs::path& dir, int n) {
+  cv::RNG rng(test::TestSeed());
+  for (int i = 0; i < n; ++i) {
+    cv::Mat m(20 + i, 30 + 2 * i, CV_8UC3);
+    rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+    char name[32];
+    std::snprintf(name, sizeof(name), "img_%02d.png", i);
+    cv::imwrite((dir / name).string(), m);
+  }
+  std::ofstream(dir / "img_50_bad.png") << "not an image";
+  return EnumerateImages({dir.string()});
+}
+
+TEST(ExtractionTest, OrderAndResultsDoNotDependOnThreads) {
+  const fs::path dir = test::ScratchDir();
+  const auto images = MakeCollection(dir, 12);
+  ASSERT_EQ(images.size(), 13u);
+  ExtractionCallbacks cb;
+  cb.detect = BrightestPixels;
+  std::vector<std::vector<ImageFeatures>> runs;
+  for (int threads : {1, 2, 5}) {
+    MemoryWriter writer;
+    ExtractionOptions options;
+    options.threads = threads;
+    options.queue_size = threads == 5 ? 1 : 3;
+    const auto s = RunExtraction(images, writer, options, cb);
+    EXPECT_EQ(s.total, 13);
+    EXPECT_EQ(s.written, 12);
+    EXPECT_EQ(s.failed, 1);
+    EXPECT_EQ(s.keypoints, 120);
+    ASSERT_EQ(s.errors.size(), 1u);
+    EXPECT_THAT(s.errors[0], HasSubstr("img_50_bad.png: not a recognised image format"));
+    runs.push_back(writer.written);
+  }
+  for (const auto& run : runs) {
+    ASSERT_EQ(run.size(), 12u);
+    for (size_t i = 0; i < run.size(); ++i) {
+      EXPECT_EQ(run[i].name, images[i].name);
+      EXPECT_EQ(run[i].width, 30 + 2 * static_cast<int>(i));
+      ASSERT_EQ(run[i].keypoints.size(), runs[0][i].keypoints.size());
+      for (size_t k = 0; k < run[i].keypoints.size(); ++k) {
+        EXPECT_EQ(run[i].keypoints[k].x, runs[0][i].keypoints[k].x);
+        EXPECT_EQ(run[i].keypoints[k].y, runs[0][i].keypoints[k].y);
+      }
+    }
+  }
+}
+
+TEST(ExtractionTest, ErrorsAreReportedAndTheRestIsProcessed) {
+  const fs::path dir = test::ScratchDir();
+  auto images = MakeCollection(dir, 3);
+  images.push_back({(dir / "gone.png").string(), "gone.png", "listed in l.txt:4 but missing"});
+  ExtractionCallbacks cb;
+  int calls = 0;
+  cb.detect = [&](const cv::Mat& m, bool keep) {
+    if (++calls == 2) throw InvalidArgument("image too large for the device (test)");
+    return BrightestPixels(m, keep);
+  };
+  std::vector<std::string> messages;
+  cb.on_error = [&](const std::string& m) { messages.push_back(m); };
+  MemoryWriter writer;
+  const auto s = RunExtraction(images, writer, {}, cb);
+  EXPECT_EQ(s.written, 2);
+  EXPECT_EQ(s.failed, 3);
+  ASSERT_EQ(messages.size(), 3u);
+  EXPECT_THAT(messages[0], HasSubstr("img_01.png: image too large for the device (test)"));
+  EXPECT_THAT(messages[1], HasSubstr("img_50_bad.png: not a recognised image format"));
+  EXPECT_THAT(messages[2], HasSubstr("gone.png: listed in l.txt:4 but missing"));
+}
+
+TEST(ExtractionTest, ResumeSkipsImagesAlreadyWritten) {
+  const fs::path dir = test::ScratchDir();
+  const auto images = MakeCollection(dir, 4);
+  MemoryWriter writer;
+  writer.existing = {"img_00.png", "img_02.png"};
+  ExtractionCallbacks cb;
+  int calls = 0;
+  cb.detect = [&](const cv::Mat& m, bool keep) {
+    ++calls;
+    return BrightestPixels(m, keep);
+  };
+  ExtractionOptions options;
+  options.resume = true;
+  const auto s = RunExtraction(images, writer, options, cb);
+  EXPECT_EQ(s.skipped, 2);
+  EXPECT_EQ(s.written, 2);
+  EXPECT_EQ(calls, 2);
+  ASSERT_EQ(writer.written.size(), 2u);
+  EXPECT_EQ(writer.written[0].name, "img_01.png");
+  EXPECT_EQ(writer.written[1].name, "img_03.png");
+}
+
+TEST(ExtractionTest, CancelStopsBeforeTheNextImage) {
+  const fs::path dir = test::ScratchDir();
+  const auto images = MakeCollection(dir, 6);
+  std::atomic<bool> cancel{false};
+  ExtractionCallbacks cb;
+  cb.detect = BrightestPixels;
+  cb.cancel = &cancel;
+  std::vector<int> done;
+  cb.progress = [&](const ExtractionProgress& p) {
+    done.push_back(p.done);
+    EXPECT_EQ(p.total, 7);
+    if (p.done == 2) cancel = true;
+  };
+  MemoryWriter writer;
+  const auto s = RunExtraction(images, writer, {}, cb);
+  EXPECT_TRUE(s.cancelled);
+  EXPECT_EQ(s.written, 2);
+  EXPECT_EQ(done, (std::vector<int>{1, 2}));
+}
+
+TEST(ExtractionTest, SavesMapsAndDrawings) {
+  const fs::path dir = test::ScratchDir();
+  fs::create_directories(dir / "in" / "sub");
+  cv::Mat m(9, 11, CV_8UC1, cv::Scalar(7));
+  m.at<uint8_t>(4, 5) = 200;
+  cv::imwrite((dir / "in" / "sub" / "x.pgm").string(), m);
+  const auto images = EnumerateImages({(dir / "in").string()});
+  ExtractionOptions options;
+  options.save_maps_dir = (dir / "maps").string();
+  options.draw_dir = (dir / "draw").string();
+  ExtractionCallbacks cb;
+  cb.detect = BrightestPixels;
+  MemoryWriter writer;
+  const auto s = RunExtraction(images, writer, options, cb);
+  EXPECT_EQ(s.written, 1);
+  EXPECT_TRUE(fs::exists(dir / "maps" / "sub" / "x.pgm.npy"));
+  const cv::Mat drawn = cv::imread((dir / "draw" / "sub" / "x.png").string());
+  EXPECT_EQ(drawn.cols, 11);
+  EXPECT_EQ(drawn.rows, 9);
+  EXPECT_EQ(writer.written[0].keypoints[0].x, 5.5f);
+  EXPECT_EQ(writer.written[0].keypoints[0].y, 4.5f);
+}
+
+TEST(ExtractionTest, OptionsAreChecked) {
+  ExtractionOptions options;
+  options.threads = 0;
+  std::string error;
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_THAT(error, HasSubstr("threads"));
+  MemoryWriter writer;
+  EXPECT_THROW(RunExtraction({}, writer, options, {}), InvalidArgument);
+  EXPECT_THROW(RunExtraction({}, writer, {}, {}), InvalidArgument);  // no detect
+}
+
+}  // namespace
+}  // namespace ness
