@@ -11,3 +11,9 @@ ness_add_test(NAME extract/feature_io_test SRCS feature_io_test.cpp LIBS hdf5::h
 set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
              "NESS_TEST_PYTHON=${NESS_TEST_PYTHON}")
 ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)
+
+# End to end: the ness binary on the bundled image, outputs read back with h5py / numpy.
+add_test(NAME extract/extract_cli_test
+         COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/extract_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch)
+set_tests_properties(extract/extract_cli_test PROPERTIES LABELS device TIMEOUT 600)

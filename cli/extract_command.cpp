@@ -1,0 +1,271 @@
+// SPDX-License-Identifier: MIT
+// `ness extract`: keypoints (and descriptors) for image files, directories and list files,
+// written as hloc HDF5, COLMAP text or npz; optional score maps and drawings; resumable.
+// Ctrl-C stops after the current image and commits what is done (rerun with --resume).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ness/descriptor.hpp"
+#include "ness/detector.hpp"
+#include "ness/error.hpp"
+#include "ness/extraction.hpp"
+#include "ness/feature_io.hpp"
+#include "ness/image_input.hpp"
+
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+
+namespace ness::cli {
+
+namespace {
+
+struct ExtractArgs {
+  std::string detector = "shi-tomasi";
+  int num_keypoints = 2048;
+  std::string descriptor;  // "" = sift for colmap, none otherwise
+  float descriptor_size = DescriptorOptions{}.keypoint_size;
+  std::string format = "hdf5";
+  std::string output;
+  std::string root;
+  std::string save_maps;
+  std::string draw;
+  bool with_stability = false;
+  bool resume = false;
+  int threads = 2;
+  int queue = 0;
+  int nms_size = 5;
+  int border = 2;
+  float score_threshold = 0.0f;
+  bool no_subpixel = false;
+  long long max_pixels = 0;
+  std::string progress = "auto";
+  std::vector<std::string> inputs;
+  DeviceOptions device;
+};
+
+std::atomic<bool> g_cancel{false};
+
+extern "C" void OnSignal(int) {
+  g_cancel.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+// Pixels the device can take in one piece: 2^31 - 1 (32-bit indices in the kernels) and about
+// 40 bytes of device memory per pixel (input up to 16 B, grey, score and NMS maps).
+constexpr long long kDeviceBytesPerPixel = 40;
+long long MaxImagePixels(const DeviceInfo& device) {
+  const long long by_memory = device.global_memory_bytes / kDeviceBytesPerPixel;
+  return std::min<long long>(by_memory > 0 ? by_memory : (1LL << 31) - 1, (1LL << 31) - 1);
+}
+
+std::string DefaultOutput(FeatureFormat format) {
+  switch (format) {
+    case FeatureFormat::kHdf5:
+      return "features.h5";
+    case FeatureFormat::kColmap:
+      return "features_colmap";
+    case FeatureFormat::kNpz:
+      return "features_npz";
+  }
+  return "features";
+}
+
+void RunExtract(const ExtractArgs& args) {
+  if (args.with_stability) {
+    throw InvalidArgument(
+        "--with-stability: the stability score (SS-ST, spec section 5) is not available in this "
+        "build yet");
+  }
+  const FeatureFormat format = ParseFeatureFormat(args.format);
+  const DescriptorKind descriptor_kind = ParseDescriptorKind(
+      args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
+                              : args.descriptor);
+  if (format == FeatureFormat::kColmap && descriptor_kind == DescriptorKind::kNone) {
+    throw InvalidArgument(
+        "--format colmap needs --descriptor sift or rootsift (COLMAP's feature importer reads "
+        "128-D uint8 descriptors)");
+  }
+  DetectorOptions detector_options;
+  detector_options.kind = ParseDetectorKind(args.detector);
+  detector_options.num_keypoints = args.num_keypoints;
+  detector_options.nms_size = args.nms_size;
+  detector_options.border = args.border;
+  detector_options.score_threshold = args.score_threshold;
+  detector_options.subpixel = !args.no_subpixel;
+  detector_options.device = args.device;
+  std::string error;
+  if (!detector_options.Check(&error)) throw InvalidArgument(error);
+  DescriptorOptions descriptor_options;
+  descriptor_options.kind = descriptor_kind;
+  descriptor_options.keypoint_size = args.descriptor_size;
+  if (!descriptor_options.Check(&error)) throw InvalidArgument(error);
+  ExtractionOptions options;
+  options.threads = args.threads;
+  options.queue_size = args.queue > 0 ? args.queue : 2 * args.threads;
+  options.resume = args.resume;
+  options.save_maps_dir = args.save_maps;
+  options.draw_dir = args.draw;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+
+  ImageEnumerationOptions enumeration;
+  enumeration.root = args.root;
+  const std::vector<ImageEntry> images = EnumerateImages(args.inputs, enumeration);
+  if (images.empty()) throw InvalidArgument("no images found in the inputs given");
+
+  FeatureWriterOptions writer_options;
+  writer_options.format = format;
+  writer_options.output = args.output.empty() ? DefaultOutput(format) : args.output;
+  writer_options.resume = args.resume;
+  writer_options.attributes = {
+      {"detector", ToString(detector_options.kind)},
+      {"num_keypoints", std::to_string(detector_options.num_keypoints)},
+      {"nms_size", std::to_string(detector_options.nms_size)},
+      {"border", std::to_string(detector_options.border)},
+      {"score_threshold", std::to_string(detector_options.score_threshold)},
+      {"subpixel", detector_options.subpixel ? "1" : "0"},
+      {"descriptor", ToString(descriptor_kind)},
+      {"descriptor_size", std::to_string(descriptor_options.keypoint_size)},
+      {"producer", "ness extract 0.1.0"}};
+
+  auto detector = Detector::Create(detector_options);
+  const long long device_max_pixels = MaxImagePixels(detector->device());
+  const long long max_pixels =
+      args.max_pixels > 0 ? std::min(args.max_pixels, device_max_pixels) : device_max_pixels;
+  auto writer = FeatureWriter::Create(writer_options);
+  ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
+                            static_cast<int>(images.size()));
+  std::fprintf(stderr,
+               "ness extract: %zu images, detector %s (k = %d), descriptor %s, device %s\n",
+               images.size(),
+               ToString(detector_options.kind).c_str(),
+               detector_options.num_keypoints,
+               ToString(descriptor_kind).c_str(),
+               detector->device().name.c_str());
+
+  ExtractionCallbacks callbacks;
+  callbacks.detect = [&](const cv::Mat& image, bool keep_maps) {
+    const long long pixels = static_cast<long long>(image.cols) * image.rows;
+    if (pixels > max_pixels) {
+      const std::string size = "image " + std::to_string(image.cols) + " x " +
+                               std::to_string(image.rows) + " (" + std::to_string(pixels) +
+                               " pixels) is larger than ";
+      if (max_pixels < device_max_pixels) {
+        throw InvalidArgument(size + "the --max-pixels limit of " + std::to_string(max_pixels) +
+                              " pixels; downscale it or raise the limit");
+      }
+      throw InvalidArgument(size + "the device limit of " + std::to_string(max_pixels) +
+                            " pixels (" + detector->device().name + ", " +
+                            std::to_string(detector->device().global_memory_bytes >> 20) +
+                            " MiB at " + std::to_string(kDeviceBytesPerPixel) +
+                            " bytes per pixel, 32-bit indices); downscale it");
+    }
+    DetectOptions detect_options;
+    detect_options.keep_maps = keep_maps;
+    return detector->Detect(image, detect_options);
+  };
+  if (descriptor_kind != DescriptorKind::kNone) {
+    callbacks.describe = [&](const cv::Mat& image, ImageFeatures* features) {
+      features->descriptors = ComputeDescriptors(image, features->keypoints, descriptor_options);
+      features->descriptor_kind = ToString(descriptor_kind);
+      // COLMAP's scale is the SIFT sigma; OpenCV's keypoint size is 2 sigma.
+      features->keypoint_scale = descriptor_options.keypoint_size / 2.0f;
+    };
+  }
+  callbacks.progress = [&](const ExtractionProgress& p) {
+    progress.Update(p.done, p.failed, p.seconds);
+  };
+  callbacks.on_error = [&](const std::string& message) {
+    progress.Message("ness extract: error: " + message);
+  };
+  g_cancel = false;
+  callbacks.cancel = &g_cancel;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  const ExtractionSummary s = RunExtraction(images, *writer, options, callbacks);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  progress.Finish(s.written + s.skipped + s.failed, s.failed, s.seconds);
+  writer->Commit();
+
+  const double rate = s.seconds > 0 ? s.written / s.seconds : 0;
+  std::printf(
+      "extracted %d of %d images (%lld keypoints, %.1f per image), %d skipped (already in the "
+      "output), %d failed, in %.2f s (%.2f images/s); output: %s\n",
+      s.written,
+      s.total,
+      s.keypoints,
+      s.written ? static_cast<double>(s.keypoints) / s.written : 0.0,
+      s.skipped,
+      s.failed,
+      s.seconds,
+      rate,
+      writer_options.output.c_str());
+  std::fflush(stdout);
+  if (s.cancelled) {
+    const int left = s.total - s.written - s.skipped - s.failed;
+    throw Error("interrupted with " + std::to_string(left) +
+                " images left; the output holds the finished ones: rerun with --resume");
+  }
+  if (s.failed > 0) {
+    throw Error(std::to_string(s.failed) + " of " + std::to_string(s.total) +
+                " images failed (reasons above)");
+  }
+}
+
+}  // namespace
+
+void RegisterExtractCommand(CLI::App& app) {
+  auto args = std::make_shared<ExtractArgs>();
+  CLI::App* c = app.add_subcommand(
+      "extract",
+      "Detect keypoints (and descriptors) in images, directories (recursive) and list files");
+  c->add_option("--detector", args->detector, "shi-tomasi|harris|doh|log|ss-st|rs-st|ness-st")
+      ->capture_default_str();
+  c->add_option("--num-keypoints,-k", args->num_keypoints, "keypoints per image (top k)")
+      ->capture_default_str();
+  c->add_option("--descriptor",
+                args->descriptor,
+                "none|sift|rootsift (default: sift for --format colmap, none otherwise)");
+  c->add_option("--descriptor-size",
+                args->descriptor_size,
+                "cv::KeyPoint::size for SIFT in pixels (the patch is 6x this)")
+      ->capture_default_str();
+  c->add_option("--format", args->format, "hdf5 (hloc layout)|colmap|npz")->capture_default_str();
+  c->add_option("--output,-o",
+                args->output,
+                "hdf5 file, or directory for colmap/npz (default: features.h5, "
+                "features_colmap/, features_npz/)");
+  c->add_option("--root",
+                args->root,
+                "image names are paths relative to DIR; list files are read relative to it");
+  c->add_option("--save-maps", args->save_maps, "write score maps as DIR/<name>.npy (float32 HxW)");
+  c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
+  c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
+  c->add_flag("--resume", args->resume, "skip images already in the output");
+  c->add_option("--threads", args->threads, "image decoding threads")->capture_default_str();
+  c->add_option("--queue", args->queue, "decoded images buffered ahead (default 2 x threads)");
+  c->add_option("--nms-size", args->nms_size, "non-maximum suppression window (odd)")
+      ->capture_default_str();
+  c->add_option("--border", args->border, "no keypoint closer than this to an edge (pixels)")
+      ->capture_default_str();
+  c->add_option("--score-threshold", args->score_threshold, "minimum base score (exclusive)")
+      ->capture_default_str();
+  c->add_flag("--no-subpixel", args->no_subpixel, "keep keypoints at pixel centres");
+  c->add_option("--max-pixels",
+                args->max_pixels,
+                "refuse images with more pixels than this (default: the device limit)");
+  c->add_option("--progress", args->progress, "auto|bar|lines|none (auto: bar on a terminal)")
+      ->capture_default_str();
+  AddDeviceOptions(c, &args->device);
+  c->add_option("inputs", args->inputs, "image files, directories and list files (.txt/.lst)")
+      ->required();
+  c->callback([args] { RunExtract(*args); });
+}
+
+}  // namespace ness::cli

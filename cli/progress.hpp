@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: MIT
+// Progress of `ness extract` on stderr: a redrawn bar (done/total, images/s, ETA) when stderr
+// is a terminal, plain lines every few seconds otherwise. Error lines are printed between.
+#pragma once
+
+#include <chrono>
+#include <string>
+
+namespace ness::cli {
+
+class ProgressReporter {
+ public:
+  enum class Mode { kAuto, kBar, kLines, kNone };
+  ProgressReporter(Mode mode, int total, double line_interval_s = 5.0);
+
+  // After each image: redraws the bar (at most 10 times a second) or prints a line when
+  // line_interval_s passed since the last one.
+  void Update(int done, int failed, double seconds);
+  // One message on its own line (the bar is cleared first and redrawn at the next Update).
+  void Message(const std::string& line);
+  // Final state (bar completed and newline; or a last line).
+  void Finish(int done, int failed, double seconds);
+
+  static Mode ParseMode(const std::string& name);  // auto, bar, lines, none
+
+ private:
+  std::string Text(int done, int failed, double seconds, bool bar) const;
+
+  Mode mode_;
+  int total_;
+  double interval_;
+  double last_print_ = -1e9;
+  bool bar_drawn_ = false;
+};
+
+}  // namespace ness::cli

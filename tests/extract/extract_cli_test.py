@@ -1,0 +1,280 @@
+# SPDX-License-Identifier: MIT
+# End-to-end tests of the `ness extract` binary on the bundled image (and copies/derivatives of
+# it): every output format read back with h5py/numpy, formats agreeing with each other, score
+# maps against base scores, bad inputs, resume, determinism, interruption (SIGINT and SIGKILL)
+# never leaving a half-written output, and clear errors for unavailable options.
+# Usage: extract_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import zlib
+import struct
+
+import h5py
+import numpy as np
+
+NESS, SRC, SCRATCH = sys.argv[1], sys.argv[2], sys.argv[3]
+BUILDING = os.path.join(SRC, "data", "images", "building.jpg")
+FAILURES = []
+
+
+def check(cond, what):
+    if not cond:
+        FAILURES.append(what)
+        print("FAIL:", what, flush=True)
+
+
+def run(*args, expect=0):
+    p = subprocess.run([NESS, "extract", "--progress", "lines", *args], capture_output=True,
+                       text=True, env=dict(os.environ, NESS_CL_CACHE_DIR="off"))
+    if expect is not None and p.returncode != expect:
+        check(False, f"exit {p.returncode} != {expect} for {args}\n{p.stdout}\n{p.stderr}")
+    return p
+
+
+def fresh(name):
+    d = os.path.join(SCRATCH, name)
+    shutil.rmtree(d, ignore_errors=True)
+    os.makedirs(d)
+    return d
+
+
+def write_ppm(path, img):
+    h, w = img.shape[:2]
+    with open(path, "wb") as f:
+        f.write(b"P6\n%d %d\n255\n" % (w, h) + img.astype(np.uint8).tobytes())
+
+
+def h5_groups(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset) and name.endswith("/keypoints"):
+                g = f[name.rsplit("/", 1)[0]]
+                out[g.name[1:]] = {k: v[()] for k, v in g.items()}
+        f.visititems(visit)
+    return out
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    check(head[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is a PNG")
+    return struct.unpack(">II", head[16:24])
+
+
+def make_collection():
+    d = fresh("images")
+    shutil.copy(BUILDING, os.path.join(d, "a.jpg"))
+    os.makedirs(os.path.join(d, "sub"))
+    shutil.copy(BUILDING, os.path.join(d, "sub", "B.JPG"))
+    rng = np.random.default_rng(7)
+    noise = rng.integers(0, 256, size=(61, 83, 3))
+    write_ppm(os.path.join(d, "sub", "noise.ppm"), noise)
+    return d
+
+
+def test_formats_agree():
+    images = make_collection()
+    out = fresh("formats")
+    h5 = os.path.join(out, "f.h5")
+    p = run("--descriptor", "sift", "--save-maps", os.path.join(out, "maps"), "--draw",
+            os.path.join(out, "draw"), "-o", h5, images)
+    check("extracted 3 of 3 images" in p.stdout, "summary line: " + p.stdout)
+    check("ness extract: 3/3 images" in p.stderr, "progress line on non-tty stderr: " + p.stderr)
+    g = h5_groups(h5)
+    check(sorted(g) == ["a.jpg", "sub/B.JPG", "sub/noise.ppm"], f"groups {sorted(g)}")
+    a = g["a.jpg"]
+    check(a["keypoints"].shape == (2048, 2) and a["keypoints"].dtype == np.float32, "keypoints")
+    check(a["scores"].shape == (2048,) and a["base_scores"].shape == (2048,), "scores")
+    check(a["descriptors"].shape == (128, 2048) and a["descriptors"].dtype == np.float32, "desc")
+    check(list(a["image_size"]) == [868, 600], f"image_size {a['image_size']}")
+    check(np.all(np.diff(a["scores"]) <= 0), "scores sorted descending")
+    kp = a["keypoints"]
+    check(kp[:, 0].min() >= -0.5 and kp[:, 0].max() <= 867.5 and kp[:, 1].max() <= 599.5,
+          "keypoints inside the image")
+    check(len(np.unique(kp, axis=0)) == 2048, "no duplicated (padded) keypoints")
+    for k in ("keypoints", "scores", "descriptors"):
+        check(np.array_equal(a[k], g["sub/B.JPG"][k]), f"same image, same {k}")
+    n = g["sub/noise.ppm"]
+    check(list(n["image_size"]) == [83, 61] and 0 < len(n["scores"]) <= 2048, "noise image")
+    # Score map: base_score is the map at the keypoint's pixel (hloc coords round to it).
+    m = np.load(os.path.join(out, "maps", "a.jpg.npy"))
+    check(m.shape == (600, 868) and m.dtype == np.float32, f"map {m.shape} {m.dtype}")
+    px = np.rint(kp).astype(int)
+    check(np.array_equal(m[px[:, 1], px[:, 0]], a["base_scores"]), "base_scores == map at pixel")
+    check(png_size(os.path.join(out, "draw", "a.png")) == (868, 600), "drawing size")
+    check(png_size(os.path.join(out, "draw", "sub", "noise.png")) == (83, 61), "drawing 2")
+
+    npz_dir = os.path.join(out, "npz")
+    run("--format", "npz", "--descriptor", "sift", "-o", npz_dir, images)
+    for name, arrays in g.items():
+        with np.load(os.path.join(npz_dir, name + ".npz")) as z:
+            check(sorted(z.files) == sorted(arrays), f"npz arrays of {name}: {z.files}")
+            for k in arrays:
+                check(np.array_equal(z[k], arrays[k]) and z[k].dtype == arrays[k].dtype,
+                      f"npz {name}/{k} equals hdf5")
+
+    col = os.path.join(out, "colmap")
+    run("--format", "colmap", "-o", col, images)  # sift by default for colmap
+    with open(os.path.join(col, "a.jpg.txt")) as f:
+        header = f.readline().split()
+        rows = np.array([[float(v) for v in line.split()] for line in f])
+    check(header == ["2048", "128"], f"colmap header {header}")
+    check(rows.shape == (2048, 132), f"colmap rows {rows.shape}")
+    check(np.allclose(rows[:, :2], kp.astype(np.float64) + 0.5, atol=1e-4),
+          "colmap x, y = hloc + 0.5 (pixel-centre convention)")
+    check(np.all(rows[:, 3] == 0), "upright orientation")
+    d = rows[:, 4:]
+    check(d.min() >= 0 and d.max() <= 255 and np.all(d == np.round(d)), "uint8 descriptors")
+    check(np.array_equal(d, np.clip(np.round(a["descriptors"].T), 0, 255)), "colmap desc = sift")
+
+    root = os.path.join(out, "rootsift.h5")
+    run("--descriptor", "rootsift", "-o", root, os.path.join(images, "a.jpg"))
+    r = h5_groups(root)["a.jpg"]["descriptors"]
+    check(np.allclose(np.linalg.norm(r, axis=0), 1, atol=1e-4), "rootsift unit norm")
+    s = a["descriptors"] / a["descriptors"].sum(axis=0, keepdims=True)
+    check(np.allclose(r, np.sqrt(s), atol=1e-5), "rootsift = sqrt(L1-normalised sift)")
+
+
+def test_determinism():
+    images = make_collection()
+    out = fresh("determinism")
+    run("--descriptor", "sift", "--threads", "1", "-o", os.path.join(out, "1.h5"), images)
+    run("--descriptor", "sift", "--threads", "3", "--queue", "1", "-o",
+        os.path.join(out, "2.h5"), images)
+    g1, g2 = h5_groups(os.path.join(out, "1.h5")), h5_groups(os.path.join(out, "2.h5"))
+    check(sorted(g1) == sorted(g2), "same groups")
+    for name in g1:
+        for k in g1[name]:
+            check(np.array_equal(g1[name][k], g2[name][k]), f"deterministic {name}/{k}")
+    run("--format", "npz", "-o", os.path.join(out, "n1"), images)
+    run("--format", "npz", "-o", os.path.join(out, "n2"), images)
+    for name in ("a.jpg", "sub/noise.ppm"):
+        b1 = open(os.path.join(out, "n1", name + ".npz"), "rb").read()
+        b2 = open(os.path.join(out, "n2", name + ".npz"), "rb").read()
+        check(b1 == b2, f"npz bytes identical for {name}")
+
+
+def test_bad_inputs():
+    d = fresh("bad")
+    jpg = open(BUILDING, "rb").read()
+    shutil.copy(BUILDING, os.path.join(d, "good.jpg"))
+    open(os.path.join(d, "empty.jpg"), "wb").close()
+    open(os.path.join(d, "truncated.jpg"), "wb").write(jpg[: len(jpg) // 3])
+    open(os.path.join(d, "text.png"), "w").write("not an image\n")
+    open(os.path.join(d, "zero.pgm"), "wb").write(b"P5\n0 0\n255\n")
+    os.makedirs(os.path.join(d, "folder"))
+    with open(os.path.join(d, "list.txt"), "w") as f:
+        f.write("# bad inputs\ngood.jpg\nempty.jpg\ntruncated.jpg\n\ntext.png\nzero.pgm\n"
+                "missing.jpg\nfolder\n")
+    out = os.path.join(d, "out.h5")
+    p = run("--root", d, "-o", out, os.path.join(d, "list.txt"), os.path.join(d, "nothere.png"),
+            expect=1)
+    err = p.stderr
+    for name, reason in [("empty.jpg", "empty file (0 bytes)"),
+                         ("truncated.jpg", "truncated JPEG"),
+                         ("text.png", "not a recognised image format"),
+                         ("zero.pgm", "image is 0 x 0"),
+                         ("missing.jpg", "but missing"),
+                         ("folder", "is a directory"),
+                         ("nothere.png", "no such file")]:
+        lines = [l for l in err.splitlines() if name in l and "error" in l]
+        check(len(lines) == 1 and reason in lines[0], f"{name}: one line with '{reason}': {lines}")
+    check("7 of 8 images failed" in err, "failure summary: " + err)
+    check("extracted 1 of 8 images" in p.stdout, "good image still processed: " + p.stdout)
+    check(sorted(h5_groups(out)) == ["good.jpg"], "output holds the good image")
+    p = run("--max-pixels", "1000", "-o", os.path.join(d, "small.h5"), BUILDING, expect=1)
+    check("868 x 600 (520800 pixels) is larger than the --max-pixels limit of 1000" in p.stderr,
+          "size limit message: " + p.stderr)
+
+
+def test_errors_for_unavailable_options():
+    p = run("--with-stability", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
+    check("--with-stability" in p.stderr and "not available" in p.stderr, p.stderr)
+    p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
+    check("ness-st" in p.stderr and "not built in yet" in p.stderr, p.stderr)
+    p = run("--detector", "sift", BUILDING, expect=1)
+    check("valid detectors" in p.stderr, p.stderr)
+    p = run("--format", "colmap", "--descriptor", "none", BUILDING, expect=1)
+    check("needs --descriptor sift or rootsift" in p.stderr, p.stderr)
+    p = run("--format", "xml", BUILDING, expect=1)
+    check("valid: hdf5, colmap, npz" in p.stderr, p.stderr)
+    check(not os.path.exists(os.path.join(SCRATCH, "x.h5")), "no output on option errors")
+
+
+def test_resume():
+    d = fresh("resume")
+    for i in range(3):
+        shutil.copy(BUILDING, os.path.join(d, f"{i}.jpg"))
+    out = os.path.join(d, "out", "f.h5")
+    run("-o", out, os.path.join(d, "0.jpg"), os.path.join(d, "1.jpg"))
+    before = h5_groups(out)
+    p = run("--resume", "-o", out, d)
+    check("extracted 1 of 3 images" in p.stdout and "2 skipped" in p.stdout, p.stdout)
+    after = h5_groups(out)
+    check(sorted(after) == ["0.jpg", "1.jpg", "2.jpg"], f"resumed groups {sorted(after)}")
+    check(np.array_equal(before["0.jpg"]["keypoints"], after["0.jpg"]["keypoints"]), "kept")
+    p = run("--resume", "--detector", "harris", "-o", out, d, expect=1)
+    check("detector = shi-tomasi" in p.stderr, "resume with other settings refused: " + p.stderr)
+    npz = os.path.join(d, "npz")
+    run("--format", "npz", "-o", npz, os.path.join(d, "0.jpg"))
+    p = run("--format", "npz", "--resume", "-o", npz, d)
+    check("extracted 2 of 3 images" in p.stdout and "1 skipped" in p.stdout, p.stdout)
+
+
+def test_interruption():
+    d = fresh("interrupt")
+    imgs = os.path.join(d, "imgs")
+    os.makedirs(imgs)
+    for i in range(40):
+        shutil.copy(BUILDING, os.path.join(imgs, f"{i:02d}.jpg"))
+    out = os.path.join(d, "f.h5")
+    run("-o", out, os.path.join(imgs, "00.jpg"))
+    previous = h5_groups(out)
+    env = dict(os.environ, NESS_CL_CACHE_DIR="off")
+    draw = os.path.join(d, "draw")
+    cmd = [NESS, "extract", "--progress", "none", "--descriptor", "sift", "--draw", draw, "-o",
+           out, imgs]
+
+    def wait_for_drawings(n, p):  # images finish in order; drawings come just before the write
+        while p.poll() is None and (not os.path.isdir(draw) or len(os.listdir(draw)) < n):
+            time.sleep(0.02)
+
+    # SIGKILL mid-run: the previous file stays as it was.
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    wait_for_drawings(2, p)
+    p.kill()
+    p.wait()
+    check(sorted(h5_groups(out)) == sorted(previous), "SIGKILL leaves the previous output")
+    leftovers = [f for f in os.listdir(d) if f.startswith("f.h5") and f != "f.h5"]
+    check(all(f.startswith("f.h5.tmp.") for f in leftovers),
+          f"a killed run leaves only f.h5.tmp.* (git-ignored): {leftovers}")
+    # SIGINT mid-run: the finished images are committed, --resume completes the rest.
+    shutil.rmtree(draw)
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_drawings(3, p)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate()
+    check(p.returncode == 1 and "rerun with --resume" in err, f"SIGINT: {p.returncode} {err}")
+    partial = h5_groups(out)
+    check(0 < len(partial) < 40, f"SIGINT commits the finished images ({len(partial)})")
+    for f in os.listdir(d):
+        if ".tmp." in f:
+            os.remove(os.path.join(d, f))  # the SIGKILLed run's temporary file
+    r = run("--resume", "--descriptor", "sift", "-o", out, imgs)
+    check(f"{len(partial)} skipped" in r.stdout, r.stdout)
+    check(len(h5_groups(out)) == 40, "resume completes the run")
+
+
+for test in (test_formats_agree, test_determinism, test_bad_inputs,
+             test_errors_for_unavailable_options, test_resume, test_interruption):
+    print("==", test.__name__, flush=True)
+    start = time.time()
+    test()
+    print(f"   {time.time() - start:.1f} s", flush=True)
+print(f"extract_cli_test: {len(FAILURES)} failed checks")
+sys.exit(1 if FAILURES else 0)
