@@ -104,8 +104,13 @@ def test_formats_agree():
     # Score map: base_score is the map at the keypoint's pixel (hloc coords round to it).
     m = np.load(os.path.join(out, "maps", "a.jpg.npy"))
     check(m.shape == (600, 868) and m.dtype == np.float32, f"map {m.shape} {m.dtype}")
-    px = np.rint(kp).astype(int)
-    check(np.array_equal(m[px[:, 1], px[:, 0]], a["base_scores"]), "base_scores == map at pixel")
+    # Sub-pixel offsets are within +-0.5 px, so the pixel is the nearest integer (either one
+    # at an exact .5 tie).
+    lo, hi = np.ceil(kp - 0.5).astype(int), np.floor(kp + 0.5).astype(int)
+    b = a["base_scores"]
+    check(np.all((m[lo[:, 1], lo[:, 0]] == b) | (m[hi[:, 1], hi[:, 0]] == b) |
+                 (m[lo[:, 1], hi[:, 0]] == b) | (m[hi[:, 1], lo[:, 0]] == b)),
+          "base_scores == score map at the keypoint's pixel")
     check(png_size(os.path.join(out, "draw", "a.png")) == (868, 600), "drawing size")
     check(png_size(os.path.join(out, "draw", "sub", "noise.png")) == (83, 61), "drawing 2")
 
