@@ -141,7 +141,7 @@ void RunExtract(const ExtractArgs& args) {
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
   std::fprintf(stderr,
-               "ness extract: %zu images, detector %s (k = %d), descriptor %s, device %s\n",
+               "ness extract: %zu image(s), detector %s (k = %d), descriptor %s, device %s\n",
                images.size(),
                ToString(detector_options.kind).c_str(),
                detector_options.num_keypoints,
