@@ -67,7 +67,7 @@ std::string ProgressReporter::Text(int done, int failed, double seconds, bool ba
 
 void ProgressReporter::Update(int done, int failed, double seconds) {
   if (mode_ == Mode::kBar) {
-    if (seconds - last_print_ < 0.1 && done < total_) return;
+    if (seconds - last_print_ < 0.1 || done >= total_) return;  // Finish draws the last
     std::fprintf(stderr, "\r%s\033[K", Text(done, failed, seconds, true).c_str());
     std::fflush(stderr);
     bar_drawn_ = true;
