@@ -25,5 +25,9 @@ void RegisterExtractCommand(CLI::App& app);
 void RegisterEvalHomographyCommand(CLI::App& app);
 void RegisterMakeBenchmarkHomographyCommand(CLI::App& app);
 void RegisterReportCommand(CLI::App& app);
+// `ness eval pose` (adds the `eval` group when absent).
+void RegisterEvalPoseCommand(CLI::App& app);
+// `ness make-benchmark pose` (adds the `make-benchmark` group when absent).
+void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
 
 }  // namespace ness::cli
