@@ -19,6 +19,7 @@ CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::st
 
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
+void RegisterExtractCommand(CLI::App& app);
 // `ness eval homography`, `ness make-benchmark homography`, `ness report` (cli/eval_homography.cpp,
 // cli/make_benchmark_homography.cpp, cli/report_command.cpp).
 void RegisterEvalHomographyCommand(CLI::App& app);
