@@ -6,10 +6,9 @@
 #pragma once
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "ness/device.hpp"
 #include "ness/keypoint.hpp"
@@ -44,7 +43,7 @@ struct DetectorOptions {
 };
 
 struct Detection {
-  int width = 0;   // of the input image, pixels
+  int width = 0;  // of the input image, pixels
   int height = 0;
   std::vector<Keypoint> keypoints;  // sorted by score, descending (ties: raster order)
   // The dense base score map (CV_32FC1, height x width) when DetectOptions::keep_maps is set.

@@ -5,9 +5,8 @@
 #pragma once
 
 #include <limits>
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 namespace ness {
 

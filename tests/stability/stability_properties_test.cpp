@@ -1,0 +1,3 @@
+// SPDX-License-Identifier: MIT
+// Properties of SS on synthetic images (placeholder, filled below).
+#include <gtest/gtest.h>
