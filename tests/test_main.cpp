@@ -13,10 +13,14 @@
 
 namespace {
 
+// The seed is taken at test start: OnTestPartResult runs with gtest's mutex held, so calling
+// TestSeed() (current_test_info()) there would deadlock.
 class SeedPrinter : public ::testing::EmptyTestEventListener {
+  void OnTestStart(const ::testing::TestInfo& /*info*/) override { seed_ = ness::test::TestSeed(); }
   void OnTestPartResult(const ::testing::TestPartResult& result) override {
-    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", ness::test::TestSeed());
+    if (result.failed()) std::fprintf(stderr, "  (test seed %u)\n", seed_);
   }
+  unsigned seed_ = 0;
 };
 
 }  // namespace

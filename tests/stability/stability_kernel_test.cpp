@@ -66,13 +66,21 @@ struct Case {
   int vec;
   int per_chunk;  // 0: all homographies in one chunk
   int rows, cols, n, m;
+  bool checker = false;  // 8 x 8 checkerboard: flat areas and symmetric corners, many ties
 };
+
+cv::Mat Checker(int rows, int cols) {
+  cv::Mat m(rows, cols, CV_32FC1);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) m.at<float>(r, c) = ((r / 8 + c / 8) % 2) ? 0.8f : 0.2f;
+  return m;
+}
 
 std::string CaseName(const ::testing::TestParamInfo<Case>& info) {
   const Case& c = info.param;
   return "vec" + std::to_string(c.vec) + "_chunk" + std::to_string(c.per_chunk) + "_" +
          std::to_string(c.cols) + "x" + std::to_string(c.rows) + "_n" + std::to_string(c.n) + "_m" +
-         std::to_string(c.m);
+         std::to_string(c.m) + (c.checker ? "_checker" : "");
 }
 
 class StabilityKernel : public ::testing::TestWithParam<Case> {};
@@ -85,7 +93,7 @@ class StabilityKernel : public ::testing::TestWithParam<Case> {};
 TEST_P(StabilityKernel, MatchesReference) {
   const Case c = GetParam();
   auto rng = test::TestRng();
-  const cv::Mat image = TestImage(c.rows, c.cols, rng);
+  const cv::Mat image = c.checker ? Checker(c.rows, c.cols) : TestImage(c.rows, c.cols, rng);
   const auto pts = TestKeypoints(c.n, c.rows, c.cols, rng);
   const auto homs = Sampled(c.m, test::TestSeed());
   const StabilityGeometry geo{5, 2, 19};
@@ -153,7 +161,8 @@ INSTANTIATE_TEST_SUITE_P(Shapes,
                                            Case{4, 0, 29, 30, 9, 5},
                                            Case{1, 2, 21, 25, 5, 5},
                                            Case{16, 0, 32, 32, 1, 1},
-                                           Case{8, 0, 1, 1, 1, 3}),
+                                           Case{8, 0, 1, 1, 1, 3},
+                                           Case{16, 0, 40, 40, 24, 12, true}),
                          CaseName);
 
 // Identity and integer translations resample the image pixels exactly, zero outside.

@@ -21,6 +21,17 @@ cv::Mat Checker(int rows, int cols) {
   return m;
 }
 
+// Blurred uniform noise: no flat areas, so no exact or float ties between Shi-Tomasi scores.
+cv::Mat Texture(int rows, int cols) {
+  std::mt19937 rng(test::TestSeed());
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  cv::Mat noise(rows, cols, CV_32FC1), out;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) noise.at<float>(r, c) = u(rng);
+  cv::GaussianBlur(noise, out, cv::Size(0, 0), 1.3);
+  return out;
+}
+
 TEST(StabilityScorer, RejectsInvalidOptions) {
   StabilityOptions o;
   o.num_homographies = 0;
@@ -33,8 +44,8 @@ TEST(StabilityScorer, SampledHomographiesAreFreshAndSeeded) {
   o.seed = 5;
   auto a = StabilityScorer::Create(o);
   auto b = StabilityScorer::Create(o);
-  const cv::Mat img = Checker(40, 40);
-  const std::vector<cv::Point> pts = {{8, 8}, {16, 8}, {20, 20}, {3, 30}};
+  const cv::Mat img = Texture(40, 40);
+  const std::vector<cv::Point> pts = {{8, 8}, {16, 8}, {20, 20}, {3, 30}, {0, 39}};
   const auto ra = a->Compute(img, pts);
   const auto first = a->last_homographies();
   const auto rb = b->Compute(img, pts);
