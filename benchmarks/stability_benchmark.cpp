@@ -4,13 +4,22 @@
 // kernel (KernelTimer) and the arithmetic rate of the displacement kernel.
 #include <benchmark/benchmark.h>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <string>
 
+#include "ness/detector.hpp"
 #include "ness/stability.hpp"
 
 #include "host/launch/stability.hpp"
 #include "host/runtime.hpp"
+
+// The directory of this source file (benchmarks/), for the repository's test photo.
+static std::string BenchDir(const std::string& file) {
+  const auto slash = file.find_last_of('/');
+  return slash == std::string::npos ? std::string(".") : file.substr(0, slash);
+}
 
 namespace {
 
@@ -90,6 +99,46 @@ void BM_StabilityScorer(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(scorer->Compute(image, pts));
 }
 BENCHMARK(BM_StabilityScorer)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// SS-ST end to end at 640 x 480 (goal <= 1 s; paper: 403.9 ms on a 2080 Ti) on the
+// repository's photo data/images/building.jpg, resized: Detect() wall time, k = 2048, with
+// the stage times of DetectTimings and the candidate count.
+void BM_SsStEndToEnd(benchmark::State& state) {
+  const std::string path = BenchDir(__FILE__) + "/../data/images/building.jpg";
+  cv::Mat photo = cv::imread(path, cv::IMREAD_COLOR);
+  if (photo.empty()) {
+    state.SkipWithError(("cannot read " + path).c_str());
+    return;
+  }
+  cv::Mat image;
+  cv::resize(photo, image, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+  ness::DetectorOptions options;
+  options.kind = state.range(0) ? ness::DetectorKind::kRsSt : ness::DetectorKind::kSsSt;
+  options.num_keypoints = 2048;
+  auto detector = ness::Detector::Create(options);
+  detector->Detect(image);  // warm-up: program builds
+  ness::DetectTimings sum;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(detector->Detect(image));
+    const auto t = detector->last_timings();
+    sum.upload_ms += t.upload_ms;
+    sum.grey_ms += t.grey_ms;
+    sum.score_ms += t.score_ms;
+    sum.nms_ms += t.nms_ms;
+    sum.stability_ms += t.stability_ms;
+    sum.select_ms += t.select_ms;
+    sum.num_candidates = t.num_candidates;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["maps_upload_ms"] = sum.upload_ms / n;
+  state.counters["grey_ms"] = sum.grey_ms / n;
+  state.counters["score_ms"] = sum.score_ms / n;
+  state.counters["nms_ms"] = sum.nms_ms / n;
+  state.counters["stability_ms"] = sum.stability_ms / n;
+  state.counters["select_ms"] = sum.select_ms / n;
+  state.counters["candidates"] = sum.num_candidates;
+}
+BENCHMARK(BM_SsStEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

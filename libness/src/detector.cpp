@@ -7,6 +7,7 @@
 #include "ness/error.hpp"
 
 #include "libness/src/base_detector.hpp"
+#include "libness/src/stability/stability_detector.hpp"
 
 namespace ness {
 namespace {
@@ -63,6 +64,13 @@ bool DetectorOptions::Check(std::string* error) const {
   if (!std::isfinite(score_threshold))
     return Fail(error, "score_threshold", std::to_string(score_threshold), "finite");
   if (!std::isfinite(harris_k)) return Fail(error, "harris_k", std::to_string(harris_k), "finite");
+  if (kind == DetectorKind::kSsSt || kind == DetectorKind::kRsSt) {
+    std::string stability_error;
+    if (!stability.Check(&stability_error)) {
+      if (error) *error = "Invalid DetectorOptions::stability: " + stability_error;
+      return false;
+    }
+  }
   std::string device_error;
   if (!device.Check(&device_error)) {
     if (error) *error = "Invalid DetectorOptions::device: " + device_error;
@@ -80,9 +88,13 @@ std::unique_ptr<Detector> Detector::Create(const DetectorOptions& options) {
     case DetectorKind::kDoH:
     case DetectorKind::kLoG:
       return internal::CreateBaseDetector(options);
+    case DetectorKind::kSsSt:
+    case DetectorKind::kRsSt:
+      return internal::CreateStabilityDetector(options);
     default:
-      throw InvalidArgument("Detector '" + ToString(options.kind) +
-                            "' is not built in yet (available: shi-tomasi, harris, doh, log)");
+      throw InvalidArgument(
+          "Detector '" + ToString(options.kind) +
+          "' is not built in yet (available: shi-tomasi, harris, doh, log, ss-st, rs-st)");
   }
 }
 

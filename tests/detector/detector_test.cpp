@@ -61,7 +61,7 @@ TEST(DetectorOptionsCheck, RejectsInvalidValues) {
 }
 
 TEST(DetectorCreate, LaterDetectorsAreNotBuiltInYet) {
-  for (auto kind : {DetectorKind::kSsSt, DetectorKind::kRsSt, DetectorKind::kNessSt}) {
+  for (auto kind : {DetectorKind::kNessSt}) {  // ss-st and rs-st: tests/stability
     DetectorOptions o;
     o.kind = kind;
     try {

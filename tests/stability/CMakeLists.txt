@@ -13,3 +13,5 @@ ness_add_test(NAME stability/stability_properties_test SRCS stability_properties
               LIBS ness_stability_reference LABELS device)
 ness_add_test(NAME stability/stability_scorer_test SRCS stability_scorer_test.cpp
               LIBS ness_stability_reference LABELS device)
+ness_add_test(NAME stability/stability_detector_test SRCS stability_detector_test.cpp
+              LABELS device)

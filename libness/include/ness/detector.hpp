@@ -25,6 +25,7 @@
 
 #include "ness/device.hpp"
 #include "ness/keypoint.hpp"
+#include "ness/stability.hpp"
 
 namespace ness {
 
@@ -59,6 +60,13 @@ struct DetectorOptions {
   SubpixelOutlier subpixel_outlier = SubpixelOutlier::kDiscard;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
+  // SS-ST / RS-ST only (spec section 5): the stability score settings (m, d, patch, seed).
+  // Candidates are the NMS survivors with S > max(score_threshold, stability.shi_threshold);
+  // SS-ST keeps the k smallest lambda (ties: larger S, then raster order), RS-ST the k largest
+  // RS (ties: smaller lambda, larger S, raster order). One set of m homographies is drawn from
+  // stability.seed when the detector is created and used for every image, so Detect results do
+  // not depend on the order images are processed in.
+  StabilityOptions stability;
   DeviceOptions device;
 
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
@@ -82,13 +90,14 @@ struct DetectOptions {
 
 // Milliseconds spent in the last Detect call, by stage (device times from profiling events).
 struct DetectTimings {
-  double upload_ms = 0;    // host wall time of the (blocking) upload and kernel enqueues
-  double grey_ms = 0;      // detector_grey kernel
-  double score_ms = 0;     // detector_score kernel
-  double nms_ms = 0;       // detector_nms kernel (NMS + sub-pixel of every candidate)
-  double select_ms = 0;    // host wall time of the top-k selection
-  double total_ms = 0;     // host wall time of the whole Detect call
-  int num_candidates = 0;  // NMS survivors before top-k
+  double upload_ms = 0;     // host wall time of the (blocking) upload and kernel enqueues
+  double grey_ms = 0;       // detector_grey kernel
+  double score_ms = 0;      // detector_score kernel
+  double nms_ms = 0;        // detector_nms kernel (NMS + sub-pixel of every candidate)
+  double select_ms = 0;     // host wall time of the top-k selection
+  double total_ms = 0;      // host wall time of the whole Detect call
+  double stability_ms = 0;  // SS-ST / RS-ST: host wall time of the stability scoring
+  int num_candidates = 0;   // NMS survivors before top-k
 };
 
 class Detector {
