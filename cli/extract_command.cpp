@@ -16,6 +16,7 @@
 #include "ness/extraction.hpp"
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
+#include "ness/stability.hpp"
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
@@ -77,11 +78,6 @@ std::string DefaultOutput(FeatureFormat format) {
 }
 
 void RunExtract(const ExtractArgs& args) {
-  if (args.with_stability) {
-    throw InvalidArgument(
-        "--with-stability: the stability score (SS-ST, spec section 5) is not available in this "
-        "build yet");
-  }
   const FeatureFormat format = ParseFeatureFormat(args.format);
   const DescriptorKind descriptor_kind = ParseDescriptorKind(
       args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
@@ -133,6 +129,25 @@ void RunExtract(const ExtractArgs& args) {
       {"descriptor_size", std::to_string(descriptor_options.keypoint_size)},
       {"producer", "ness extract 0.1.0"}};
 
+  // --with-stability: lambda (spec section 5) of every output keypoint at its integer pixel,
+  // with one fixed set of homographies (default StabilityOptions, seed 0) for every image. SS-ST
+  // and RS-ST fill it themselves.
+  const bool stability_detector =
+      detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
+  std::unique_ptr<StabilityScorer> scorer;
+  std::vector<Homography> stability_homographies;
+  if (args.with_stability && !stability_detector) {
+    scorer = StabilityScorer::Create(detector_options.stability, args.device);
+    stability_homographies = HomographySampler(detector_options.stability).Sample();
+  }
+  if (args.with_stability || stability_detector) {
+    auto& attributes = writer_options.attributes;
+    attributes["stability_num_homographies"] =
+        std::to_string(detector_options.stability.num_homographies);
+    attributes["stability_scale_factor"] = std::to_string(detector_options.stability.scale_factor);
+    attributes["stability_seed"] = std::to_string(detector_options.stability.seed);
+  }
+
   auto detector = Detector::Create(detector_options);
   const long long device_max_pixels = MaxImagePixels(detector->device());
   const long long max_pixels =
@@ -167,7 +182,9 @@ void RunExtract(const ExtractArgs& args) {
     }
     DetectOptions detect_options;
     detect_options.keep_maps = keep_maps;
-    return detector->Detect(image, detect_options);
+    Detection detection = detector->Detect(image, detect_options);
+    if (scorer) AnnotateStability(*scorer, image, &detection.keypoints, &stability_homographies);
+    return detection;
   };
   if (descriptor_kind != DescriptorKind::kNone) {
     callbacks.describe = [&](const cv::Mat& image, ImageFeatures* features) {

@@ -193,8 +193,6 @@ def test_bad_inputs():
 
 
 def test_errors_for_unavailable_options():
-    p = run("--with-stability", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
-    check("--with-stability" in p.stderr and "not available" in p.stderr, p.stderr)
     p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
     check("ness-st" in p.stderr and "not built in yet" in p.stderr, p.stderr)
     p = run("--detector", "sift", BUILDING, expect=1)
@@ -204,6 +202,48 @@ def test_errors_for_unavailable_options():
     p = run("--format", "xml", BUILDING, expect=1)
     check("valid: hdf5, colmap, npz" in p.stderr, p.stderr)
     check(not os.path.exists(os.path.join(SCRATCH, "x.h5")), "no output on option errors")
+
+
+def test_with_stability():
+    # --with-stability adds a finite, non-negative `stability` (lambda) per keypoint, the same
+    # keypoints as without it, deterministic, in hdf5 and npz; SS-ST fills it by itself and
+    # orders its keypoints by it.
+    d = fresh("stability")
+    plain = os.path.join(d, "plain.h5")
+    with_s = os.path.join(d, "with.h5")
+    run("-k", "300", "-o", plain, BUILDING)
+    run("-k", "300", "--with-stability", "-o", with_s, BUILDING)
+    a = h5_groups(plain)["building.jpg"]
+    b = h5_groups(with_s)["building.jpg"]
+    check("stability" not in a, "no stability dataset without the flag")
+    check("stability" in b, "stability dataset with --with-stability")
+    if "stability" in b:
+        lam = b["stability"]
+        check(lam.shape == (b["keypoints"].shape[0],), f"one value per keypoint {lam.shape}")
+        check(np.all(np.isfinite(lam)) and np.all(lam >= 0), "finite, >= 0")
+        check(np.array_equal(a["keypoints"], b["keypoints"]), "same keypoints")
+        check(lam.std() > 0, "values differ between keypoints")
+        with h5py.File(with_s, "r") as f:
+            check(f.attrs.get("stability_num_homographies") in ("100", b"100"), "attribute")
+    again = os.path.join(d, "again.h5")
+    run("-k", "300", "--with-stability", "-o", again, BUILDING)
+    c = h5_groups(again)["building.jpg"]
+    check(np.array_equal(b.get("stability"), c.get("stability")), "deterministic")
+    npz = os.path.join(d, "npz")
+    run("-k", "50", "--with-stability", "--format", "npz", "-o", npz, BUILDING)
+    files = [f for f in os.listdir(npz) if f.endswith(".npz")]
+    check(len(files) == 1, f"one npz file {files}")
+    if files:
+        z = np.load(os.path.join(npz, files[0]))
+        check("stability" in z and z["stability"].shape == (50,), f"npz stability {list(z)}")
+    ss = os.path.join(d, "ss.h5")
+    run("--detector", "ss-st", "-k", "200", "-o", ss, BUILDING)
+    g = h5_groups(ss)["building.jpg"]
+    check(g["keypoints"].shape[0] == 200, f"ss-st k {g['keypoints'].shape}")
+    if "stability" in g:
+        check(np.all(np.diff(g["stability"]) >= 0), "ss-st sorted by lambda")
+    else:
+        check(False, "ss-st writes stability")
 
 
 def test_resume():
@@ -271,7 +311,8 @@ def test_interruption():
 
 
 for test in (test_formats_agree, test_determinism, test_bad_inputs,
-             test_errors_for_unavailable_options, test_resume, test_interruption):
+             test_errors_for_unavailable_options, test_with_stability, test_resume,
+             test_interruption):
     print("==", test.__name__, flush=True)
     start = time.time()
     test()

@@ -122,9 +122,12 @@ cv::Point KeypointPixel(const Keypoint& keypoint, int width, int height);
 
 // Fills keypoint.stability (lambda) for every keypoint of `image` (any type ToGrayFloat takes),
 // each evaluated at its integer pixel (KeypointPixel): the `ness extract --with-stability` path.
-// Returns the RS values in the same order.
+// With `homographies` null a fresh set is drawn from the scorer's sampler; pass a fixed set
+// (HomographySampler(options).Sample() once) to make every image's values independent of the
+// order images are processed in. Returns the RS values in the same order.
 std::vector<float> AnnotateStability(StabilityScorer& scorer,
                                      const cv::Mat& image,
-                                     std::vector<Keypoint>* keypoints);
+                                     std::vector<Keypoint>* keypoints,
+                                     const std::vector<Homography>* homographies = nullptr);
 
 }  // namespace ness

@@ -129,13 +129,15 @@ cv::Point KeypointPixel(const Keypoint& keypoint, int width, int height) {
 
 std::vector<float> AnnotateStability(StabilityScorer& scorer,
                                      const cv::Mat& image,
-                                     std::vector<Keypoint>* keypoints) {
+                                     std::vector<Keypoint>* keypoints,
+                                     const std::vector<Homography>* homographies) {
   if (keypoints == nullptr) throw InvalidArgument("AnnotateStability: keypoints is null");
   const cv::Mat gray = ToGrayFloat(image);
   std::vector<cv::Point> pixels;
   pixels.reserve(keypoints->size());
   for (const auto& k : *keypoints) pixels.push_back(KeypointPixel(k, gray.cols, gray.rows));
-  const StabilityResult result = scorer.Compute(gray, pixels);
+  const StabilityResult result =
+      homographies ? scorer.Compute(gray, pixels, *homographies) : scorer.Compute(gray, pixels);
   for (size_t i = 0; i < keypoints->size(); ++i) (*keypoints)[i].stability = result.lambda[i];
   return result.repeatability;
 }
