@@ -75,6 +75,40 @@ StabilityOutput StabilityLauncher::Run(const std::vector<cv::Mat>& images,
     kp[k] = {{key.image, key.col, key.row, 0}};
   }
 
+  auto& q = rt_.queue();
+  Ensure(&pixels_, total_pixels);
+  Ensure(&images_, image_info.size());
+  Ensure(&offsets_, tables.offsets.size());
+  Ensure(&weights_, tables.weights.size());
+  Ensure(&fractions_, tables.fractions.size());
+  Ensure(&displacements_table_, tables.displacements.size());
+  pixels_.Write(q, pixels.data(), pixels.size());
+  images_.Write(q, image_info.data(), image_info.size());
+  offsets_.Write(q, tables.offsets.data(), tables.offsets.size());
+  weights_.Write(q, tables.weights.data(), tables.weights.size());
+  fractions_.Write(q, tables.fractions.data(), tables.fractions.size());
+  displacements_table_.Write(q, tables.displacements.data(), tables.displacements.size());
+
+  out.lambda.resize(n);
+  out.repeatability.resize(n);
+  if (config_.debug) {
+    out.argmax.resize((size_t)n * m);
+    out.patches.resize((size_t)n * m * p * p);
+  }
+  const int batch = std::max(vec_, config_.max_keypoints_per_launch / vec_ * vec_);
+  for (int begin = 0; begin < n; begin += batch)
+    RunBatch(kp, begin, std::min(batch, n - begin), tables, timer, &out);
+  return out;
+}
+
+void StabilityLauncher::RunBatch(const std::vector<cl_int4>& kp,
+                                 int begin,
+                                 int n,
+                                 const StabilityTables& tables,
+                                 KernelTimer* timer,
+                                 StabilityOutput* out) {
+  const int m = tables.num_homographies;
+  const int p = geometry_.patch();
   const int num_blocks = (n + vec_ - 1) / vec_;
   const int num_slots = num_blocks * vec_;
   const int per_chunk =
@@ -83,32 +117,19 @@ StabilityOutput StabilityLauncher::Run(const std::vector<cv::Mat>& images,
   const int win = 2 * tables.radius + 1;
   auto& q = rt_.queue();
 
-  Ensure(&pixels_, total_pixels);
-  Ensure(&images_, image_info.size());
   Ensure(&keypoints_, n);
   Ensure(&windows_, (size_t)num_slots * win * win);
-  Ensure(&offsets_, tables.offsets.size());
-  Ensure(&weights_, tables.weights.size());
-  Ensure(&fractions_, tables.fractions.size());
-  Ensure(&displacements_table_, tables.displacements.size());
   Ensure(&partial_, (size_t)num_chunks * 4 * num_slots);
   Ensure(&lambda_, n);
   Ensure(&rs_, n);
   const size_t debug_pairs = config_.debug ? (size_t)num_slots * m : 1;
   Ensure(&argmax_, debug_pairs);
   Ensure(&patches_, config_.debug ? debug_pairs * p * p : 1);
-
-  pixels_.Write(q, pixels.data(), pixels.size());
-  images_.Write(q, image_info.data(), image_info.size());
-  keypoints_.Write(q, kp.data(), kp.size());
-  offsets_.Write(q, tables.offsets.data(), tables.offsets.size());
-  weights_.Write(q, tables.weights.data(), tables.weights.size());
-  fractions_.Write(q, tables.fractions.data(), tables.fractions.size());
-  displacements_table_.Write(q, tables.displacements.data(), tables.displacements.size());
+  keypoints_.Write(q, kp.data() + begin, n);
 
   const cl_int radius = tables.radius;
   SetArgs(extract_, pixels_, images_, keypoints_, n, radius, windows_);
-  Launch(q, extract_, cl::NDRange(RoundUp(win, 8), num_slots), cl::NullRange, timer);
+  Launch(q, extract_, cl::NDRange(win, num_blocks), cl::NullRange, timer);
 
   SetArgs(displacements_,
           windows_,
@@ -129,17 +150,12 @@ StabilityOutput StabilityLauncher::Run(const std::vector<cv::Mat>& images,
   SetArgs(finalize_, partial_, num_slots, num_chunks, n, m, lambda_, rs_);
   Launch(q, finalize_, cl::NDRange(RoundUp(n, 64)), cl::NDRange(64), timer);
 
-  out.lambda.resize(n);
-  out.repeatability.resize(n);
-  lambda_.Read(q, out.lambda.data(), n);
-  rs_.Read(q, out.repeatability.data(), n);
+  lambda_.Read(q, out->lambda.data() + begin, n);
+  rs_.Read(q, out->repeatability.data() + begin, n);
   if (config_.debug) {
-    out.argmax.resize((size_t)n * m);
-    out.patches.resize((size_t)n * m * p * p);
-    argmax_.Read(q, out.argmax.data(), out.argmax.size());
-    patches_.Read(q, out.patches.data(), out.patches.size());
+    argmax_.Read(q, out->argmax.data() + (size_t)begin * m, (size_t)n * m);
+    patches_.Read(q, out->patches.data() + (size_t)begin * m * p * p, (size_t)n * m * p * p);
   }
-  return out;
 }
 
 }  // namespace ness::host

@@ -61,6 +61,9 @@ struct StabilityLaunchConfig {
   int vec = 0;                     // lanes per work-item; 0: 16 on CPU devices, 1 otherwise
   int homographies_per_chunk = 0;  // 0: all on CPU devices, 4 otherwise
   bool debug = false;              // also return argmax indices and patches (tests)
+  // Keypoints per launch at most (bounds device memory: about (2R+1)^2 * 4 bytes each, R the
+  // tables' radius); more are processed in several launches with the same results.
+  int max_keypoints_per_launch = 32768;
 };
 
 // Keeps programs and device buffers between runs. Not thread-safe (uses the runtime's queue).
@@ -82,6 +85,13 @@ class StabilityLauncher {
  private:
   template <typename T>
   void Ensure(DeviceBuffer<T>* buffer, size_t count);
+  // Keypoints [begin, begin + count) of kp (images and tables already uploaded) into out.
+  void RunBatch(const std::vector<cl_int4>& kp,
+                int begin,
+                int count,
+                const StabilityTables& tables,
+                KernelTimer* timer,
+                StabilityOutput* out);
 
   Runtime& rt_;
   StabilityGeometry geometry_;

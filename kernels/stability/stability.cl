@@ -52,8 +52,9 @@ typedef CAT(int, VEC) intv;
 #endif
 
 // Copies a WIN x WIN window centred on each keypoint's pixel (zero outside its image) into the
-// lane-interleaved layout above. Global (WIN, num_slots). keypoints: int4 (image, col, row, 0);
-// images: int4 (offset into pixels, width, height, 0); slots >= num_keypoints are zero-filled.
+// lane-interleaved layout above. Global (WIN, num_blocks): one window row of VEC keypoints per
+// work-item, written contiguously. keypoints: int4 (image, col, row, 0); images: int4 (offset
+// into pixels, width, height, 0); slots >= num_keypoints are zero-filled.
 __kernel void stability_extract_windows(__global const float* pixels_gm,
                                         __global const int4* images_gm,
                                         __global const int4* keypoints_gm,
@@ -61,23 +62,23 @@ __kernel void stability_extract_windows(__global const float* pixels_gm,
                                         const int radius,
                                         __global float* windows_gm) {
   const int y = get_global_id(0);
-  const int slot = get_global_id(1);
+  const int block = get_global_id(1);
   const int win = 2 * radius + 1;
   if (y >= win) return;
-  __global float* out =
-      windows_gm + ((size_t)(slot / VEC) * win * win + (size_t)y * win) * VEC + (slot % VEC);
-  if (slot >= num_keypoints) {
-    for (int x = 0; x < win; ++x) out[x * VEC] = 0.0f;
-    return;
-  }
-  const int4 kp = keypoints_gm[slot];
-  const int4 im = images_gm[kp.x];
-  const int row = kp.z - radius + y;
-  const bool row_in = row >= 0 && row < im.z;
-  __global const float* src = pixels_gm + im.x + (size_t)(row_in ? row : 0) * im.y;
-  for (int x = 0; x < win; ++x) {
-    const int col = kp.y - radius + x;
-    out[x * VEC] = (row_in && col >= 0 && col < im.y) ? src[col] : 0.0f;
+  __global float* out = windows_gm + ((size_t)block * win + y) * win * VEC;
+  for (int lane = 0; lane < VEC; ++lane) {
+    const int slot = block * VEC + lane;
+    int4 kp = (int4)(0, 0, -1 - 2 * radius, 0);  // padding slot: every row outside
+    if (slot < num_keypoints) kp = keypoints_gm[slot];
+    const int4 im = images_gm[kp.x];
+    const int row = kp.z - radius + y;
+    const bool row_in = row >= 0 && row < im.z;
+    __global const float* src = pixels_gm + im.x + (size_t)(row_in ? row : 0) * im.y;
+    const int col0 = kp.y - radius;
+    for (int x = 0; x < win; ++x) {
+      const int col = col0 + x;
+      out[x * VEC + lane] = (row_in && col >= 0 && col < im.y) ? src[col] : 0.0f;
+    }
   }
 }
 

@@ -158,10 +158,10 @@ INSTANTIATE_TEST_SUITE_P(Shapes,
                          StabilityKernel,
                          ::testing::Values(Case{16, 0, 53, 67, 37, 13},
                                            Case{16, 3, 40, 31, 17, 7},
-                                           Case{4, 0, 29, 30, 9, 5},
+                                           Case{1, 0, 29, 30, 9, 5},
                                            Case{1, 2, 21, 25, 5, 5},
                                            Case{16, 0, 32, 32, 1, 1},
-                                           Case{8, 0, 1, 1, 1, 3},
+                                           Case{1, 0, 1, 1, 1, 3},
                                            Case{16, 0, 40, 40, 24, 12, true}),
                          CaseName);
 
@@ -195,7 +195,8 @@ TEST(StabilityKernelResampling, IdentityAndIntegerTranslationAreExact) {
   }
 }
 
-// Keypoints of two images in one launch give the results of separate launches.
+// Keypoints of two images in one launch give the results of separate launches, and of the
+// same keypoints split over several launches.
 TEST(StabilityKernelBatch, TwoImagesMatchSeparateRuns) {
   auto rng = test::TestRng();
   const cv::Mat a = TestImage(30, 41, rng), b = TestImage(45, 28, rng);
@@ -203,6 +204,9 @@ TEST(StabilityKernelBatch, TwoImagesMatchSeparateRuns) {
   const auto homs = Sampled(9, 7);
   const StabilityGeometry geo{5, 2, 19};
   host::StabilityLauncher launcher(test::TestRuntime(), geo);
+  host::StabilityLaunchConfig small;
+  small.max_keypoints_per_launch = 5;  // rounded up to one block of 16: two launches
+  host::StabilityLauncher split(test::TestRuntime(), geo, small);
   const auto tables = host::BuildStabilityTables(homs, geo, 0.5);
   auto keys = ToKeys(pa, 0);
   for (const auto& k : ToKeys(pb, 1)) keys.push_back(k);
@@ -211,6 +215,10 @@ TEST(StabilityKernelBatch, TwoImagesMatchSeparateRuns) {
   const auto only_b = launcher.Run({b}, ToKeys(pb), tables);
   for (size_t k = 0; k < pa.size(); ++k) EXPECT_EQ(both.lambda[k], only_a.lambda[k]);
   for (size_t k = 0; k < pb.size(); ++k) EXPECT_EQ(both.lambda[pa.size() + k], only_b.lambda[k]);
+  // 19 keypoints in launches of 16: the same values.
+  const auto in_two = split.Run({a, b}, keys, tables);
+  EXPECT_EQ(in_two.lambda, both.lambda);
+  EXPECT_EQ(in_two.repeatability, both.repeatability);
 }
 
 TEST(StabilityKernelErrors, RejectsBadInput) {
