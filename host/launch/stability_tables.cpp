@@ -32,7 +32,8 @@ StabilityTables BuildStabilityTables(const std::vector<cv::Matx33d>& homographie
   const int p = geometry.patch();
   const int q = p + 1;
   const int nms = geometry.nms;
-  const cv::Point2d c(geometry.ps / 2 + 0.5, geometry.ps / 2 + 0.5);
+  const int half = geometry.ps / 2;  // ps // 2
+  const cv::Point2d c(static_cast<double>(half) + 0.5, static_cast<double>(half) + 0.5);
 
   std::vector<cv::Matx33d> inverse(m);
   std::vector<cv::Point2d> warped(m);

@@ -104,7 +104,9 @@ StabilityReferenceOutput StabilityReference(const cv::Mat& gray,
   const int g = p + 2;
   const int m = static_cast<int>(homographies.size());
   const int n = static_cast<int>(pixels.size());
-  const cv::Point2d centre(ps / 2 + 0.5, ps / 2 + 0.5);
+  // Integer halves (Python's //) of the odd sizes.
+  const int ps_half = ps / 2, g_half = (p + 2) / 2, p_half = p / 2, nms_half = nms / 2;
+  const cv::Point2d centre(ps_half + 0.5, ps_half + 0.5);
 
   StabilityReferenceOutput out;
   out.lambda.resize(n);
@@ -125,18 +127,18 @@ StabilityReferenceOutput StabilityReference(const cv::Mat& gray,
       std::vector<double> grid(static_cast<size_t>(g) * g);
       for (int r = 0; r < g; ++r) {
         for (int c = 0; c < g; ++c) {
-          const cv::Point2d pt = w0 + cv::Point2d(c - g / 2, r - g / 2);
+          const cv::Point2d pt = w0 + cv::Point2d(c - g_half, r - g_half);
           const cv::Point2d src = Apply(hinv, pt) + (key - centre);
           grid[static_cast<size_t>(r) * g + c] = Sample(img, rows, cols, src.x, src.y);
         }
       }
       // 3. The p x p patch at (g/2, g/2) + (w - w0) in the grid's continuous frame.
-      const double mid = g / 2 + 0.5;
+      const double mid = g_half + 0.5;
       std::vector<double> patch(static_cast<size_t>(p) * p);
       for (int t = 0; t < p; ++t) {
         for (int s = 0; s < p; ++s) {
-          const double x = mid + (w.x - w0.x) + (s - p / 2);
-          const double y = mid + (w.y - w0.y) + (t - p / 2);
+          const double x = mid + (w.x - w0.x) + (s - p_half);
+          const double y = mid + (w.y - w0.y) + (t - p_half);
           patch[static_cast<size_t>(t) * p + s] = Sample(grid, g, g, x, y);
         }
       }
@@ -158,7 +160,8 @@ StabilityReferenceOutput StabilityReference(const cv::Mat& gray,
       }
       if (forced_argmax != nullptr) best = (*forced_argmax)[pair];
       out.argmax[pair] = best;
-      const cv::Point2d l = w + cv::Point2d(best % nms - nms / 2, best / nms - nms / 2);
+      const int best_row = best / nms, best_col = best % nms;
+      const cv::Point2d l = w + cv::Point2d(best_col - nms_half, best_row - nms_half);
       // 5. Back to the reference frame.
       const cv::Point2d e = Apply(hinv, l) - centre;
       sxx += e.x * e.x;

@@ -67,6 +67,7 @@ TEST(StabilityDetector, SsStMatchesScoredShiTomasiCandidates) {
   ASSERT_GT(static_cast<int>(cands.size()), k);
   EXPECT_EQ(ss->last_timings().num_candidates, static_cast<int>(cands.size()));
   std::vector<cv::Point> pixels;
+  pixels.reserve(cands.size());
   for (const auto& c : cands) pixels.push_back(KeypointPixel(c, img.cols, img.rows));
   auto scorer = StabilityScorer::Create(o.stability);
   const auto homs = HomographySampler(o.stability).Sample();

@@ -51,6 +51,7 @@ std::vector<cv::Point> TestKeypoints(int n, int rows, int cols, std::mt19937& rn
 
 std::vector<StabilityKeypoint> ToKeys(const std::vector<cv::Point>& pts, int image = 0) {
   std::vector<StabilityKeypoint> keys;
+  keys.reserve(pts.size());
   for (const auto& p : pts) keys.push_back({image, p.x, p.y});
   return keys;
 }

@@ -123,6 +123,7 @@ TEST(StabilityProperties, IdentityHomographiesGiveZeroAtMaxima) {
   const auto maxima = StrictMaxima(s, rows, cols, interior, 0.0, 1.001);
   ASSERT_GE(maxima.size(), 5u);
   std::vector<cv::Point> others;
+  others.reserve(20);
   for (int i = 0; i < 20; ++i)
     others.push_back({std::uniform_int_distribution<int>(4, cols - 5)(rng),
                       std::uniform_int_distribution<int>(4, rows - 5)(rng)});
@@ -157,6 +158,7 @@ TEST(StabilityProperties, InvariantToAddingAConstant) {
   cv::GaussianBlur(noise, img, cv::Size(0, 0), 1.3);
   const cv::Mat brighter = img + 0.25f;
   std::vector<cv::Point> pts;
+  pts.reserve(40);
   for (int i = 0; i < 40; ++i)
     pts.push_back({std::uniform_int_distribution<int>(20, cols - 21)(rng),
                    std::uniform_int_distribution<int>(20, rows - 21)(rng)});
@@ -176,6 +178,7 @@ TEST(StabilityProperties, InvariantToAddingAConstant) {
   config.debug = true;
   host::StabilityLauncher launcher(test::TestRuntime(), geo, config);
   std::vector<host::StabilityKeypoint> keys;
+  keys.reserve(pts.size());
   for (const auto& p : pts) keys.push_back({0, p.x, p.y});
   const auto a = launcher.Run({img}, keys, tables);
   const auto b = launcher.Run({brighter}, keys, tables);
