@@ -17,3 +17,4 @@ ness_add_test(NAME libness/selfcheck_test SRCS libness/selfcheck_test.cpp LABELS
 add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ness_cli>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
+include(${CMAKE_CURRENT_SOURCE_DIR}/unet_tests.cmake)

@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: MIT
+# Tests of the U-Net host side (safetensors, architecture, engine graph, NeSS model API),
+# included from tests/CMakeLists.txt. Paths are relative to tests/.
+ness_add_test(NAME host/nn/safetensors_test SRCS host/nn/safetensors_test.cpp)
