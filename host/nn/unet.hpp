@@ -50,6 +50,13 @@ class UNetEngine {
   // Gradients of the last Backward / TrainStep, keyed by parameter name (blocking).
   TensorFile GetGradients();
 
+  // The trainable parameters as one array (the layout Adam updates), for tests and tools:
+  // the offset of a trainable tensor's first element (InvalidArgument for other names), a
+  // blocking download, and an upload that also repacks the kernel copies.
+  size_t ParameterOffset(const std::string& name) const;
+  std::vector<T> GetParameterArray();
+  void SetParameterArray(const std::vector<T>& values);
+
   // Forward of input (N, in_channels, H, W), H and W multiples of arch().size_multiple(), as a
   // device tensor. training: batch statistics (running ones updated; needs N*H*W >= 2 at the
   // coarsest level) and every activation kept for Backward. Returns the clamped output
@@ -98,6 +105,7 @@ class UNetEngine {
 
  private:
   struct Impl;
+  void Repack();
   UNetArch arch_;
   NnContext ctx_;
   std::unique_ptr<Impl> impl_;
