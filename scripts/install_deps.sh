@@ -12,6 +12,7 @@ packages=(
   libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-format
+  python3-torch  # tests/python: the PyTorch cross-check of the U-Net (test-only)
 )
 if [[ "${1:-}" == "--with-dev-tools" ]]; then
   packages+=(clang-tidy)

@@ -112,7 +112,8 @@ TEST(UNetTorchTest, EngineMatchesPyTorch) {
       continue;
     }
     if (!spec.trainable()) {
-      EXPECT_LE(RelativeError(got.f32, want.f32), 1e-4) << spec.name;
+      // Running statistics of steps 2 and 3 depend on the Adam-updated weights: 1e-3 class.
+      EXPECT_LE(RelativeError(got.f32, want.f32), 1e-3) << spec.name;
       continue;
     }
     const auto& p0 = w.tensors.at(spec.name).f32;
