@@ -7,6 +7,7 @@
 #include "ness/error.hpp"
 
 #include "libness/src/base_detector.hpp"
+#include "libness/src/ness_st_detector.hpp"
 
 namespace ness {
 namespace {
@@ -65,6 +66,8 @@ bool DetectorOptions::Check(std::string* error) const {
   if (!(std::isfinite(subpixel_min_det) && subpixel_min_det >= 0))
     return Fail(error, "subpixel_min_det", std::to_string(subpixel_min_det), "finite and >= 0");
   if (!std::isfinite(harris_k)) return Fail(error, "harris_k", std::to_string(harris_k), "finite");
+  if (kind == DetectorKind::kNessSt && model_path.empty())
+    return Fail(error, "model_path", "\"\"", "ness-st needs a model file");
   std::string device_error;
   if (!device.Check(&device_error)) {
     if (error) *error = "Invalid DetectorOptions::device: " + device_error;
@@ -82,9 +85,12 @@ std::unique_ptr<Detector> Detector::Create(const DetectorOptions& options) {
     case DetectorKind::kDoH:
     case DetectorKind::kLoG:
       return internal::CreateBaseDetector(options);
+    case DetectorKind::kNessSt:
+      return internal::CreateNessStDetector(options);
     default:
-      throw InvalidArgument("Detector '" + ToString(options.kind) +
-                            "' is not built in yet (available: shi-tomasi, harris, doh, log)");
+      throw InvalidArgument(
+          "Detector '" + ToString(options.kind) +
+          "' is not built in yet (available: shi-tomasi, harris, doh, log, ness-st)");
   }
 }
 

@@ -61,7 +61,8 @@ TEST(DetectorOptionsCheck, RejectsInvalidValues) {
 }
 
 TEST(DetectorCreate, LaterDetectorsAreNotBuiltInYet) {
-  for (auto kind : {DetectorKind::kSsSt, DetectorKind::kRsSt, DetectorKind::kNessSt}) {
+  // ness-st is built in now: tests/libness/ness_model_test.cpp.
+  for (auto kind : {DetectorKind::kSsSt, DetectorKind::kRsSt}) {
     DetectorOptions o;
     o.kind = kind;
     try {

@@ -66,6 +66,8 @@ struct DetectorOptions {
   float subpixel_min_det = 1e-3f;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
+  // kNessSt only: the U-Net weights (safetensors, ness/ness_model.hpp). Required for ness-st.
+  std::string model_path;
   DeviceOptions device;
 
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
