@@ -35,6 +35,7 @@ def main():
     for case in cases:
         if case.startswith("fwd"):
             w, h = map(int, case[3:].split("x"))
+            w, h = (w + 15) // 16 * 16, (h + 15) // 16 * 16  # padded as NessModel pads (1080 -> 1088)
             x = torch.rand(1, 3, h, w)
             net.eval()
 
