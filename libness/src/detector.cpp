@@ -8,6 +8,7 @@
 
 #include "libness/src/base_detector.hpp"
 #include "libness/src/stability/stability_detector.hpp"
+#include "libness/src/ness_st_detector.hpp"
 
 namespace ness {
 namespace {
@@ -73,6 +74,8 @@ bool DetectorOptions::Check(std::string* error) const {
       return false;
     }
   }
+  if (kind == DetectorKind::kNessSt && model_path.empty())
+    return Fail(error, "model_path", "\"\"", "ness-st needs a model file");
   std::string device_error;
   if (!device.Check(&device_error)) {
     if (error) *error = "Invalid DetectorOptions::device: " + device_error;
@@ -93,11 +96,10 @@ std::unique_ptr<Detector> Detector::Create(const DetectorOptions& options) {
     case DetectorKind::kSsSt:
     case DetectorKind::kRsSt:
       return internal::CreateStabilityDetector(options);
-    default:
-      throw InvalidArgument(
-          "Detector '" + ToString(options.kind) +
-          "' is not built in yet (available: shi-tomasi, harris, doh, log, ss-st, rs-st)");
+    case DetectorKind::kNessSt:
+      return internal::CreateNessStDetector(options);
   }
+  throw InvalidArgument("DetectorOptions::kind holds an unknown value");
 }
 
 std::vector<Detection> Detector::DetectBatch(const std::vector<cv::Mat>& images,

@@ -60,20 +60,6 @@ TEST(DetectorOptionsCheck, RejectsInvalidValues) {
   EXPECT_THROW(Detector::Create(o), InvalidArgument);
 }
 
-TEST(DetectorCreate, LaterDetectorsAreNotBuiltInYet) {
-  for (auto kind : {DetectorKind::kNessSt}) {  // ss-st and rs-st: tests/stability
-    DetectorOptions o;
-    o.kind = kind;
-    try {
-      Detector::Create(o);
-      FAIL() << "no exception";
-    } catch (const InvalidArgument& e) {
-      EXPECT_NE(std::string(e.what()).find("not built in yet"), std::string::npos);
-      EXPECT_NE(std::string(e.what()).find(ToString(kind)), std::string::npos);
-    }
-  }
-}
-
 TEST(Detector, RejectsBadImages) {
   auto det = Detector::Create({});
   EXPECT_THROW(det->Detect(cv::Mat()), InvalidArgument);
