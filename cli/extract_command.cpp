@@ -34,6 +34,7 @@ struct ExtractArgs {
   std::string output;
   std::string root;
   std::string save_maps;
+  std::string model;
   std::string draw;
   bool with_stability = false;
   bool resume = false;
@@ -95,6 +96,7 @@ void RunExtract(const ExtractArgs& args) {
   detector_options.score_threshold = args.score_threshold;
   detector_options.subpixel = !args.no_subpixel;
   detector_options.device = args.device;
+  detector_options.model_path = args.model;
   std::string error;
   if (!detector_options.Check(&error)) throw InvalidArgument(error);
   DescriptorOptions descriptor_options;
@@ -261,6 +263,7 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--root",
                 args->root,
                 "image names are paths relative to DIR; list files are read relative to it");
+  c->add_option("--model", args->model, "ness-st: the NeSS U-Net weights (safetensors)");
   c->add_option("--save-maps", args->save_maps, "write score maps as DIR/<name>.npy (float32 HxW)");
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");

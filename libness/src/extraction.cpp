@@ -191,6 +191,11 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
         }
         WriteNpyMap((std::filesystem::path(options.save_maps_dir) / (entry.name + ".npy")).string(),
                     detection.score_map);
+        if (!detection.ness_map.empty()) {
+          WriteNpyMap(
+              (std::filesystem::path(options.save_maps_dir) / (entry.name + ".ness.npy")).string(),
+              detection.ness_map);
+        }
       }
       if (!options.draw_dir.empty()) {
         WritePng(ReplaceExtension(options.draw_dir, entry.name, ".png"),

@@ -66,7 +66,10 @@ class NessStDetector : public Detector {
       kp.ness = r.ness;
       out.keypoints.push_back(kp);
     }
-    if (detect_options.keep_maps) out.score_map = pipeline_->ScoreToHost();
+    if (detect_options.keep_maps) {
+      out.score_map = pipeline_->ScoreToHost();
+      out.ness_map = ness.clone();
+    }
     timings_ = {};
     timings_.num_candidates = static_cast<int>(candidates.size());
     timings_.total_ms =

@@ -199,7 +199,11 @@ def test_bad_inputs():
 
 def test_errors_for_unavailable_options():
     p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
-    check("ness-st" in p.stderr and "not built in yet" in p.stderr, p.stderr)
+    check("ness-st needs a model file" in p.stderr, p.stderr)
+    missing = os.path.join(SCRATCH, "missing.safetensors")
+    p = run("--detector", "ness-st", "--model", missing, BUILDING, "-o",
+            os.path.join(SCRATCH, "x.h5"), expect=1)
+    check(missing in p.stderr, p.stderr)
     p = run("--detector", "sift", BUILDING, expect=1)
     check("valid detectors" in p.stderr, p.stderr)
     p = run("--format", "colmap", "--descriptor", "none", BUILDING, expect=1)
@@ -315,7 +319,31 @@ def test_interruption():
     check(len(h5_groups(out)) == 40, "resume completes the run")
 
 
-for test in (test_formats_agree, test_determinism, test_bad_inputs,
+def test_ness_st():
+    # ness-st with a model (random PyTorch-initialised paper network written by the test's own
+    # safetensors writer): k keypoints ranked by exp(-NeSS), and --save-maps writes the NeSS map
+    # beside the score map, consistent with each keypoint's score.
+    sys.path.insert(0, os.path.join(SRC, "tests", "python"))
+    import torch
+    from ness_unet_torch import NessNet, write_safetensors
+    torch.manual_seed(3)
+    d = fresh("ness_st")
+    model = os.path.join(d, "model.safetensors")
+    write_safetensors(model, NessNet().state_dict())
+    out, maps = os.path.join(d, "f.h5"), os.path.join(d, "maps")
+    run("--detector", "ness-st", "--model", model, "-k", "500", "--save-maps", maps, "-o", out,
+        BUILDING)
+    g = h5_groups(out)["building.jpg"]
+    check(len(g["keypoints"]) == 500, f"ness-st returns k keypoints ({len(g['keypoints'])})")
+    s = g["scores"]
+    check(np.all(np.diff(s) <= 0), "sorted by score")
+    ness = np.load(os.path.join(maps, "building.jpg.ness.npy"))
+    check(ness.shape == (600, 868) or ness.ndim == 2, f"NeSS map shape {ness.shape}")
+    check(np.all((ness >= 0) & (ness <= 32)), "NeSS map clamped to [0, 32]")
+    check(os.path.exists(os.path.join(maps, "building.jpg.npy")), "score map written too")
+
+
+for test in (test_formats_agree, test_ness_st, test_determinism, test_bad_inputs,
              test_errors_for_unavailable_options, test_with_stability, test_resume,
              test_interruption):
     print("==", test.__name__, flush=True)

@@ -196,5 +196,22 @@ TEST(NessStDetectorTest, RanksShiTomasiCandidatesByExpMinusNess) {
   }
 }
 
+TEST(NessStDetectorTest, KeepMapsReturnsTheNessMap) {
+  const std::string path = SaveModel("m.safetensors");
+  const cv::Mat image = RandomBgr(37, 29, test::TestSeed());
+  DetectorOptions o;
+  o.kind = DetectorKind::kNessSt;
+  o.model_path = path;
+  DetectOptions keep;
+  keep.keep_maps = true;
+  const Detection d = Detector::Create(o)->Detect(image, keep);
+  ASSERT_EQ(d.ness_map.rows, image.rows);
+  ASSERT_EQ(d.ness_map.cols, image.cols);
+  ASSERT_EQ(d.ness_map.type(), CV_32FC1);
+  EXPECT_EQ(cv::norm(d.ness_map, NessModel::Load(path)->ComputeMap(image), cv::NORM_INF), 0.0);
+  EXPECT_FALSE(d.score_map.empty());
+  EXPECT_TRUE(Detector::Create(o)->Detect(image).ness_map.empty()) << "only with keep_maps";
+}
+
 }  // namespace
 }  // namespace ness

@@ -91,6 +91,8 @@ struct Detection {
   std::vector<Keypoint> keypoints;  // sorted by score, descending (ties: raster order)
   // The dense base score map (CV_32FC1, height x width) when DetectOptions::keep_maps is set.
   cv::Mat score_map;
+  // The NeSS map (CV_32FC1, height x width, values in [0, 32]) of ness-st when keep_maps is set.
+  cv::Mat ness_map;
 };
 
 struct DetectOptions {

@@ -25,7 +25,8 @@ struct ExtractionOptions {
   // Skip images the writer already Contains().
   bool resume = false;
   // Per image, when non-empty: the dense score map as "<save_maps_dir>/<name>.npy" (float32
-  // H x W), and a drawing as "<draw_dir>/<name with its extension replaced by .png>".
+  // H x W; ness-st also writes its NeSS map as "<name>.ness.npy"), and a drawing as
+  // "<draw_dir>/<name with its extension replaced by .png>".
   std::string save_maps_dir;
   std::string draw_dir;
 
