@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -27,18 +28,21 @@ cv::Mat Image(int width, int height) {
   return out;
 }
 
-ness::Detector& Det() {
-  static auto det = [] {
+// method 0: SubpixelMethod::kNewton (spec section 4), 1: kTensor (the default).
+ness::Detector& Det(int method) {
+  static std::unique_ptr<ness::Detector> det[2];
+  if (!det[method]) {
     ness::DetectorOptions o;
     o.num_keypoints = 2048;
-    return ness::Detector::Create(o);
-  }();
-  return *det;
+    o.subpixel_method = method == 0 ? ness::SubpixelMethod::kNewton : ness::SubpixelMethod::kTensor;
+    det[method] = ness::Detector::Create(o);
+  }
+  return *det[method];
 }
 
 void BM_NessShiTomasi(benchmark::State& state) {
   const cv::Mat image = Image(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  auto& det = Det();
+  auto& det = Det(static_cast<int>(state.range(2)));
   det.Detect(image);  // build programs, allocate buffers
   ness::DetectTimings sum;
   size_t n = 0;
@@ -52,6 +56,7 @@ void BM_NessShiTomasi(benchmark::State& state) {
     sum.score_ms += t.score_ms;
     sum.nms_ms += t.nms_ms;
     sum.select_ms += t.select_ms;
+    sum.subpixel_ms += t.subpixel_ms;
     sum.num_candidates = t.num_candidates;
   }
   const double it = static_cast<double>(state.iterations());
@@ -62,6 +67,7 @@ void BM_NessShiTomasi(benchmark::State& state) {
   state.counters["score_ms"] = sum.score_ms / it;
   state.counters["nms_ms"] = sum.nms_ms / it;
   state.counters["select_ms"] = sum.select_ms / it;
+  state.counters["subpixel_ms"] = sum.subpixel_ms / it;
 }
 
 void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
@@ -78,8 +84,10 @@ void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
 }
 
 BENCHMARK(BM_NessShiTomasi)
-    ->Args({640, 480})
-    ->Args({1920, 1080})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OpenCvGoodFeaturesToTrack)

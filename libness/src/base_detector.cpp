@@ -10,6 +10,7 @@
 
 #include "host/launch/shi_tomasi.hpp"
 #include "host/runtime.hpp"
+#include "libness/src/subpixel_tensor.hpp"
 
 namespace ness::internal {
 namespace {
@@ -41,6 +42,13 @@ class BaseDetector : public Detector {
     timings_.upload_ms = upload_ms;
     timings_.num_candidates = static_cast<int>(records.size());
     host::SelectTopK(&records, options_.num_keypoints);
+    const bool tensor =
+        options_.subpixel && options_.subpixel_method == SubpixelMethod::kTensor &&
+        (options_.kind == DetectorKind::kShiTomasi || options_.kind == DetectorKind::kHarris);
+    cv::Mat grey;
+    const auto subpixel_start = std::chrono::steady_clock::now();
+    if (tensor) grey = pipeline_->GreyToHost();
+    const float harris_k = options_.kind == DetectorKind::kHarris ? options_.harris_k : -1.0f;
     Detection out;
     out.width = image.cols;
     out.height = image.rows;
@@ -51,15 +59,24 @@ class BaseDetector : public Detector {
       std::memcpy(&s, &r.score_bits, sizeof(float));
       std::memcpy(&dx, &r.dx_bits, sizeof(float));
       std::memcpy(&dy, &r.dy_bits, sizeof(float));
+      const int px = static_cast<int>(r.index % static_cast<uint32_t>(image.cols));
+      const int py = static_cast<int>(r.index / static_cast<uint32_t>(image.cols));
       if (!options_.subpixel) dx = dy = 0.0f;
-      ApplySubpixelPolicy(options_.subpixel_outlier, &dx, &dy);
-      k.x = static_cast<float>(r.index % static_cast<uint32_t>(image.cols)) + 0.5f + dx;
-      k.y = static_cast<float>(r.index / static_cast<uint32_t>(image.cols)) + 0.5f + dy;
+      if (tensor) {
+        const cv::Point2f off = TensorSubpixelOffset(grey, px, py, harris_k);
+        dx = off.x;
+        dy = off.y;
+      } else {
+        ApplySubpixelPolicy(options_.subpixel_outlier, &dx, &dy);
+      }
+      k.x = static_cast<float>(px) + 0.5f + dx;
+      k.y = static_cast<float>(py) + 0.5f + dy;
       k.score = s;
       k.base_score = s;
       out.keypoints.push_back(k);
     }
     timings_.select_ms = MsSince(select_start);
+    if (tensor) timings_.subpixel_ms = MsSince(subpixel_start);
     if (detect_options.keep_maps) out.score_map = pipeline_->ScoreToHost();
     const auto ms = timer.Collect();
     auto get = [&ms](const char* name) {

@@ -87,6 +87,7 @@ TEST(Detector, MatchesReferencePipelineOnBuilding) {
   const cv::Mat image = Building();
   DetectorOptions o;
   o.num_keypoints = 500;
+  o.subpixel_method = SubpixelMethod::kNewton;
   o.subpixel_outlier = SubpixelOutlier::kKeep;
   auto det = Detector::Create(o);
   DetectOptions keep;
@@ -111,6 +112,45 @@ TEST(Detector, MatchesReferencePipelineOnBuilding) {
     if (i > 0) {
       EXPECT_GE(d.keypoints[i - 1].score, k.score);
     }
+  }
+}
+
+// The default sub-pixel method (kTensor) against the brute-force double reference (a dense
+// 0.01 px grid; the library searches coarse to fine, so on a flat or multi-modal top it may stop
+// at another point: at least 90 % agree within 0.015 px, every point is within 0.2 % of the
+// reference maximum, and all stay in the pixel).
+TEST(Detector, TensorSubpixelMatchesReferenceOnBuilding) {
+  const cv::Mat image = Building();
+  for (const DetectorKind kind : {DetectorKind::kShiTomasi, DetectorKind::kHarris}) {
+    DetectorOptions o;
+    o.kind = kind;
+    o.num_keypoints = 60;
+    ASSERT_EQ(o.subpixel_method, SubpixelMethod::kTensor);
+    const auto kps = Detector::Create(o)->Detect(image).keypoints;
+    o.subpixel = false;  // the integer pixels (an offset of +-0.5 makes floor ambiguous)
+    const auto pixels = Detector::Create(o)->Detect(image).keypoints;
+    ASSERT_EQ(kps.size(), 60u);
+    ASSERT_EQ(pixels.size(), 60u);
+    const auto grey = reference::Grey(image);
+    size_t agree = 0;
+    for (size_t i = 0; i < kps.size(); ++i) {
+      const auto& k = kps[i];
+      const int x = static_cast<int>(pixels[i].x), y = static_cast<int>(pixels[i].y);
+      const auto off = reference::TensorSubpixelOffset(
+          grey, x, y, kind == DetectorKind::kHarris ? o.harris_k : -1.0);
+      const bool ok =
+          std::abs(k.x - (x + 0.5 + off.x)) <= 0.015 && std::abs(k.y - (y + 0.5 + off.y)) <= 0.015;
+      // Wherever it stops, the library's point is a maximum of the reference surface up to
+      // the fine grid step.
+      const double h = kind == DetectorKind::kHarris ? o.harris_k : -1.0;
+      const double ref_max = reference::TensorScoreAt(grey, x, y, off.x, off.y, h);
+      const double at_lib = reference::TensorScoreAt(grey, x, y, k.x - x - 0.5, k.y - y - 0.5, h);
+      EXPECT_GE(at_lib, ref_max - 2e-3 * std::abs(ref_max)) << x << " " << y;
+      agree += ok;
+      EXPECT_LE(std::abs(k.x - (x + 0.5)), 0.5f + 1e-6f);
+      EXPECT_LE(std::abs(k.y - (y + 0.5)), 0.5f + 1e-6f);
+    }
+    EXPECT_GE(agree, 54u) << ToString(kind);
   }
 }
 

@@ -163,4 +163,86 @@ cv::Point2d SubpixelOffset(const Map& s, int x, int y) {
   return {-(dyy * gx - dxy * gy) / det, -(dxx * gy - dxy * gx) / det};
 }
 
+namespace {
+double LanczosRef(double t) {
+  t = std::abs(t);
+  if (t == 0) return 1;
+  if (t >= 3) return 0;
+  const double pi = std::acos(-1.0);
+  return 3 * std::sin(pi * t) * std::sin(pi * t / 3) / (pi * pi * t * t);
+}
+// A, B, C (index 0, 1, 2) at integer position (px, py), from the definition.
+double TensorAt(const Map& g, int px, int py, int which) {
+  const double e = std::exp(-0.25);
+  double sum = 0;
+  for (int v = -1; v <= 1; ++v)
+    for (int u = -1; u <= 1; ++u) {
+      const int qx = px + u, qy = py + v;
+      if (qx < 0 || qy < 0 || qx >= g.width || qy >= g.height) continue;
+      const double w = std::exp(-(u * u + v * v) / 4.0) / ((1 + 2 * e) * (1 + 2 * e));
+      double ix = 0, iy = 0;
+      for (int j = -1; j <= 1; ++j)
+        for (int i = -1; i <= 1; ++i) {
+          const double dx = i * (j == 0 ? 1.0 : 0.5);  // Dx[j][i]
+          const double dy = j * (i == 0 ? 1.0 : 0.5);  // Dy = Dx^T
+          ix += dx * g.at0(qx + i, qy + j);
+          iy += dy * g.at0(qx + i, qy + j);
+        }
+      sum += w * (which == 0 ? ix * ix : which == 1 ? ix * iy : iy * iy);
+    }
+  return sum;
+}
+}  // namespace
+
+double TensorScoreAt(const Map& grey, int x, int y, double ox, double oy, double harris_k) {
+  const int fx = static_cast<int>(std::floor(ox)) - 2, fy = static_cast<int>(std::floor(oy)) - 2;
+  double wx[6], wy[6], sx = 0, sy = 0;
+  for (int k = 0; k < 6; ++k) {
+    sx += wx[k] = LanczosRef(ox - (fx + k));
+    sy += wy[k] = LanczosRef(oy - (fy + k));
+  }
+  double abc[3] = {0, 0, 0};
+  for (int w = 0; w < 3; ++w)
+    for (int v = 0; v < 6; ++v)
+      for (int u = 0; u < 6; ++u)
+        abc[w] += wx[u] / sx * wy[v] / sy * TensorAt(grey, x + fx + u, y + fy + v, w);
+  const double a = abc[0], b = abc[1], c = abc[2];
+  return harris_k < 0 ? 0.5 * (a + c - std::sqrt((a - c) * (a - c) + 4 * b * b))
+                      : (a * c - b * b) - harris_k * (a + c) * (a + c);
+}
+
+cv::Point2d TensorSubpixelOffset(const Map& grey, int x, int y, double harris_k) {
+  // Tensor values at offsets -3..3 (every tap any grid point can reach).
+  double t[3][7][7];
+  for (int w = 0; w < 3; ++w)
+    for (int j = 0; j < 7; ++j)
+      for (int i = 0; i < 7; ++i) t[w][j][i] = TensorAt(grey, x + i - 3, y + j - 3, w);
+  double best = -std::numeric_limits<double>::infinity();
+  cv::Point2d at(0, 0);
+  for (int gj = 0; gj <= 100; ++gj)
+    for (int gi = 0; gi <= 100; ++gi) {
+      const double ox = -0.5 + 0.01 * gi, oy = -0.5 + 0.01 * gj;
+      const int fx = static_cast<int>(std::floor(ox)) - 2,
+                fy = static_cast<int>(std::floor(oy)) - 2;
+      double wx[6], wy[6], sx = 0, sy = 0;
+      for (int k = 0; k < 6; ++k) {
+        sx += wx[k] = LanczosRef(ox - (fx + k));
+        sy += wy[k] = LanczosRef(oy - (fy + k));
+      }
+      double abc[3] = {0, 0, 0};
+      for (int w = 0; w < 3; ++w)
+        for (int v = 0; v < 6; ++v)
+          for (int u = 0; u < 6; ++u)
+            abc[w] += wx[u] / sx * wy[v] / sy * t[w][fy + v + 3][fx + u + 3];
+      const double a = abc[0], b = abc[1], c = abc[2];
+      const double s = harris_k < 0 ? 0.5 * (a + c - std::sqrt((a - c) * (a - c) + 4 * b * b))
+                                    : (a * c - b * b) - harris_k * (a + c) * (a + c);
+      if (s > best) {
+        best = s;
+        at = {ox, oy};
+      }
+    }
+  return at;
+}
+
 }  // namespace ness::reference

@@ -42,4 +42,12 @@ std::vector<RefCandidate> TopK(std::vector<RefCandidate> candidates, int k);
 // (0, 0) when det <= 1e-3.
 cv::Point2d SubpixelOffset(const Map& score, int x, int y);
 
+// SubpixelMethod::kTensor by brute force: A, B, C at any (possibly fractional) position p are
+// the spec's windowed sums (products 0 outside the image) at the 6 x 6 integer positions around
+// p, each weighted by the product of 1-D Lanczos-3 weights normalised over their 6 taps; the
+// score (min-eig, or det - k tr^2 when harris_k >= 0) is maximised over a 101 x 101 grid of
+// step 0.01 covering [-0.5, 0.5]^2 around the integer pixel (x, y). Returns the offset.
+cv::Point2d TensorSubpixelOffset(const Map& grey, int x, int y, double harris_k = -1.0);
+// The interpolated score at (x + ox, y + oy) (|ox|, |oy| <= 0.5), as above.
+double TensorScoreAt(const Map& grey, int x, int y, double ox, double oy, double harris_k = -1.0);
 }  // namespace ness::reference

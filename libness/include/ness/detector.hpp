@@ -38,6 +38,20 @@ enum class SubpixelOutlier {
   kDiscard,  // drop the offset: the keypoint stays at its pixel centre
 };
 
+// How the sub-pixel step locates the maximum (DetectorOptions::subpixel_method).
+enum class SubpixelMethod {
+  // Spec section 4: one Newton step -H^-1 g on 3 x 3 central differences of S, taken where
+  // det H > subpixel_min_det; subpixel_outlier bounds it. Every detector kind.
+  kNewton,
+  // The maximum over the keypoint's pixel of the score recomputed from the structure tensor
+  // A, B, C interpolated with a normalised Lanczos-3 kernel (grid search, 0.01 px step). For
+  // shi-tomasi and harris; doh and log use kNewton. The offset is within [-0.5, 0.5] by
+  // construction (subpixel_outlier and subpixel_min_det do not apply). Why: min-eig has a
+  // kink exactly at corners (where A = C, B = 0), a peak narrower than a pixel that no quadratic
+  // through 3 x 3 samples of S can locate; A, B, C are smooth.
+  kTensor,
+};
+
 // "shi-tomasi", "harris", "doh", "log", "ss-st", "rs-st", "ness-st".
 std::string ToString(DetectorKind kind);
 // Inverse of ToString; throws InvalidArgument listing the valid names.
@@ -56,14 +70,24 @@ struct DetectorOptions {
   int border = 2;
   // Sub-pixel Newton step on the base score (spec section 4).
   bool subpixel = true;
-  // Measured on building.jpg shifted by known sub-pixel amounts (tests/detector/subpixel_test):
-  // median errors clamp 0.18-0.36 px = keep, discard 0.19-0.37 px; clamp is kept (bounded).
+  // kNewton only. Measured on exact sub-pixel shifts of real content (tests/detector/
+  // subpixel_test): keep and clamp agree within 0.002 px, discard is 0.01-0.02 px worse; clamp
+  // is kept (bounded).
   SubpixelOutlier subpixel_outlier = SubpixelOutlier::kClamp;
-  // The Newton step is taken only where det H > subpixel_min_det (H: the Hessian of S by
+  // kNewton only: the step is taken only where det H > subpixel_min_det (H: the Hessian of S by
   // central differences). Spec section 4 / authors: 1e-3 for S of [0, 1] images. That bound is
   // absolute: on smooth content S is small and almost nothing is refined; 0 refines every
   // maximum with det H > 1e-8 (see tests/detector/subpixel_test.cpp for measurements).
   float subpixel_min_det = 1e-3f;
+  // Measured on real content shifted exactly by k/f pixels (building.jpg and graf1.png area-
+  // averaged over f x f blocks with offset grids, f = 2, 3, 4, top 300; tests/detector/
+  // subpixel_test.cpp), pooled median error: kNewton as specified 0.20-0.25 px (det > 0:
+  // 0.19-0.24), kTensor 0.09-0.13 px; with a lens blur of sigma 0.5 px before the pixel
+  // integration: kNewton 0.21-0.35 (det > 0: 0.20-0.25), kTensor 0.06-0.09 px. kTensor is the
+  // default because it meets the 0.1 px goal on realistically blurred content; its cost is host
+  // time, about 4 us per keypoint (8 ms CPU for 2048 on a 2-core Xeon; DetectTimings::
+  // subpixel_ms), against ~0 for kNewton (computed inside the NMS kernel).
+  SubpixelMethod subpixel_method = SubpixelMethod::kTensor;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
   DeviceOptions device;
@@ -93,7 +117,8 @@ struct DetectTimings {
   double grey_ms = 0;      // detector_grey kernel
   double score_ms = 0;     // detector_score kernel
   double nms_ms = 0;       // detector_nms kernel (NMS + sub-pixel of every candidate)
-  double select_ms = 0;    // host wall time of the top-k selection
+  double select_ms = 0;    // host wall time of the top-k selection (and kTensor refinement)
+  double subpixel_ms = 0;  // host wall time of the kTensor refinement (0 for kNewton)
   double total_ms = 0;     // host wall time of the whole Detect call
   int num_candidates = 0;  // NMS survivors before top-k
 };

@@ -65,6 +65,12 @@ class ExtractorImpl : public FeatureExtractor {
       DetectorOptions d;
       d.kind = ParseDetectorKind(options.detector);
       d.num_keypoints = options.num_keypoints;
+      // The paper's protocol: the authors' sub-pixel step (spec section 4), not the library's
+      // default kTensor. Measured on graf1 -> graf3 (2048 Shi-Tomasi, RootSIFT at 12 px,
+      // mutual NN, matches within 3 px of the true homography): median residual kNewton 0.715 px,
+      // kTensor 0.678 px, integer 0.830 px; the RANSAC corner error of tests/eval/graf_test is
+      // 1.93 px with kNewton and 3.67 px with kTensor (one RANSAC outcome on ~115 inliers).
+      d.subpixel_method = SubpixelMethod::kNewton;
       d.device = options.device;
       detector_ = Detector::Create(d);
     }
