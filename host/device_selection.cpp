@@ -68,6 +68,8 @@ std::vector<FoundDevice> EnumerateDevices() {
       f.info.compute_units = static_cast<int>(device.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>());
       f.info.global_memory_bytes =
           static_cast<long long>(device.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>());
+      f.info.max_alloc_bytes =
+          static_cast<long long>(device.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>());
       found.push_back(std::move(f));
     }
   }

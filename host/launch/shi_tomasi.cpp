@@ -163,9 +163,45 @@ void ShiTomasiPipeline::Reallocate(int width, int height) {
   FillTail(queue, candidates_, capacity_, guard_record);
 }
 
+void ShiTomasiPipeline::CheckMemory(int width, int height, size_t image_bytes) const {
+  const int radius = config_.nms_size / 2;
+  const size_t cols = RoundUp(width, kCols);
+  const size_t grey = (static_cast<size_t>(height) + 2 * kGreyPad) * (cols + kCols) * 4;
+  const size_t score =
+      (static_cast<size_t>(height) + 2 * radius) * RoundUp(cols + 2 * radius, kCols) * 4;
+  const size_t cand = CandidateCapacity(width, height, radius) * sizeof(CandidateRecord);
+  const size_t largest = std::max({image_bytes, grey, score, cand});
+  const size_t total = image_bytes + grey + score + cand;
+  const auto& info = runtime_->info();
+  long long alloc_limit = info.max_alloc_bytes, total_limit = info.global_memory_bytes;
+  std::string alloc_name = "CL_DEVICE_MAX_MEM_ALLOC_SIZE", total_name = "CL_DEVICE_GLOBAL_MEM_SIZE";
+  if (config_.memory_limit_bytes > 0 &&
+      (alloc_limit <= 0 || config_.memory_limit_bytes < alloc_limit)) {
+    alloc_limit = config_.memory_limit_bytes;
+    alloc_name = "DetectorOptions::device_memory_limit_bytes";
+  }
+  if (config_.memory_limit_bytes > 0 &&
+      (total_limit <= 0 || config_.memory_limit_bytes < total_limit)) {
+    total_limit = config_.memory_limit_bytes;
+    total_name = "DetectorOptions::device_memory_limit_bytes";
+  }
+  const std::string size = std::to_string(width) + " x " + std::to_string(height);
+  if (alloc_limit > 0 && largest > static_cast<size_t>(alloc_limit))
+    throw InvalidArgument("Detector: the image (" + size + " pixels) is too large for the device " +
+                          runtime_->info().name + ": its largest buffer needs " +
+                          std::to_string(largest) + " bytes, more than the limit " + alloc_name +
+                          " = " + std::to_string(alloc_limit) + " bytes");
+  if (total_limit > 0 && total > static_cast<size_t>(total_limit))
+    throw InvalidArgument("Detector: the image (" + size + " pixels) is too large for the device " +
+                          runtime_->info().name + ": its buffers need " + std::to_string(total) +
+                          " bytes in total, more than the limit " + total_name + " = " +
+                          std::to_string(total_limit) + " bytes");
+}
+
 void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
   const std::string problem = CheckDetectorImage(image);
   if (!problem.empty()) throw InvalidArgument("Detector: " + problem);
+  CheckMemory(image.cols, image.rows, image.total() * image.elemSize());
   Reallocate(image.cols, image.rows);
   cv::Mat continuous = image.isContinuous() ? image : image.clone();
   const size_t bytes = continuous.total() * continuous.elemSize();

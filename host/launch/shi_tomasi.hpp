@@ -72,6 +72,8 @@ struct ShiTomasiConfig {
   // The Newton step is taken only where det H > subpixel_min_det (spec section 4: 1e-3).
   float subpixel_min_det = 1e-3f;
   int score_rows = 32;  // rows per work-item of score.cl / nms.cl (tuning)
+  // > 0: an extra limit (bytes) on the largest buffer and on their total (see CheckMemory).
+  long long memory_limit_bytes = 0;
   // Test hook: extra elements after the end of the grey, score and candidate buffers, filled
   // with kGuardBits when allocated; kernels must never write them.
   int guard = 0;
@@ -99,6 +101,12 @@ class ShiTomasiPipeline {
   std::vector<Candidate> Candidates(int border, float threshold, KernelTimer* timer = nullptr);
   // The best k of them (exactly min(k, #candidates)), same order.
   std::vector<Candidate> TopK(int k, int border, float threshold, KernelTimer* timer = nullptr);
+
+  // Throws InvalidArgument naming the image size, the bytes needed and the limit when the
+  // buffers for a width x height image with `image_bytes` of pixels do not fit the device
+  // (CL_DEVICE_MAX_MEM_ALLOC_SIZE per buffer, CL_DEVICE_GLOBAL_MEM_SIZE in total) or
+  // config.memory_limit_bytes. ComputeMaps calls it before allocating anything.
+  void CheckMemory(int width, int height, size_t image_bytes) const;
 
   // Valid after ComputeMaps.
   int width() const { return grey_layout_.width; }

@@ -28,6 +28,7 @@ class BaseDetector : public Detector {
     config.nms_size = options.nms_size;
     config.harris_k = options.harris_k;
     config.subpixel_min_det = options.subpixel_min_det;
+    config.memory_limit_bytes = options.device_memory_limit_bytes;
     pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
   }
 

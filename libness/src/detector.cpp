@@ -64,6 +64,11 @@ bool DetectorOptions::Check(std::string* error) const {
     return Fail(error, "score_threshold", std::to_string(score_threshold), "finite");
   if (!(std::isfinite(subpixel_min_det) && subpixel_min_det >= 0))
     return Fail(error, "subpixel_min_det", std::to_string(subpixel_min_det), "finite and >= 0");
+  if (device_memory_limit_bytes < 0)
+    return Fail(error,
+                "device_memory_limit_bytes",
+                std::to_string(device_memory_limit_bytes),
+                "device_memory_limit_bytes >= 0");
   if (!std::isfinite(harris_k)) return Fail(error, "harris_k", std::to_string(harris_k), "finite");
   std::string device_error;
   if (!device.Check(&device_error)) {

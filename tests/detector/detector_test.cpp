@@ -209,3 +209,39 @@ TEST(Detector, BatchEqualsSingleAndIsDeterministic) {
 
 }  // namespace
 }  // namespace ness
+
+namespace ness {
+namespace {
+
+// Images too large for the device are refused with a message naming the image size and the
+// limit (an artificial limit here); images that fit still work on the same detector.
+TEST(Detector, RefusesImagesTooLargeForTheDevice) {
+  DetectorOptions o;
+  o.device_memory_limit_bytes = 4 << 20;  // 4 MiB
+  auto det = Detector::Create(o);
+  // 640 x 480 x 3 bytes + padded grey and score maps (~1.3 MB each) fit in 4 MiB ...
+  EXPECT_NO_THROW(det->Detect(cv::Mat(480, 640, CV_8UC3, cv::Scalar(7))));
+  // ... 1920 x 1080 does not: its float maps alone are 8 MB each.
+  try {
+    det->Detect(cv::Mat(1080, 1920, CV_8UC3, cv::Scalar(7)));
+    ADD_FAILURE() << "no exception";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("1920 x 1080"), std::string::npos) << what;
+    EXPECT_NE(what.find("device_memory_limit_bytes = 4194304"), std::string::npos) << what;
+  }
+  // The detector is still usable after the refusal.
+  auto rng = test::TestRng();
+  const cv::Mat small = test::RandomImage(97, 61, CV_8UC1, rng);
+  DetectorOptions plain;
+  EXPECT_EQ(det->Detect(small).keypoints.size(),
+            Detector::Create(plain)->Detect(small).keypoints.size());
+  // The real device limits are reported and positive.
+  EXPECT_GT(det->device().max_alloc_bytes, 0);
+  EXPECT_GT(det->device().global_memory_bytes, 0);
+  o.device_memory_limit_bytes = -1;
+  EXPECT_THROW(Detector::Create(o), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace ness

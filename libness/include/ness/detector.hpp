@@ -91,6 +91,11 @@ struct DetectorOptions {
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
   DeviceOptions device;
+  // Images whose device buffers do not fit are refused (InvalidArgument naming the image size,
+  // the bytes needed and the limit): no buffer may exceed CL_DEVICE_MAX_MEM_ALLOC_SIZE and all of
+  // them together not CL_DEVICE_GLOBAL_MEM_SIZE. > 0: an extra, lower limit in bytes applied to
+  // both (for tests, or to leave device memory to others). 0: the device's limits only.
+  long long device_memory_limit_bytes = 0;
 
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
   // constraint: nms_size is odd and >= 1") when an option is invalid. Constraints:

@@ -21,6 +21,7 @@ struct DeviceInfo {
   std::string type;  // "GPU", "CPU", "ACCELERATOR" or "OTHER".
   int compute_units = 0;
   long long global_memory_bytes = 0;
+  long long max_alloc_bytes = 0;  // CL_DEVICE_MAX_MEM_ALLOC_SIZE: the largest single buffer
 };
 
 // Lists every OpenCL device of every platform. Returns an empty list when no ICD is installed.
