@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// SIFT / RootSIFT descriptors at given keypoints through cv::SIFT::compute (ness/descriptor.hpp).
+// Descriptors at given points through OpenCV (ness/descriptor.hpp): SIFT, RootSIFT, ORB, BRISK;
+// the one implementation, used by ComputeDescriptors and by evaluation (DescribePoints).
 #include "ness/descriptor.hpp"
 
 #include <cmath>
@@ -72,40 +73,86 @@ bool DescriptorOptions::Check(std::string* error) const {
 
 int DescriptorSize(DescriptorKind kind) { return kind == DescriptorKind::kNone ? 0 : 128; }
 
+int DescriptorWidth(const std::string& name) {
+  if (name == "sift" || name == "rootsift") return 128;
+  if (name == "orb") return 256;
+  if (name == "brisk") return 512;
+  throw InvalidArgument("Unknown descriptor '" + name + "'; valid: sift, rootsift, orb, brisk");
+}
+
+PointDescriptors DescribeAtPoints(const cv::Mat& image,
+                                  const std::vector<cv::Point2f>& points,
+                                  const std::string& name,
+                                  float keypoint_size) {
+  const int width = DescriptorWidth(name);
+  if (!(std::isfinite(keypoint_size) && keypoint_size > 0))
+    throw InvalidArgument("DescribeAtPoints: keypoint_size = " + std::to_string(keypoint_size) +
+                          " must be finite and > 0");
+  const cv::Mat grey = ToGrey8(image);
+  std::vector<cv::KeyPoint> kps;
+  kps.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    // Upright (angle 0), octave 0 (no image doubling or pyramid level); class_id: input index.
+    kps.emplace_back(points[i], keypoint_size, 0.0f, 0.0f, 0, static_cast<int>(i));
+  }
+  cv::Mat raw;
+  if (!kps.empty()) {
+    if (name == "orb") {
+      cv::ORB::create()->compute(grey, kps, raw);
+    } else if (name == "brisk") {
+      cv::BRISK::create()->compute(grey, kps, raw);
+    } else {
+      cv::SIFT::create()->compute(grey, kps, raw);
+    }
+  }
+  PointDescriptors out;
+  if (raw.rows != static_cast<int>(kps.size()))
+    throw Error("DescribeAtPoints: OpenCV returned " + std::to_string(raw.rows) +
+                " descriptors for " + std::to_string(kps.size()) + " keypoints");
+  for (const auto& k : kps) out.kept.push_back(k.class_id);
+  if (raw.empty()) {
+    out.descriptors = cv::Mat(0, width, CV_32F);
+    return out;
+  }
+  if (raw.depth() == CV_8U) {
+    out.descriptors.create(raw.rows, raw.cols * 8, CV_32F);
+    for (int r = 0; r < raw.rows; ++r)
+      for (int c = 0; c < raw.cols; ++c) {
+        const uint8_t byte = raw.at<uint8_t>(r, c);
+        for (int b = 0; b < 8; ++b)
+          out.descriptors.at<float>(r, c * 8 + b) = (byte >> b) & 1 ? 1.0f : 0.0f;
+      }
+    return out;
+  }
+  raw.convertTo(out.descriptors, CV_32F);
+  if (name == "rootsift") {
+    for (int i = 0; i < out.descriptors.rows; ++i) {
+      float* row = out.descriptors.ptr<float>(i);
+      double l1 = 0;
+      for (int j = 0; j < out.descriptors.cols; ++j) l1 += std::abs(row[j]);
+      const double scale = l1 > 0 ? 1.0 / l1 : 0.0;
+      for (int j = 0; j < out.descriptors.cols; ++j)
+        row[j] = static_cast<float>(std::sqrt(std::abs(row[j]) * scale));
+    }
+  }
+  return out;
+}
+
 cv::Mat ComputeDescriptors(const cv::Mat& image,
                            const std::vector<Keypoint>& keypoints,
                            const DescriptorOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
   if (options.kind == DescriptorKind::kNone) return cv::Mat();
-  const cv::Mat grey = ToGrey8(image);
-  std::vector<cv::KeyPoint> cv_keypoints;
-  cv_keypoints.reserve(keypoints.size());
-  for (const auto& k : keypoints) {
-    // angle 0 (upright), octave 0 (no image doubling or pyramid level).
-    cv_keypoints.emplace_back(ToOpenCvPoint(k), options.keypoint_size, 0.0f, k.score, 0);
-  }
-  cv::Mat descriptors;
-  if (!cv_keypoints.empty()) {
-    auto sift = cv::SIFT::create();
-    sift->compute(grey, cv_keypoints, descriptors);
-  }
-  if (descriptors.rows != static_cast<int>(keypoints.size())) {
-    throw Error("ComputeDescriptors: OpenCV returned " + std::to_string(descriptors.rows) +
-                " descriptors for " + std::to_string(keypoints.size()) + " keypoints");
-  }
-  if (keypoints.empty()) return cv::Mat(0, 128, CV_32F);
-  if (options.kind == DescriptorKind::kRootSift) {
-    for (int i = 0; i < descriptors.rows; ++i) {
-      float* row = descriptors.ptr<float>(i);
-      double l1 = 0;
-      for (int j = 0; j < descriptors.cols; ++j) l1 += std::abs(row[j]);
-      const double scale = l1 > 0 ? 1.0 / l1 : 0.0;
-      for (int j = 0; j < descriptors.cols; ++j)
-        row[j] = static_cast<float>(std::sqrt(std::abs(row[j]) * scale));
-    }
-  }
-  return descriptors;
+  std::vector<cv::Point2f> points;
+  points.reserve(keypoints.size());
+  for (const auto& k : keypoints) points.push_back(ToOpenCvPoint(k));
+  auto d = DescribeAtPoints(image, points, ToString(options.kind), options.keypoint_size);
+  if (d.kept.size() != keypoints.size())
+    throw Error("ComputeDescriptors: OpenCV dropped " +
+                std::to_string(keypoints.size() - d.kept.size()) + " of " +
+                std::to_string(keypoints.size()) + " keypoints");
+  return d.descriptors;
 }
 
 }  // namespace ness

@@ -42,4 +42,23 @@ cv::Mat ComputeDescriptors(const cv::Mat& image,
                            const std::vector<Keypoint>& keypoints,
                            const DescriptorOptions& options);
 
+// The one descriptor implementation, shared by ComputeDescriptors and evaluation
+// (ness/eval_features.hpp DescribePoints). name: "sift", "rootsift" (as above), "orb" or "brisk"
+// (OpenCV's binary descriptors, unpacked to one 0/1 float per bit, bit b of byte c at column
+// 8 c + b, so that squared L2 equals the Hamming distance: 256 and 512 floats). Every point is
+// upright (angle 0), octave 0, cv::KeyPoint::size = keypoint_size (> 0); points are in OpenCV's
+// convention (pixel centres at integers). image: as ComputeDescriptors accepts.
+struct PointDescriptors {
+  cv::Mat descriptors;    // CV_32F, one row per kept point (0 rows: still the right width)
+  std::vector<int> kept;  // input index of each row, in input order (ORB and BRISK drop points
+                          // too close to the border; SIFT keeps all)
+};
+PointDescriptors DescribeAtPoints(const cv::Mat& image,
+                                  const std::vector<cv::Point2f>& points,
+                                  const std::string& name,
+                                  float keypoint_size);
+// The width DescribeAtPoints gives `name` (128, 128, 256, 512); throws InvalidArgument listing
+// the valid names for any other.
+int DescriptorWidth(const std::string& name);
+
 }  // namespace ness

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "ness/descriptor.hpp"
 #include "ness/detector.hpp"
 #include "ness/error.hpp"
 
@@ -178,58 +179,22 @@ cv::Mat DescribePoints(const cv::Mat& gray_in,
                        float patch_size,
                        std::vector<cv::Point2f>* points,
                        std::vector<float>* scores) {
-  cv::Mat gray = ToGray8(gray_in);
-  std::vector<cv::KeyPoint> kps;
-  kps.reserve(points->size());
-  for (size_t i = 0; i < points->size(); ++i) {
-    // Upright (angle 0), octave 0, fixed size; class_id tracks the input index.
-    kps.emplace_back((*points)[i], patch_size, 0.f, 0.f, 0, static_cast<int>(i));
-  }
-  cv::Mat raw;
-  if (descriptor == "rootsift" || descriptor == "sift") {
-    cv::SIFT::create()->compute(gray, kps, raw);
-  } else if (descriptor == "orb") {
-    cv::ORB::create()->compute(gray, kps, raw);
-  } else if (descriptor == "brisk") {
-    cv::BRISK::create()->compute(gray, kps, raw);
-  } else {
+  if (!Contains(kDescriptors, descriptor))
     throw InvalidArgument("DescribePoints: unknown descriptor '" + descriptor +
                           "'. Valid: " + Join(kDescriptors));
-  }
-  if (kps.size() != points->size()) {
+  // The shared implementation (ness/descriptor.hpp).
+  PointDescriptors d = DescribeAtPoints(ToGray8(gray_in), *points, descriptor, patch_size);
+  if (d.kept.size() != points->size()) {
     std::vector<cv::Point2f> kept_points;
     std::vector<float> kept_scores;
-    for (const auto& k : kps) {
-      kept_points.push_back((*points)[k.class_id]);
-      if (scores) kept_scores.push_back((*scores)[k.class_id]);
+    for (const int i : d.kept) {
+      kept_points.push_back((*points)[i]);
+      if (scores) kept_scores.push_back((*scores)[i]);
     }
     *points = std::move(kept_points);
     if (scores) *scores = std::move(kept_scores);
   }
-  cv::Mat out;
-  if (raw.empty()) return cv::Mat(0, descriptor == "orb" ? 256 : 128, CV_32F);
-  if (raw.depth() == CV_8U) {
-    // Binary descriptor: one float 0/1 per bit.
-    out.create(raw.rows, raw.cols * 8, CV_32F);
-    for (int r = 0; r < raw.rows; ++r) {
-      for (int c = 0; c < raw.cols; ++c) {
-        const uint8_t byte = raw.at<uint8_t>(r, c);
-        for (int b = 0; b < 8; ++b) out.at<float>(r, c * 8 + b) = (byte >> b) & 1 ? 1.f : 0.f;
-      }
-    }
-    return out;
-  }
-  raw.convertTo(out, CV_32F);
-  if (descriptor == "rootsift") {
-    for (int r = 0; r < out.rows; ++r) {
-      float* row = out.ptr<float>(r);
-      double l1 = 0;
-      for (int c = 0; c < out.cols; ++c) l1 += std::abs(row[c]);
-      const double inv = 1.0 / std::max(l1, 1e-12);
-      for (int c = 0; c < out.cols; ++c) row[c] = static_cast<float>(std::sqrt(row[c] * inv));
-    }
-  }
-  return out;
+  return d.descriptors;
 }
 
 }  // namespace ness
