@@ -29,20 +29,23 @@ cv::Mat Image(int width, int height) {
 }
 
 // method 0: SubpixelMethod::kNewton (spec section 4), 1: kTensor (the default).
-ness::Detector& Det(int method) {
-  static std::unique_ptr<ness::Detector> det[2];
-  if (!det[method]) {
+// device_select: DetectorOptions::select_on_device.
+ness::Detector& Det(int method, int device_select) {
+  static std::unique_ptr<ness::Detector> det[2][2];
+  auto& d = det[method][device_select];
+  if (!d) {
     ness::DetectorOptions o;
     o.num_keypoints = 2048;
     o.subpixel_method = method == 0 ? ness::SubpixelMethod::kNewton : ness::SubpixelMethod::kTensor;
-    det[method] = ness::Detector::Create(o);
+    o.select_on_device = device_select != 0;
+    d = ness::Detector::Create(o);
   }
-  return *det[method];
+  return *d;
 }
 
 void BM_NessShiTomasi(benchmark::State& state) {
   const cv::Mat image = Image(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  auto& det = Det(static_cast<int>(state.range(2)));
+  auto& det = Det(static_cast<int>(state.range(2)), static_cast<int>(state.range(3)));
   det.Detect(image);  // build programs, allocate buffers
   ness::DetectTimings sum;
   size_t n = 0;
@@ -57,6 +60,7 @@ void BM_NessShiTomasi(benchmark::State& state) {
     sum.nms_ms += t.nms_ms;
     sum.select_ms += t.select_ms;
     sum.subpixel_ms += t.subpixel_ms;
+    sum.sort_ms += t.sort_ms;
     sum.num_candidates = t.num_candidates;
   }
   const double it = static_cast<double>(state.iterations());
@@ -68,6 +72,7 @@ void BM_NessShiTomasi(benchmark::State& state) {
   state.counters["nms_ms"] = sum.nms_ms / it;
   state.counters["select_ms"] = sum.select_ms / it;
   state.counters["subpixel_ms"] = sum.subpixel_ms / it;
+  state.counters["sort_ms"] = sum.sort_ms / it;
 }
 
 void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
@@ -84,10 +89,13 @@ void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
 }
 
 BENCHMARK(BM_NessShiTomasi)
-    ->Args({640, 480, 0})
-    ->Args({640, 480, 1})
-    ->Args({1920, 1080, 0})
-    ->Args({1920, 1080, 1})
+    ->ArgNames({"w", "h", "tensor", "device_select"})
+    ->Args({640, 480, 0, 0})
+    ->Args({640, 480, 0, 1})
+    ->Args({640, 480, 1, 0})
+    ->Args({1920, 1080, 0, 0})
+    ->Args({1920, 1080, 0, 1})
+    ->Args({1920, 1080, 1, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OpenCvGoodFeaturesToTrack)

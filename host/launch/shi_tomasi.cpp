@@ -236,9 +236,7 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          timer);
 }
 
-std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
-                                                           float threshold,
-                                                           KernelTimer* timer) {
+uint32_t ShiTomasiPipeline::RunNms(int border, float threshold, KernelTimer* timer) {
   if (grey_layout_.width == 0) throw InvalidArgument("ShiTomasiPipeline: ComputeMaps first");
   if (border < 0) throw InvalidArgument("ShiTomasiPipeline: border must be >= 0");
   auto& queue = runtime_->queue();
@@ -265,9 +263,63 @@ std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
   count_.Read(queue, &count, 1);
   if (count > capacity)
     throw DeviceError("detector_nms produced more candidates than the proven bound", 0, "nms");
+  last_count_ = count;
+  return count;
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
+                                                           float threshold,
+                                                           KernelTimer* timer) {
+  const uint32_t count = RunNms(border, threshold, timer);
   std::vector<CandidateRecord> records(count);
-  candidates_.Read(queue, records.data(), count);
+  candidates_.Read(runtime_->queue(), records.data(), count);
   return records;
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::TopKRecordsOnDevice(int k,
+                                                                    int border,
+                                                                    float threshold,
+                                                                    KernelTimer* timer) {
+  const uint32_t count = RunNms(border, threshold, timer);
+  const size_t keep = k < 0 ? count : std::min<size_t>(count, static_cast<size_t>(k));
+  std::vector<CandidateRecord> out(keep);
+  if (keep == 0) return out;
+  auto& queue = runtime_->queue();
+  size_t n = 1;
+  while (n < count) n <<= 1;
+  if (n < 2) {
+    candidates_.Read(queue, out.data(), keep);
+    return out;
+  }
+  if (sorted_.size() < n) sorted_ = DeviceBuffer<CandidateRecord>(runtime_->context(), n);
+  if (!bitonic_kernel_())
+    bitonic_kernel_ = runtime_->GetKernel("detector/select.cl", "detector_bitonic_step", "");
+  NESS_CL_CHECK(queue.enqueueCopyBuffer(
+                    candidates_.buffer(), sorted_.buffer(), 0, 0, count * sizeof(CandidateRecord)),
+                "clEnqueueCopyBuffer",
+                "sorted");
+  if (n > count) {
+    const float neg_inf = -std::numeric_limits<float>::infinity();
+    uint32_t neg_inf_bits;
+    std::memcpy(&neg_inf_bits, &neg_inf, sizeof(neg_inf_bits));
+    const CandidateRecord sentinel{neg_inf_bits, 0xffffffffu, 0u, 0u};
+    NESS_CL_CHECK(queue.enqueueFillBuffer(sorted_.buffer(),
+                                          sentinel,
+                                          count * sizeof(CandidateRecord),
+                                          (n - count) * sizeof(CandidateRecord)),
+                  "clEnqueueFillBuffer",
+                  "sorted");
+  }
+  constexpr uint32_t kPairs = 16;  // PAIRS in select.cl
+  const uint32_t half_n = static_cast<uint32_t>(n / 2);
+  const cl::NDRange global((half_n + kPairs - 1) / kPairs);
+  for (uint32_t kk = 2; kk <= n; kk <<= 1)
+    for (uint32_t j = kk >> 1; j > 0; j >>= 1) {
+      SetArgs(bitonic_kernel_, sorted_, half_n, kk, j);
+      Launch(queue, bitonic_kernel_, global, cl::NullRange, timer);
+    }
+  sorted_.Read(queue, out.data(), keep);
+  return out;
 }
 
 Candidate ShiTomasiPipeline::ToCandidate(const CandidateRecord& r) const {

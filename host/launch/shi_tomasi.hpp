@@ -58,11 +58,10 @@ struct CandidateRecord {
 
 // Orders records by score descending, then raster index ascending (a strict total order, so the
 // result never depends on the order the device produced them in). Keeps the first k (all when
-// k < 0 or k >= size). Never pads. Selection runs on the host (nth_element + sort): measured
+// k < 0 or k >= size). Never pads. Selection on the host (nth_element + sort): measured
 // 0.15 ms for 5.8k candidates at 640x480 and 0.36 ms for 41k at 1920x1080 (building.jpg,
-// benchmarks/detector_benchmark select_ms). A device selection was not implemented: it would
-// need at least one more launch + finish round trip (~0.04-0.05 ms on PoCL) and could save at
-// most these times plus the 16-byte-per-candidate readback.
+// benchmarks/detector_benchmark select_ms); the device alternative is TopKRecordsOnDevice
+// (DetectorOptions::select_on_device), slower on PoCL (see ness/detector.hpp).
 void SelectTopK(std::vector<CandidateRecord>* records, int k);
 
 struct ShiTomasiConfig {
@@ -97,6 +96,13 @@ class ShiTomasiPipeline {
   std::vector<CandidateRecord> NmsRecords(int border,
                                           float threshold,
                                           KernelTimer* timer = nullptr);
+  // NmsRecords followed by the top-k selection on the device (kernels/detector/select.cl, a
+  // bitonic network on the compacted records): the best min(k, #candidates) records, sorted as
+  // SelectTopK sorts them (identical results). Only those are read back.
+  std::vector<CandidateRecord> TopKRecordsOnDevice(int k,
+                                                   int border,
+                                                   float threshold,
+                                                   KernelTimer* timer = nullptr);
   // All NMS candidates, sorted by score descending, ties by raster order (y, then x).
   std::vector<Candidate> Candidates(int border, float threshold, KernelTimer* timer = nullptr);
   // The best k of them (exactly min(k, #candidates)), same order.
@@ -152,6 +158,14 @@ class ShiTomasiPipeline {
   std::map<int, cl::Kernel> grey_kernels_;
   cl::Kernel score_kernel_;
   cl::Kernel nms_kernel_;
+  cl::Kernel bitonic_kernel_;
+  DeviceBuffer<CandidateRecord> sorted_;  // power-of-two sort buffer (device selection)
+  uint32_t RunNms(int border, float threshold, KernelTimer* timer);
+  uint32_t last_count_ = 0;
+
+ public:
+  // NMS survivors of the last NmsRecords / TopKRecordsOnDevice.
+  uint32_t last_count() const { return last_count_; }
 };
 
 // For SS-ST: the grey image (CV_32FC1 in [0, 1]) and every NMS candidate of `image` on the

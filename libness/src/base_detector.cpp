@@ -37,12 +37,20 @@ class BaseDetector : public Detector {
     host::KernelTimer timer;
     pipeline_->ComputeMaps(image, &timer);
     const double upload_ms = MsSince(start);
-    auto records = pipeline_->NmsRecords(options_.border, options_.score_threshold, &timer);
-    const auto select_start = std::chrono::steady_clock::now();
     timings_ = {};
     timings_.upload_ms = upload_ms;
-    timings_.num_candidates = static_cast<int>(records.size());
-    host::SelectTopK(&records, options_.num_keypoints);
+    std::vector<host::CandidateRecord> records;
+    auto select_start = std::chrono::steady_clock::now();
+    if (options_.select_on_device) {
+      records = pipeline_->TopKRecordsOnDevice(
+          options_.num_keypoints, options_.border, options_.score_threshold, &timer);
+      timings_.num_candidates = static_cast<int>(pipeline_->last_count());
+    } else {
+      records = pipeline_->NmsRecords(options_.border, options_.score_threshold, &timer);
+      select_start = std::chrono::steady_clock::now();
+      timings_.num_candidates = static_cast<int>(records.size());
+      host::SelectTopK(&records, options_.num_keypoints);
+    }
     const bool tensor =
         options_.subpixel && options_.subpixel_method == SubpixelMethod::kTensor &&
         (options_.kind == DetectorKind::kShiTomasi || options_.kind == DetectorKind::kHarris);
@@ -87,6 +95,7 @@ class BaseDetector : public Detector {
     timings_.grey_ms = get("detector_grey");
     timings_.score_ms = get("detector_score");
     timings_.nms_ms = get("detector_nms");
+    timings_.sort_ms = get("detector_bitonic_step");
     timings_.total_ms = MsSince(start);
     return out;
   }

@@ -245,3 +245,42 @@ TEST(Detector, RefusesImagesTooLargeForTheDevice) {
 
 }  // namespace
 }  // namespace ness
+
+namespace ness {
+namespace {
+
+// Device top-k (bitonic network) gives exactly the host's result: random images, building.jpg,
+// k below, at and above the candidate count, and an image full of equal scores (ties by raster
+// order).
+TEST(Detector, DeviceSelectionEqualsHostSelection) {
+  auto rng = test::TestRng();
+  std::vector<cv::Mat> images = {Building(),
+                                 test::RandomImage(203, 117, CV_8UC3, rng),
+                                 test::RandomImage(1, 40, CV_8UC1, rng),
+                                 test::RandomImage(33, 5, CV_8UC1, rng)};
+  cv::Mat ties(64, 96, CV_8UC1, cv::Scalar(0));
+  for (int y = 4; y < 64; y += 8)
+    for (int x = 4; x < 96; x += 8) ties.at<uint8_t>(y, x) = 255;  // identical isolated dots
+  images.push_back(ties);
+  for (const int k : {1, 7, 96, 2048, 100000}) {
+    DetectorOptions o;
+    o.num_keypoints = k;
+    auto host_det = Detector::Create(o);
+    o.select_on_device = true;
+    auto device_det = Detector::Create(o);
+    for (const auto& image : images) {
+      const auto a = host_det->Detect(image).keypoints;
+      const auto b = device_det->Detect(image).keypoints;
+      ASSERT_EQ(a.size(), b.size()) << k << " " << image.cols << "x" << image.rows;
+      EXPECT_EQ(host_det->last_timings().num_candidates, device_det->last_timings().num_candidates);
+      for (size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].x, b[i].x) << i;
+        ASSERT_EQ(a[i].y, b[i].y) << i;
+        ASSERT_EQ(a[i].score, b[i].score) << i;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ness

@@ -90,6 +90,14 @@ struct DetectorOptions {
   SubpixelMethod subpixel_method = SubpixelMethod::kTensor;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
+  // Where the top-k selection runs: false = host (nth_element + sort of the read-back NMS
+  // candidates), true = device (bitonic network on the compacted candidates, only k records read
+  // back). The results are identical (tests/detector/detector_test). Measured on the PoCL CPU
+  // device (2-core Xeon, loaded; benchmarks/detector_benchmark device_select:1 vs :0, building.jpg,
+  // k = 2048): 640x480 (5.8k candidates) host 0.17 ms vs device 6.3 ms (1.5 ms of it sort
+  // kernels, 66 launches); 1920x1080 (41k) host 0.37 ms vs device 80 ms (136 launches). Host
+  // is the default.
+  bool select_on_device = false;
   DeviceOptions device;
   // Images whose device buffers do not fit are refused (InvalidArgument naming the image size,
   // the bytes needed and the limit): no buffer may exceed CL_DEVICE_MAX_MEM_ALLOC_SIZE and all of
@@ -118,11 +126,14 @@ struct DetectOptions {
 
 // Milliseconds spent in the last Detect call, by stage (device times from profiling events).
 struct DetectTimings {
-  double upload_ms = 0;    // host wall time of the (blocking) upload and kernel enqueues
-  double grey_ms = 0;      // detector_grey kernel
-  double score_ms = 0;     // detector_score kernel
-  double nms_ms = 0;       // detector_nms kernel (NMS + sub-pixel of every candidate)
-  double select_ms = 0;    // host wall time of the top-k selection (and kTensor refinement)
+  double upload_ms = 0;  // host wall time of the (blocking) upload and kernel enqueues
+  double grey_ms = 0;    // detector_grey kernel
+  double score_ms = 0;   // detector_score kernel
+  double nms_ms = 0;     // detector_nms kernel (NMS + sub-pixel of every candidate)
+  // Host wall time of the top-k selection (and kTensor refinement); with select_on_device it
+  // also covers the NMS launch, the bitonic steps and the read-back of the k records.
+  double select_ms = 0;
+  double sort_ms = 0;      // detector_bitonic_step kernels (select_on_device only)
   double subpixel_ms = 0;  // host wall time of the kTensor refinement (0 for kNewton)
   double total_ms = 0;     // host wall time of the whole Detect call
   int num_candidates = 0;  // NMS survivors before top-k
