@@ -88,6 +88,40 @@ void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
   state.counters["keypoints"] = static_cast<double>(corners.size());
 }
 
+// A batch of 8 images (building.jpg resized, every other one flipped): DetectBatch (two queues,
+// overlapped) vs 8 Detect calls, per image. range(2): 0 = Detect loop, 1 = DetectBatch.
+void BM_NessBatch(benchmark::State& state) {
+  const cv::Mat base = Image(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 8; ++i) {
+    cv::Mat m;
+    cv::flip(base, m, i % 3 - 1);
+    images.push_back(m);
+  }
+  auto& det = Det(1, 0);
+  det.DetectBatch(images);
+  for (auto _ : state) {
+    if (state.range(2) == 1) {
+      auto out = det.DetectBatch(images);
+      benchmark::DoNotOptimize(out.data());
+    } else {
+      for (const auto& m : images) {
+        auto d = det.Detect(m);
+        benchmark::DoNotOptimize(d.keypoints.data());
+      }
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(images.size()));
+}
+
+BENCHMARK(BM_NessBatch)
+    ->ArgNames({"w", "h", "batch"})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_NessShiTomasi)
     ->ArgNames({"w", "h", "tensor", "device_select"})
     ->Args({640, 480, 0, 0})

@@ -78,8 +78,10 @@ std::string CheckDetectorImage(const cv::Mat& image) {
 }
 
 ShiTomasiPipeline::ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
-                                     const ShiTomasiConfig& config)
-    : runtime_(std::move(runtime)), config_(config) {
+                                     const ShiTomasiConfig& config,
+                                     cl::CommandQueue queue)
+    : runtime_(std::move(runtime)), config_(config), queue_(std::move(queue)) {
+  if (!queue_()) queue_ = runtime_->queue();
   if (config.nms_size < 1 || config.nms_size > 31 || config.nms_size % 2 == 0)
     throw InvalidArgument("ShiTomasiPipeline: nms_size = " + std::to_string(config.nms_size) +
                           " must be odd and in [1, 31]");
@@ -92,6 +94,12 @@ ShiTomasiPipeline::ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
                                     "detector_nms",
                                     "-DNMS_RADIUS=" + std::to_string(config.nms_size / 2) + rows);
   count_ = DeviceBuffer<uint32_t>(runtime_->context(), 1);
+}
+
+ShiTomasiPipeline::~ShiTomasiPipeline() {
+  // Errors cannot be reported from a destructor; the waits only keep memory alive.
+  if (upload_event_()) upload_event_.wait();
+  if (count_event_()) count_event_.wait();
 }
 
 cl::Kernel& ShiTomasiPipeline::GreyKernel(int depth, int channels) {
@@ -117,7 +125,7 @@ void FillTail(cl::CommandQueue& queue, DeviceBuffer<T>& buffer, size_t from, con
 }  // namespace
 
 void ShiTomasiPipeline::FillScoreBits(uint32_t bits) {
-  NESS_CL_CHECK(runtime_->queue().enqueueFillBuffer(score_.buffer(), bits, 0, score_.bytes()),
+  NESS_CL_CHECK(queue_.enqueueFillBuffer(score_.buffer(), bits, 0, score_.bytes()),
                 "clEnqueueFillBuffer",
                 "score");
 }
@@ -128,7 +136,7 @@ void ShiTomasiPipeline::UploadScoreForTest(const cv::Mat& score) {
   Reallocate(score.cols, score.rows);
   cv::Mat m = score.isContinuous() ? score : score.clone();
   const size_t row_bytes = score_layout_.pitch * sizeof(float);
-  NESS_CL_CHECK(runtime_->queue().enqueueWriteBufferRect(
+  NESS_CL_CHECK(queue_.enqueueWriteBufferRect(
                     score_.buffer(),
                     CL_TRUE,
                     {score_layout_.pad * sizeof(float), static_cast<size_t>(score_layout_.pad), 0},
@@ -150,7 +158,7 @@ void ShiTomasiPipeline::Reallocate(int width, int height) {
   grey_layout_ = {width, height, kGreyPad, cols + kCols};
   score_layout_ = {width, height, radius, static_cast<int>(RoundUp(cols + 2 * radius, kCols))};
   const size_t guard = static_cast<size_t>(std::max(config_.guard, 0));
-  auto& queue = runtime_->queue();
+  auto& queue = queue_;
   grey_ = DeviceBuffer<float>(runtime_->context(), grey_layout_.size() + guard);
   FillTail(queue, grey_, grey_layout_.size(), kGuardBits);
   score_ = DeviceBuffer<float>(runtime_->context(), score_layout_.size() + guard);
@@ -203,11 +211,18 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
   if (!problem.empty()) throw InvalidArgument("Detector: " + problem);
   CheckMemory(image.cols, image.rows, image.total() * image.elemSize());
   Reallocate(image.cols, image.rows);
-  cv::Mat continuous = image.isContinuous() ? image : image.clone();
-  const size_t bytes = continuous.total() * continuous.elemSize();
+  if (upload_event_()) {
+    NESS_CL_CHECK(upload_event_.wait(), "clWaitForEvents", "upload");  // before staged_ is reused
+    upload_event_ = cl::Event();
+  }
+  staged_ = image.isContinuous() ? image : image.clone();
+  const size_t bytes = staged_.total() * staged_.elemSize();
   if (raw_.size() < bytes) raw_ = DeviceBuffer<uint8_t>(runtime_->context(), bytes);
-  auto& queue = runtime_->queue();
-  raw_.Write(queue, continuous.data, bytes);
+  auto& queue = queue_;
+  NESS_CL_CHECK(queue.enqueueWriteBuffer(
+                    raw_.buffer(), CL_FALSE, 0, bytes, staged_.data, nullptr, &upload_event_),
+                "clEnqueueWriteBuffer",
+                "raw image");
 
   cl::Kernel& grey = GreyKernel(image.depth(), image.channels());
   const int in_step = image.cols * image.channels();  // elements
@@ -236,10 +251,10 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          timer);
 }
 
-uint32_t ShiTomasiPipeline::RunNms(int border, float threshold, KernelTimer* timer) {
+void ShiTomasiPipeline::EnqueueNms(int border, float threshold, KernelTimer* timer) {
   if (grey_layout_.width == 0) throw InvalidArgument("ShiTomasiPipeline: ComputeMaps first");
   if (border < 0) throw InvalidArgument("ShiTomasiPipeline: border must be >= 0");
-  auto& queue = runtime_->queue();
+  auto& queue = queue_;
   count_.Fill(queue, 0u);
   const uint32_t capacity = static_cast<uint32_t>(capacity_);
   SetArgs(nms_kernel_,
@@ -259,8 +274,31 @@ uint32_t ShiTomasiPipeline::RunNms(int border, float threshold, KernelTimer* tim
                      RoundUp(height(), config_.score_rows) / config_.score_rows),
          cl::NullRange,
          timer);
-  uint32_t count = 0;
-  count_.Read(queue, &count, 1);
+  NESS_CL_CHECK(
+      queue.enqueueReadBuffer(
+          count_.buffer(), CL_FALSE, 0, sizeof(uint32_t), &pending_count_, nullptr, &count_event_),
+      "clEnqueueReadBuffer",
+      "count");
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::FinishNms() {
+  const uint32_t count = RunNmsWait();
+  std::vector<CandidateRecord> records(count);
+  candidates_.Read(queue_, records.data(), count);
+  return records;
+}
+
+uint32_t ShiTomasiPipeline::RunNms(int border, float threshold, KernelTimer* timer) {
+  EnqueueNms(border, threshold, timer);
+  return RunNmsWait();
+}
+
+uint32_t ShiTomasiPipeline::RunNmsWait() {
+  if (!count_event_()) throw InvalidArgument("ShiTomasiPipeline: EnqueueNms first");
+  NESS_CL_CHECK(count_event_.wait(), "clWaitForEvents", "count");
+  count_event_ = cl::Event();
+  const uint32_t count = pending_count_;
+  const uint32_t capacity = static_cast<uint32_t>(capacity_);
   if (count > capacity)
     throw DeviceError("detector_nms produced more candidates than the proven bound", 0, "nms");
   last_count_ = count;
@@ -272,7 +310,7 @@ std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
                                                            KernelTimer* timer) {
   const uint32_t count = RunNms(border, threshold, timer);
   std::vector<CandidateRecord> records(count);
-  candidates_.Read(runtime_->queue(), records.data(), count);
+  candidates_.Read(queue_, records.data(), count);
   return records;
 }
 
@@ -284,7 +322,7 @@ std::vector<CandidateRecord> ShiTomasiPipeline::TopKRecordsOnDevice(int k,
   const size_t keep = k < 0 ? count : std::min<size_t>(count, static_cast<size_t>(k));
   std::vector<CandidateRecord> out(keep);
   if (keep == 0) return out;
-  auto& queue = runtime_->queue();
+  auto& queue = queue_;
   size_t n = 1;
   while (n < count) n <<= 1;
   if (n < 2) {
@@ -373,12 +411,8 @@ cv::Mat ReadPadded(cl::CommandQueue& queue,
 }
 }  // namespace
 
-cv::Mat ShiTomasiPipeline::GreyToHost() {
-  return ReadPadded(runtime_->queue(), grey_, grey_layout_);
-}
-cv::Mat ShiTomasiPipeline::ScoreToHost() {
-  return ReadPadded(runtime_->queue(), score_, score_layout_);
-}
+cv::Mat ShiTomasiPipeline::GreyToHost() { return ReadPadded(queue_, grey_, grey_layout_); }
+cv::Mat ShiTomasiPipeline::ScoreToHost() { return ReadPadded(queue_, score_, score_layout_); }
 
 NmsCandidates ComputeShiTomasiCandidates(ShiTomasiPipeline& pipeline,
                                          const cv::Mat& image,

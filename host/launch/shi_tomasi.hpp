@@ -83,12 +83,20 @@ constexpr uint32_t kGuardBits = 0x7fc00badu;
 
 class ShiTomasiPipeline {
  public:
-  // Throws InvalidArgument on a bad config.
-  ShiTomasiPipeline(std::shared_ptr<Runtime> runtime, const ShiTomasiConfig& config);
+  // Throws InvalidArgument on a bad config. Commands go to `queue` (default: runtime's queue);
+  // a second pipeline on its own queue of the same context can overlap with this one.
+  ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
+                    const ShiTomasiConfig& config,
+                    cl::CommandQueue queue = cl::CommandQueue());
+  // Waits for pending non-blocking transfers (they reference host memory of this object).
+  ~ShiTomasiPipeline();
+  ShiTomasiPipeline(const ShiTomasiPipeline&) = delete;
+  ShiTomasiPipeline& operator=(const ShiTomasiPipeline&) = delete;
 
   // Uploads `image` (CV_8U / CV_16U / CV_32F, 1, 3 (BGR) or 4 (BGRA) channels, >= 1 x 1) and
-  // enqueues grey conversion and the score map. Asynchronous; throws InvalidArgument on a bad
-  // image. Buffers are reused while the image size stays the same.
+  // enqueues grey conversion and the score map. Asynchronous (the upload too: the pixels are
+  // kept referenced until it completes); throws InvalidArgument on a bad image. Buffers are
+  // reused while the image size stays the same.
   void ComputeMaps(const cv::Mat& image, KernelTimer* timer = nullptr);
 
   // Runs NMS (threshold: S > threshold; border: pixels closer than `border` to an edge are
@@ -131,13 +139,17 @@ class ShiTomasiPipeline {
   // The NMS relies on a -INFINITY halo, so only ComputeMaps + ScoreToHost are meaningful after.
   void FillScoreBits(uint32_t bits);
   // Whole buffers, padding and guard included (for guard-band tests).
-  std::vector<CandidateRecord> CandidateBufferToHost() {
-    return candidates_.ToHost(runtime_->queue());
-  }
-  std::vector<float> PaddedGreyToHost() { return grey_.ToHost(runtime_->queue()); }
-  std::vector<float> PaddedScoreToHost() { return score_.ToHost(runtime_->queue()); }
+  std::vector<CandidateRecord> CandidateBufferToHost() { return candidates_.ToHost(queue_); }
+  std::vector<float> PaddedGreyToHost() { return grey_.ToHost(queue_); }
+  std::vector<float> PaddedScoreToHost() { return score_.ToHost(queue_); }
+
+  // The two halves of NmsRecords: EnqueueNms enqueues the NMS and a non-blocking read of the
+  // count and returns at once; FinishNms waits for it and reads the records.
+  void EnqueueNms(int border, float threshold, KernelTimer* timer = nullptr);
+  std::vector<CandidateRecord> FinishNms();
 
   Runtime& runtime() { return *runtime_; }
+  cl::CommandQueue& queue() { return queue_; }
   const ShiTomasiConfig& config() const { return config_; }
 
  private:
@@ -147,6 +159,11 @@ class ShiTomasiPipeline {
 
   std::shared_ptr<Runtime> runtime_;
   ShiTomasiConfig config_;
+  cl::CommandQueue queue_;
+  cv::Mat staged_;          // the pixels of a pending non-blocking upload
+  cl::Event upload_event_;  // that upload
+  cl::Event count_event_;   // the non-blocking count read of EnqueueNms
+  uint32_t pending_count_ = 0;
   PaddedLayout grey_layout_;
   PaddedLayout score_layout_;
   DeviceBuffer<uint8_t> raw_;
@@ -161,6 +178,7 @@ class ShiTomasiPipeline {
   cl::Kernel bitonic_kernel_;
   DeviceBuffer<CandidateRecord> sorted_;  // power-of-two sort buffer (device selection)
   uint32_t RunNms(int border, float threshold, KernelTimer* timer);
+  uint32_t RunNmsWait();
   uint32_t last_count_ = 0;
 
  public:

@@ -23,30 +23,80 @@ class BaseDetector : public Detector {
  public:
   explicit BaseDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
-    host::ShiTomasiConfig config;
-    config.kind = options.kind;
-    config.nms_size = options.nms_size;
-    config.harris_k = options.harris_k;
-    config.subpixel_min_det = options.subpixel_min_det;
-    config.memory_limit_bytes = options.device_memory_limit_bytes;
-    pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
+    config_.kind = options.kind;
+    config_.nms_size = options.nms_size;
+    config_.harris_k = options.harris_k;
+    config_.subpixel_min_det = options.subpixel_min_det;
+    config_.memory_limit_bytes = options.device_memory_limit_bytes;
+    pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config_);
   }
 
   Detection Detect(const cv::Mat& image, const DetectOptions& detect_options) override {
     const auto start = std::chrono::steady_clock::now();
     host::KernelTimer timer;
-    pipeline_->ComputeMaps(image, &timer);
-    const double upload_ms = MsSince(start);
+    Start(*pipeline_, image, &timer);
+    return Finish(*pipeline_, image, detect_options, &timer, start);
+  }
+
+  // Two pipelines on two queues: while the host selects, refines and converts image i, the
+  // device uploads and processes image i + 1 (non-blocking uploads, the NMS count read by event).
+  std::vector<Detection> DetectBatch(const std::vector<cv::Mat>& images,
+                                     const DetectOptions& detect_options) override {
+    if (images.size() < 2 || options_.select_on_device)
+      return Detector::DetectBatch(images, detect_options);
+    if (!second_) {
+      cl_int status = CL_SUCCESS;
+      cl::CommandQueue queue(
+          runtime_->context(), runtime_->device(), CL_QUEUE_PROFILING_ENABLE, &status);
+      NESS_CL_CHECK(status, "clCreateCommandQueue", "DetectBatch second queue");
+      second_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config_, queue);
+    }
+    host::ShiTomasiPipeline* p[2] = {pipeline_.get(), second_.get()};
+    host::KernelTimer timers[2];
+    std::chrono::steady_clock::time_point starts[2];
+    std::vector<Detection> out;
+    out.reserve(images.size());
+    starts[0] = std::chrono::steady_clock::now();
+    Start(*p[0], images[0], &timers[0]);
+    for (size_t i = 0; i < images.size(); ++i) {
+      const int cur = static_cast<int>(i % 2), next = 1 - cur;
+      if (i + 1 < images.size()) {
+        starts[next] = std::chrono::steady_clock::now();
+        timers[next] = host::KernelTimer();
+        Start(*p[next], images[i + 1], &timers[next]);
+      }
+      out.push_back(Finish(*p[cur], images[i], detect_options, &timers[cur], starts[cur]));
+    }
+    return out;
+  }
+
+  const DetectorOptions& options() const override { return options_; }
+  const DeviceInfo& device() const override { return runtime_->info(); }
+  DetectTimings last_timings() const override { return timings_; }
+
+ private:
+  // Enqueues upload, grey, score and (host selection) the NMS; returns without waiting.
+  void Start(host::ShiTomasiPipeline& pipeline, const cv::Mat& image, host::KernelTimer* timer) {
+    pipeline.ComputeMaps(image, timer);
+    if (!options_.select_on_device)
+      pipeline.EnqueueNms(options_.border, options_.score_threshold, timer);
+  }
+
+  Detection Finish(host::ShiTomasiPipeline& pipeline,
+                   const cv::Mat& image,
+                   const DetectOptions& detect_options,
+                   host::KernelTimer* timer,
+                   std::chrono::steady_clock::time_point start) {
     timings_ = {};
-    timings_.upload_ms = upload_ms;
+    timings_.upload_ms = MsSince(start);
     std::vector<host::CandidateRecord> records;
     auto select_start = std::chrono::steady_clock::now();
     if (options_.select_on_device) {
-      records = pipeline_->TopKRecordsOnDevice(
-          options_.num_keypoints, options_.border, options_.score_threshold, &timer);
-      timings_.num_candidates = static_cast<int>(pipeline_->last_count());
+      records = pipeline.TopKRecordsOnDevice(
+          options_.num_keypoints, options_.border, options_.score_threshold, timer);
+      timings_.num_candidates = static_cast<int>(pipeline.last_count());
     } else {
-      records = pipeline_->NmsRecords(options_.border, options_.score_threshold, &timer);
+      records = pipeline.FinishNms();
       select_start = std::chrono::steady_clock::now();
       timings_.num_candidates = static_cast<int>(records.size());
       host::SelectTopK(&records, options_.num_keypoints);
@@ -56,7 +106,7 @@ class BaseDetector : public Detector {
         (options_.kind == DetectorKind::kShiTomasi || options_.kind == DetectorKind::kHarris);
     cv::Mat grey;
     const auto subpixel_start = std::chrono::steady_clock::now();
-    if (tensor) grey = pipeline_->GreyToHost();
+    if (tensor) grey = pipeline.GreyToHost();
     const float harris_k = options_.kind == DetectorKind::kHarris ? options_.harris_k : -1.0f;
     Detection out;
     out.width = image.cols;
@@ -86,8 +136,8 @@ class BaseDetector : public Detector {
     }
     timings_.select_ms = MsSince(select_start);
     if (tensor) timings_.subpixel_ms = MsSince(subpixel_start);
-    if (detect_options.keep_maps) out.score_map = pipeline_->ScoreToHost();
-    const auto ms = timer.Collect();
+    if (detect_options.keep_maps) out.score_map = pipeline.ScoreToHost();
+    const auto ms = timer->Collect();
     auto get = [&ms](const char* name) {
       auto it = ms.find(name);
       return it == ms.end() ? 0.0 : it->second;
@@ -100,14 +150,11 @@ class BaseDetector : public Detector {
     return out;
   }
 
-  const DetectorOptions& options() const override { return options_; }
-  const DeviceInfo& device() const override { return runtime_->info(); }
-  DetectTimings last_timings() const override { return timings_; }
-
- private:
   DetectorOptions options_;
+  host::ShiTomasiConfig config_;
   std::shared_ptr<host::Runtime> runtime_;
   std::unique_ptr<host::ShiTomasiPipeline> pipeline_;
+  std::unique_ptr<host::ShiTomasiPipeline> second_;  // DetectBatch's second queue
   DetectTimings timings_;
 };
 

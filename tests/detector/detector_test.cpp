@@ -284,3 +284,43 @@ TEST(Detector, DeviceSelectionEqualsHostSelection) {
 
 }  // namespace
 }  // namespace ness
+
+namespace ness {
+namespace {
+
+// DetectBatch (two queues, overlapped) returns exactly what Detect returns image by image:
+// sizes change within the batch (reallocation), types differ, maps kept.
+TEST(Detector, BatchEqualsSingle) {
+  auto rng = test::TestRng();
+  std::vector<cv::Mat> images = {Building(),
+                                 test::RandomImage(203, 117, CV_8UC3, rng),
+                                 test::RandomImage(203, 117, CV_16UC1, rng),
+                                 test::RandomImage(1, 1, CV_8UC1, rng),
+                                 Building(),
+                                 test::RandomImage(64, 300, CV_32FC4, rng)};
+  for (const auto method : {SubpixelMethod::kTensor, SubpixelMethod::kNewton}) {
+    DetectorOptions o;
+    o.num_keypoints = 300;
+    o.subpixel_method = method;
+    auto det = Detector::Create(o);
+    DetectOptions keep;
+    keep.keep_maps = true;
+    const auto batch = det->DetectBatch(images, keep);
+    ASSERT_EQ(batch.size(), images.size());
+    for (size_t i = 0; i < images.size(); ++i) {
+      const auto single = det->Detect(images[i], keep);
+      EXPECT_EQ(batch[i].width, single.width);
+      EXPECT_EQ(batch[i].height, single.height);
+      ASSERT_EQ(batch[i].keypoints.size(), single.keypoints.size()) << i;
+      for (size_t j = 0; j < single.keypoints.size(); ++j) {
+        ASSERT_EQ(batch[i].keypoints[j].x, single.keypoints[j].x) << i << " " << j;
+        ASSERT_EQ(batch[i].keypoints[j].y, single.keypoints[j].y) << i << " " << j;
+        ASSERT_EQ(batch[i].keypoints[j].score, single.keypoints[j].score) << i << " " << j;
+      }
+      EXPECT_EQ(cv::norm(batch[i].score_map, single.score_map, cv::NORM_INF), 0.0) << i;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ness

@@ -126,7 +126,7 @@ struct DetectOptions {
 
 // Milliseconds spent in the last Detect call, by stage (device times from profiling events).
 struct DetectTimings {
-  double upload_ms = 0;  // host wall time of the (blocking) upload and kernel enqueues
+  double upload_ms = 0;  // host wall time of the (non-blocking) upload and kernel enqueues
   double grey_ms = 0;    // detector_grey kernel
   double score_ms = 0;   // detector_score kernel
   double nms_ms = 0;     // detector_nms kernel (NMS + sub-pixel of every candidate)
@@ -148,7 +148,9 @@ class Detector {
   // image: CV_8U, CV_16U (full range) or CV_32F (in [0, 1]) with 1, 3 (BGR, as cv::imread
   // returns) or 4 (BGRA) channels, any size >= 1 x 1. Throws InvalidArgument otherwise.
   virtual Detection Detect(const cv::Mat& image, const DetectOptions& options = {}) = 0;
-  // The same for several images (may overlap transfers and compute).
+  // The same for several images, results identical to Detect on each. The base detectors
+  // overlap: image i + 1 is uploaded and processed on a second device queue while the host
+  // selects and refines image i (not with select_on_device). last_timings(): the last image.
   virtual std::vector<Detection> DetectBatch(const std::vector<cv::Mat>& images,
                                              const DetectOptions& options = {});
 
