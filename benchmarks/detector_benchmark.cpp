@@ -15,6 +15,8 @@
 #include "ness/detector.hpp"
 #include "ness/error.hpp"
 
+#include "libness/src/subpixel_tensor.hpp"
+
 namespace {
 
 cv::Mat Image(int width, int height) {
@@ -113,6 +115,29 @@ void BM_NessBatch(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(images.size()));
 }
+
+// The kTensor refinement alone, single thread, at the 2048 keypoints of a 640x480 image: CPU
+// time per 2048 keypoints (the host cost DetectTimings::subpixel_ms spreads over threads).
+void BM_TensorOffsets2048(benchmark::State& state) {
+  const cv::Mat image = Image(640, 480);
+  ness::DetectorOptions o;
+  o.subpixel = false;
+  const auto kps = ness::Detector::Create(o)->Detect(image).keypoints;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(grey, CV_32F, 1.0 / 255.0);
+  for (auto _ : state) {
+    float sum = 0;
+    for (const auto& k : kps) {
+      const auto off =
+          ness::internal::TensorSubpixelOffset(grey, static_cast<int>(k.x), static_cast<int>(k.y));
+      sum += off.x + off.y;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["keypoints"] = static_cast<double>(kps.size());
+}
+BENCHMARK(BM_TensorOffsets2048)->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_NessBatch)
     ->ArgNames({"w", "h", "batch"})

@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <thread>
+#include <vector>
 
 #include "host/launch/shi_tomasi.hpp"
 #include "host/runtime.hpp"
@@ -108,11 +110,36 @@ class BaseDetector : public Detector {
     const auto subpixel_start = std::chrono::steady_clock::now();
     if (tensor) grey = pipeline.GreyToHost();
     const float harris_k = options_.kind == DetectorKind::kHarris ? options_.harris_k : -1.0f;
+    // kTensor offsets, independent per keypoint: computed on up to 4 threads (same results).
+    std::vector<cv::Point2f> tensor_offsets;
+    if (tensor) {
+      tensor_offsets.resize(records.size());
+      auto work = [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) {
+          const auto& r = records[i];
+          tensor_offsets[i] =
+              TensorSubpixelOffset(grey,
+                                   static_cast<int>(r.index % static_cast<uint32_t>(image.cols)),
+                                   static_cast<int>(r.index / static_cast<uint32_t>(image.cols)),
+                                   harris_k);
+        }
+      };
+      const size_t threads =
+          records.size() < 256 ? 1 : std::clamp<size_t>(std::thread::hardware_concurrency(), 1, 4);
+      std::vector<std::thread> pool;
+      const size_t chunk = (records.size() + threads - 1) / threads;
+      for (size_t t = 1; t < threads; ++t)
+        pool.emplace_back(
+            work, std::min(records.size(), t * chunk), std::min(records.size(), (t + 1) * chunk));
+      work(0, std::min(records.size(), chunk));
+      for (auto& th : pool) th.join();
+    }
     Detection out;
     out.width = image.cols;
     out.height = image.rows;
     out.keypoints.reserve(records.size());
-    for (const auto& r : records) {
+    for (size_t i = 0; i < records.size(); ++i) {
+      const auto& r = records[i];
       Keypoint k;
       float s, dx, dy;
       std::memcpy(&s, &r.score_bits, sizeof(float));
@@ -122,9 +149,8 @@ class BaseDetector : public Detector {
       const int py = static_cast<int>(r.index / static_cast<uint32_t>(image.cols));
       if (!options_.subpixel) dx = dy = 0.0f;
       if (tensor) {
-        const cv::Point2f off = TensorSubpixelOffset(grey, px, py, harris_k);
-        dx = off.x;
-        dy = off.y;
+        dx = tensor_offsets[i].x;
+        dy = tensor_offsets[i].y;
       } else {
         ApplySubpixelPolicy(options_.subpixel_outlier, &dx, &dy);
       }

@@ -85,8 +85,10 @@ struct DetectorOptions {
   // 0.19-0.24), kTensor 0.09-0.13 px; with a lens blur of sigma 0.5 px before the pixel
   // integration: kNewton 0.21-0.35 (det > 0: 0.20-0.25), kTensor 0.06-0.09 px. kTensor is the
   // default because it meets the 0.1 px goal on realistically blurred content; its cost is host
-  // time, about 4 us per keypoint (8 ms CPU for 2048 on a 2-core Xeon; DetectTimings::
-  // subpixel_ms), against ~0 for kNewton (computed inside the NMS kernel).
+  // time, about 4.2 us per keypoint and thread (8.6 ms CPU for 2048 on a 2.6 GHz Xeon core,
+  // benchmarks/detector_benchmark BM_TensorOffsets2048), spread over up to 4 threads
+  // (DetectTimings::subpixel_ms), against ~0 for kNewton (computed inside the NMS kernel). At
+  // 640x480 that is more than the rest of the detection: choose kNewton for speed.
   SubpixelMethod subpixel_method = SubpixelMethod::kTensor;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
