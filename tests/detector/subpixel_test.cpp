@@ -128,6 +128,14 @@ constexpr int kSpecIndex = 0;
 std::vector<double> PooledMedians(const cv::Mat& hi, int f, size_t* matched) {
   const int w = (hi.cols - f) / f, h = (hi.rows - f) / f;
   const cv::Mat a = BlockAverage(hi, f, 0, 0, w, h);
+  std::vector<cv::Mat> shifted;  // B for every offset (ox, oy) != (0, 0), raster order
+  std::vector<cv::Point2d> shifts;
+  for (int oy = 0; oy < f; ++oy)
+    for (int ox = 0; ox < f; ++ox) {
+      if (ox == 0 && oy == 0) continue;
+      shifted.push_back(BlockAverage(hi, f, ox, oy, w, h));
+      shifts.emplace_back(-static_cast<double>(ox) / f, -static_cast<double>(oy) / f);
+    }
   std::vector<double> medians;
   for (const Method& m : kMethods) {
     DetectorOptions o;
@@ -140,17 +148,15 @@ std::vector<double> PooledMedians(const cv::Mat& hi, int f, size_t* matched) {
     auto det = Detector::Create(o);
     const auto ka = det->Detect(a).keypoints;
     std::vector<double> err;
-    for (int oy = 0; oy < f; ++oy)
-      for (int ox = 0; ox < f; ++ox) {
-        if (ox == 0 && oy == 0) continue;
-        const double tx = -static_cast<double>(ox) / f, ty = -static_cast<double>(oy) / f;
-        for (const auto& kb : det->Detect(BlockAverage(hi, f, ox, oy, w, h)).keypoints) {
-          double best = 1e9;
-          for (const auto& k : ka)
-            best = std::min(best, std::hypot(kb.x - (k.x + tx), kb.y - (k.y + ty)));
-          if (best < 1.0) err.push_back(best);
-        }
+    for (size_t s = 0; s < shifted.size(); ++s) {
+      const double tx = shifts[s].x, ty = shifts[s].y;
+      for (const auto& kb : det->Detect(shifted[s]).keypoints) {
+        double best = 1e9;
+        for (const auto& k : ka)
+          best = std::min(best, std::hypot(kb.x - (k.x + tx), kb.y - (k.y + ty)));
+        if (best < 1.0) err.push_back(best);
       }
+    }
     if (&m == &kMethods[kTensorIndex]) *matched = err.size();
     std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
     medians.push_back(err.empty() ? 1e9 : err[err.size() / 2]);
