@@ -215,7 +215,9 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
     NESS_CL_CHECK(upload_event_.wait(), "clWaitForEvents", "upload");  // before staged_ is reused
     upload_event_ = cl::Event();
   }
-  staged_ = image.isContinuous() ? image : image.clone();
+  // A Mat over user memory (no refcount) is copied: its buffer could be freed before the
+  // non-blocking upload reads it.
+  staged_ = image.isContinuous() && image.u != nullptr ? image : image.clone();
   const size_t bytes = staged_.total() * staged_.elemSize();
   if (raw_.size() < bytes) raw_ = DeviceBuffer<uint8_t>(runtime_->context(), bytes);
   auto& queue = queue_;

@@ -94,9 +94,10 @@ class ShiTomasiPipeline {
   ShiTomasiPipeline& operator=(const ShiTomasiPipeline&) = delete;
 
   // Uploads `image` (CV_8U / CV_16U / CV_32F, 1, 3 (BGR) or 4 (BGRA) channels, >= 1 x 1) and
-  // enqueues grey conversion and the score map. Asynchronous (the upload too: the pixels are
-  // kept referenced until it completes); throws InvalidArgument on a bad image. Buffers are
-  // reused while the image size stays the same.
+  // enqueues grey conversion and the score map. Asynchronous (the upload too: the Mat is kept
+  // referenced, or copied when it does not own its pixels, until it completes; do not write to
+  // its pixels before the next blocking call); throws InvalidArgument on a bad image. Buffers
+  // are reused while the image size stays the same.
   void ComputeMaps(const cv::Mat& image, KernelTimer* timer = nullptr);
 
   // Runs NMS (threshold: S > threshold; border: pixels closer than `border` to an edge are
