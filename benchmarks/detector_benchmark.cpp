@@ -7,12 +7,15 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "ness/detector.hpp"
 #include "ness/error.hpp"
+
+#include "libness/src/subpixel_tensor.hpp"
 
 namespace {
 
@@ -27,18 +30,24 @@ cv::Mat Image(int width, int height) {
   return out;
 }
 
-ness::Detector& Det() {
-  static auto det = [] {
+// method 0: SubpixelMethod::kNewton (spec section 4), 1: kTensor (the default).
+// device_select: DetectorOptions::select_on_device.
+ness::Detector& Det(int method, int device_select) {
+  static std::unique_ptr<ness::Detector> det[2][2];
+  auto& d = det[method][device_select];
+  if (!d) {
     ness::DetectorOptions o;
     o.num_keypoints = 2048;
-    return ness::Detector::Create(o);
-  }();
-  return *det;
+    o.subpixel_method = method == 0 ? ness::SubpixelMethod::kNewton : ness::SubpixelMethod::kTensor;
+    o.select_on_device = device_select != 0;
+    d = ness::Detector::Create(o);
+  }
+  return *d;
 }
 
 void BM_NessShiTomasi(benchmark::State& state) {
   const cv::Mat image = Image(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  auto& det = Det();
+  auto& det = Det(static_cast<int>(state.range(2)), static_cast<int>(state.range(3)));
   det.Detect(image);  // build programs, allocate buffers
   ness::DetectTimings sum;
   size_t n = 0;
@@ -52,6 +61,8 @@ void BM_NessShiTomasi(benchmark::State& state) {
     sum.score_ms += t.score_ms;
     sum.nms_ms += t.nms_ms;
     sum.select_ms += t.select_ms;
+    sum.subpixel_ms += t.subpixel_ms;
+    sum.sort_ms += t.sort_ms;
     sum.num_candidates = t.num_candidates;
   }
   const double it = static_cast<double>(state.iterations());
@@ -62,6 +73,8 @@ void BM_NessShiTomasi(benchmark::State& state) {
   state.counters["score_ms"] = sum.score_ms / it;
   state.counters["nms_ms"] = sum.nms_ms / it;
   state.counters["select_ms"] = sum.select_ms / it;
+  state.counters["subpixel_ms"] = sum.subpixel_ms / it;
+  state.counters["sort_ms"] = sum.sort_ms / it;
 }
 
 void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
@@ -77,9 +90,71 @@ void BM_OpenCvGoodFeaturesToTrack(benchmark::State& state) {
   state.counters["keypoints"] = static_cast<double>(corners.size());
 }
 
+// A batch of 8 images (building.jpg resized, every other one flipped): DetectBatch (two queues,
+// overlapped) vs 8 Detect calls, per image. range(2): 0 = Detect loop, 1 = DetectBatch.
+void BM_NessBatch(benchmark::State& state) {
+  const cv::Mat base = Image(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 8; ++i) {
+    cv::Mat m;
+    cv::flip(base, m, i % 3 - 1);
+    images.push_back(m);
+  }
+  auto& det = Det(1, 0);
+  det.DetectBatch(images);
+  for (auto _ : state) {
+    if (state.range(2) == 1) {
+      auto out = det.DetectBatch(images);
+      benchmark::DoNotOptimize(out.data());
+    } else {
+      for (const auto& m : images) {
+        auto d = det.Detect(m);
+        benchmark::DoNotOptimize(d.keypoints.data());
+      }
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(images.size()));
+}
+
+// The kTensor refinement alone, single thread, at the 2048 keypoints of a 640x480 image: CPU
+// time per 2048 keypoints (the host cost DetectTimings::subpixel_ms spreads over threads).
+void BM_TensorOffsets2048(benchmark::State& state) {
+  const cv::Mat image = Image(640, 480);
+  ness::DetectorOptions o;
+  o.subpixel = false;
+  const auto kps = ness::Detector::Create(o)->Detect(image).keypoints;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(grey, CV_32F, 1.0 / 255.0);
+  for (auto _ : state) {
+    float sum = 0;
+    for (const auto& k : kps) {
+      const auto off =
+          ness::internal::TensorSubpixelOffset(grey, static_cast<int>(k.x), static_cast<int>(k.y));
+      sum += off.x + off.y;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["keypoints"] = static_cast<double>(kps.size());
+}
+BENCHMARK(BM_TensorOffsets2048)->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_NessBatch)
+    ->ArgNames({"w", "h", "batch"})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_NessShiTomasi)
-    ->Args({640, 480})
-    ->Args({1920, 1080})
+    ->ArgNames({"w", "h", "tensor", "device_select"})
+    ->Args({640, 480, 0, 0})
+    ->Args({640, 480, 0, 1})
+    ->Args({640, 480, 1, 0})
+    ->Args({1920, 1080, 0, 0})
+    ->Args({1920, 1080, 0, 1})
+    ->Args({1920, 1080, 1, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OpenCvGoodFeaturesToTrack)

@@ -44,6 +44,7 @@ struct ExtractArgs {
   int border = 2;
   float score_threshold = 0.0f;
   bool no_subpixel = false;
+  std::string subpixel_method = "newton";
   long long max_pixels = 0;
   std::string progress = "auto";
   std::vector<std::string> inputs;
@@ -95,6 +96,8 @@ void RunExtract(const ExtractArgs& args) {
   detector_options.border = args.border;
   detector_options.score_threshold = args.score_threshold;
   detector_options.subpixel = !args.no_subpixel;
+  detector_options.subpixel_method =
+      args.subpixel_method == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
   detector_options.device = args.device;
   detector_options.model_path = args.model;
   std::string error;
@@ -126,7 +129,7 @@ void RunExtract(const ExtractArgs& args) {
       {"nms_size", std::to_string(detector_options.nms_size)},
       {"border", std::to_string(detector_options.border)},
       {"score_threshold", std::to_string(detector_options.score_threshold)},
-      {"subpixel", detector_options.subpixel ? "1" : "0"},
+      {"subpixel", detector_options.subpixel ? args.subpixel_method : "off"},
       {"descriptor", ToString(descriptor_kind)},
       {"descriptor_size", std::to_string(descriptor_options.keypoint_size)},
       {"producer", "ness extract 0.1.0"}};
@@ -277,6 +280,11 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--score-threshold", args->score_threshold, "minimum base score (exclusive)")
       ->capture_default_str();
   c->add_flag("--no-subpixel", args->no_subpixel, "keep keypoints at pixel centres");
+  c->add_option("--subpixel",
+                args->subpixel_method,
+                "newton (spec section 4, default) | tensor (structure-tensor search, more "
+                "accurate, slower; shi-tomasi and harris)")
+      ->check(CLI::IsMember({"newton", "tensor"}));
   c->add_option("--max-pixels",
                 args->max_pixels,
                 "refuse images with more pixels than this (default: the device limit)");

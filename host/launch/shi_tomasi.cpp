@@ -78,8 +78,10 @@ std::string CheckDetectorImage(const cv::Mat& image) {
 }
 
 ShiTomasiPipeline::ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
-                                     const ShiTomasiConfig& config)
-    : runtime_(std::move(runtime)), config_(config) {
+                                     const ShiTomasiConfig& config,
+                                     cl::CommandQueue queue)
+    : runtime_(std::move(runtime)), config_(config), queue_(std::move(queue)) {
+  if (!queue_()) queue_ = runtime_->queue();
   if (config.nms_size < 1 || config.nms_size > 31 || config.nms_size % 2 == 0)
     throw InvalidArgument("ShiTomasiPipeline: nms_size = " + std::to_string(config.nms_size) +
                           " must be odd and in [1, 31]");
@@ -92,6 +94,12 @@ ShiTomasiPipeline::ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
                                     "detector_nms",
                                     "-DNMS_RADIUS=" + std::to_string(config.nms_size / 2) + rows);
   count_ = DeviceBuffer<uint32_t>(runtime_->context(), 1);
+}
+
+ShiTomasiPipeline::~ShiTomasiPipeline() {
+  // Errors cannot be reported from a destructor; the waits only keep memory alive.
+  if (upload_event_()) upload_event_.wait();
+  if (count_event_()) count_event_.wait();
 }
 
 cl::Kernel& ShiTomasiPipeline::GreyKernel(int depth, int channels) {
@@ -117,7 +125,7 @@ void FillTail(cl::CommandQueue& queue, DeviceBuffer<T>& buffer, size_t from, con
 }  // namespace
 
 void ShiTomasiPipeline::FillScoreBits(uint32_t bits) {
-  NESS_CL_CHECK(runtime_->queue().enqueueFillBuffer(score_.buffer(), bits, 0, score_.bytes()),
+  NESS_CL_CHECK(queue_.enqueueFillBuffer(score_.buffer(), bits, 0, score_.bytes()),
                 "clEnqueueFillBuffer",
                 "score");
 }
@@ -128,7 +136,7 @@ void ShiTomasiPipeline::UploadScoreForTest(const cv::Mat& score) {
   Reallocate(score.cols, score.rows);
   cv::Mat m = score.isContinuous() ? score : score.clone();
   const size_t row_bytes = score_layout_.pitch * sizeof(float);
-  NESS_CL_CHECK(runtime_->queue().enqueueWriteBufferRect(
+  NESS_CL_CHECK(queue_.enqueueWriteBufferRect(
                     score_.buffer(),
                     CL_TRUE,
                     {score_layout_.pad * sizeof(float), static_cast<size_t>(score_layout_.pad), 0},
@@ -150,7 +158,7 @@ void ShiTomasiPipeline::Reallocate(int width, int height) {
   grey_layout_ = {width, height, kGreyPad, cols + kCols};
   score_layout_ = {width, height, radius, static_cast<int>(RoundUp(cols + 2 * radius, kCols))};
   const size_t guard = static_cast<size_t>(std::max(config_.guard, 0));
-  auto& queue = runtime_->queue();
+  auto& queue = queue_;
   grey_ = DeviceBuffer<float>(runtime_->context(), grey_layout_.size() + guard);
   FillTail(queue, grey_, grey_layout_.size(), kGuardBits);
   score_ = DeviceBuffer<float>(runtime_->context(), score_layout_.size() + guard);
@@ -163,15 +171,60 @@ void ShiTomasiPipeline::Reallocate(int width, int height) {
   FillTail(queue, candidates_, capacity_, guard_record);
 }
 
+void ShiTomasiPipeline::CheckMemory(int width, int height, size_t image_bytes) const {
+  const int radius = config_.nms_size / 2;
+  const size_t cols = RoundUp(width, kCols);
+  const size_t grey = (static_cast<size_t>(height) + 2 * kGreyPad) * (cols + kCols) * 4;
+  const size_t score =
+      (static_cast<size_t>(height) + 2 * radius) * RoundUp(cols + 2 * radius, kCols) * 4;
+  const size_t cand = CandidateCapacity(width, height, radius) * sizeof(CandidateRecord);
+  const size_t largest = std::max({image_bytes, grey, score, cand});
+  const size_t total = image_bytes + grey + score + cand;
+  const auto& info = runtime_->info();
+  long long alloc_limit = info.max_alloc_bytes, total_limit = info.global_memory_bytes;
+  std::string alloc_name = "CL_DEVICE_MAX_MEM_ALLOC_SIZE", total_name = "CL_DEVICE_GLOBAL_MEM_SIZE";
+  if (config_.memory_limit_bytes > 0 &&
+      (alloc_limit <= 0 || config_.memory_limit_bytes < alloc_limit)) {
+    alloc_limit = config_.memory_limit_bytes;
+    alloc_name = "DetectorOptions::device_memory_limit_bytes";
+  }
+  if (config_.memory_limit_bytes > 0 &&
+      (total_limit <= 0 || config_.memory_limit_bytes < total_limit)) {
+    total_limit = config_.memory_limit_bytes;
+    total_name = "DetectorOptions::device_memory_limit_bytes";
+  }
+  const std::string size = std::to_string(width) + " x " + std::to_string(height);
+  if (alloc_limit > 0 && largest > static_cast<size_t>(alloc_limit))
+    throw InvalidArgument("Detector: the image (" + size + " pixels) is too large for the device " +
+                          runtime_->info().name + ": its largest buffer needs " +
+                          std::to_string(largest) + " bytes, more than the limit " + alloc_name +
+                          " = " + std::to_string(alloc_limit) + " bytes");
+  if (total_limit > 0 && total > static_cast<size_t>(total_limit))
+    throw InvalidArgument("Detector: the image (" + size + " pixels) is too large for the device " +
+                          runtime_->info().name + ": its buffers need " + std::to_string(total) +
+                          " bytes in total, more than the limit " + total_name + " = " +
+                          std::to_string(total_limit) + " bytes");
+}
+
 void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
   const std::string problem = CheckDetectorImage(image);
   if (!problem.empty()) throw InvalidArgument("Detector: " + problem);
+  CheckMemory(image.cols, image.rows, image.total() * image.elemSize());
   Reallocate(image.cols, image.rows);
-  cv::Mat continuous = image.isContinuous() ? image : image.clone();
-  const size_t bytes = continuous.total() * continuous.elemSize();
+  if (upload_event_()) {
+    NESS_CL_CHECK(upload_event_.wait(), "clWaitForEvents", "upload");  // before staged_ is reused
+    upload_event_ = cl::Event();
+  }
+  // A Mat over user memory (no refcount) is copied: its buffer could be freed before the
+  // non-blocking upload reads it.
+  staged_ = image.isContinuous() && image.u != nullptr ? image : image.clone();
+  const size_t bytes = staged_.total() * staged_.elemSize();
   if (raw_.size() < bytes) raw_ = DeviceBuffer<uint8_t>(runtime_->context(), bytes);
-  auto& queue = runtime_->queue();
-  raw_.Write(queue, continuous.data, bytes);
+  auto& queue = queue_;
+  NESS_CL_CHECK(queue.enqueueWriteBuffer(
+                    raw_.buffer(), CL_FALSE, 0, bytes, staged_.data, nullptr, &upload_event_),
+                "clEnqueueWriteBuffer",
+                "raw image");
 
   cl::Kernel& grey = GreyKernel(image.depth(), image.channels());
   const int in_step = image.cols * image.channels();  // elements
@@ -200,12 +253,10 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          timer);
 }
 
-std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
-                                                           float threshold,
-                                                           KernelTimer* timer) {
+void ShiTomasiPipeline::EnqueueNms(int border, float threshold, KernelTimer* timer) {
   if (grey_layout_.width == 0) throw InvalidArgument("ShiTomasiPipeline: ComputeMaps first");
   if (border < 0) throw InvalidArgument("ShiTomasiPipeline: border must be >= 0");
-  auto& queue = runtime_->queue();
+  auto& queue = queue_;
   count_.Fill(queue, 0u);
   const uint32_t capacity = static_cast<uint32_t>(capacity_);
   SetArgs(nms_kernel_,
@@ -225,13 +276,90 @@ std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
                      RoundUp(height(), config_.score_rows) / config_.score_rows),
          cl::NullRange,
          timer);
-  uint32_t count = 0;
-  count_.Read(queue, &count, 1);
+  NESS_CL_CHECK(
+      queue.enqueueReadBuffer(
+          count_.buffer(), CL_FALSE, 0, sizeof(uint32_t), &pending_count_, nullptr, &count_event_),
+      "clEnqueueReadBuffer",
+      "count");
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::FinishNms() {
+  const uint32_t count = RunNmsWait();
+  std::vector<CandidateRecord> records(count);
+  candidates_.Read(queue_, records.data(), count);
+  return records;
+}
+
+uint32_t ShiTomasiPipeline::RunNms(int border, float threshold, KernelTimer* timer) {
+  EnqueueNms(border, threshold, timer);
+  return RunNmsWait();
+}
+
+uint32_t ShiTomasiPipeline::RunNmsWait() {
+  if (!count_event_()) throw InvalidArgument("ShiTomasiPipeline: EnqueueNms first");
+  NESS_CL_CHECK(count_event_.wait(), "clWaitForEvents", "count");
+  count_event_ = cl::Event();
+  const uint32_t count = pending_count_;
+  const uint32_t capacity = static_cast<uint32_t>(capacity_);
   if (count > capacity)
     throw DeviceError("detector_nms produced more candidates than the proven bound", 0, "nms");
+  last_count_ = count;
+  return count;
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::NmsRecords(int border,
+                                                           float threshold,
+                                                           KernelTimer* timer) {
+  const uint32_t count = RunNms(border, threshold, timer);
   std::vector<CandidateRecord> records(count);
-  candidates_.Read(queue, records.data(), count);
+  candidates_.Read(queue_, records.data(), count);
   return records;
+}
+
+std::vector<CandidateRecord> ShiTomasiPipeline::TopKRecordsOnDevice(int k,
+                                                                    int border,
+                                                                    float threshold,
+                                                                    KernelTimer* timer) {
+  const uint32_t count = RunNms(border, threshold, timer);
+  const size_t keep = k < 0 ? count : std::min<size_t>(count, static_cast<size_t>(k));
+  std::vector<CandidateRecord> out(keep);
+  if (keep == 0) return out;
+  auto& queue = queue_;
+  size_t n = 1;
+  while (n < count) n <<= 1;
+  if (n < 2) {
+    candidates_.Read(queue, out.data(), keep);
+    return out;
+  }
+  if (sorted_.size() < n) sorted_ = DeviceBuffer<CandidateRecord>(runtime_->context(), n);
+  if (!bitonic_kernel_())
+    bitonic_kernel_ = runtime_->GetKernel("detector/select.cl", "detector_bitonic_step", "");
+  NESS_CL_CHECK(queue.enqueueCopyBuffer(
+                    candidates_.buffer(), sorted_.buffer(), 0, 0, count * sizeof(CandidateRecord)),
+                "clEnqueueCopyBuffer",
+                "sorted");
+  if (n > count) {
+    const float neg_inf = -std::numeric_limits<float>::infinity();
+    uint32_t neg_inf_bits;
+    std::memcpy(&neg_inf_bits, &neg_inf, sizeof(neg_inf_bits));
+    const CandidateRecord sentinel{neg_inf_bits, 0xffffffffu, 0u, 0u};
+    NESS_CL_CHECK(queue.enqueueFillBuffer(sorted_.buffer(),
+                                          sentinel,
+                                          count * sizeof(CandidateRecord),
+                                          (n - count) * sizeof(CandidateRecord)),
+                  "clEnqueueFillBuffer",
+                  "sorted");
+  }
+  constexpr uint32_t kPairs = 16;  // PAIRS in select.cl
+  const uint32_t half_n = static_cast<uint32_t>(n / 2);
+  const cl::NDRange global((half_n + kPairs - 1) / kPairs);
+  for (uint32_t kk = 2; kk <= n; kk <<= 1)
+    for (uint32_t j = kk >> 1; j > 0; j >>= 1) {
+      SetArgs(bitonic_kernel_, sorted_, half_n, kk, j);
+      Launch(queue, bitonic_kernel_, global, cl::NullRange, timer);
+    }
+  sorted_.Read(queue, out.data(), keep);
+  return out;
 }
 
 Candidate ShiTomasiPipeline::ToCandidate(const CandidateRecord& r) const {
@@ -285,12 +413,8 @@ cv::Mat ReadPadded(cl::CommandQueue& queue,
 }
 }  // namespace
 
-cv::Mat ShiTomasiPipeline::GreyToHost() {
-  return ReadPadded(runtime_->queue(), grey_, grey_layout_);
-}
-cv::Mat ShiTomasiPipeline::ScoreToHost() {
-  return ReadPadded(runtime_->queue(), score_, score_layout_);
-}
+cv::Mat ShiTomasiPipeline::GreyToHost() { return ReadPadded(queue_, grey_, grey_layout_); }
+cv::Mat ShiTomasiPipeline::ScoreToHost() { return ReadPadded(queue_, score_, score_layout_); }
 
 NmsCandidates ComputeShiTomasiCandidates(ShiTomasiPipeline& pipeline,
                                          const cv::Mat& image,

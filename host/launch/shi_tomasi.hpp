@@ -58,11 +58,10 @@ struct CandidateRecord {
 
 // Orders records by score descending, then raster index ascending (a strict total order, so the
 // result never depends on the order the device produced them in). Keeps the first k (all when
-// k < 0 or k >= size). Never pads. Selection runs on the host (nth_element + sort): measured
+// k < 0 or k >= size). Never pads. Selection on the host (nth_element + sort): measured
 // 0.15 ms for 5.8k candidates at 640x480 and 0.36 ms for 41k at 1920x1080 (building.jpg,
-// benchmarks/detector_benchmark select_ms). A device selection was not implemented: it would
-// need at least one more launch + finish round trip (~0.04-0.05 ms on PoCL) and could save at
-// most these times plus the 16-byte-per-candidate readback.
+// benchmarks/detector_benchmark select_ms); the device alternative is TopKRecordsOnDevice
+// (DetectorOptions::select_on_device), slower on PoCL (see ness/detector.hpp).
 void SelectTopK(std::vector<CandidateRecord>* records, int k);
 
 struct ShiTomasiConfig {
@@ -72,6 +71,8 @@ struct ShiTomasiConfig {
   // The Newton step is taken only where det H > subpixel_min_det (spec section 4: 1e-3).
   float subpixel_min_det = 1e-3f;
   int score_rows = 32;  // rows per work-item of score.cl / nms.cl (tuning)
+  // > 0: an extra limit (bytes) on the largest buffer and on their total (see CheckMemory).
+  long long memory_limit_bytes = 0;
   // Test hook: extra elements after the end of the grey, score and candidate buffers, filled
   // with kGuardBits when allocated; kernels must never write them.
   int guard = 0;
@@ -82,12 +83,21 @@ constexpr uint32_t kGuardBits = 0x7fc00badu;
 
 class ShiTomasiPipeline {
  public:
-  // Throws InvalidArgument on a bad config.
-  ShiTomasiPipeline(std::shared_ptr<Runtime> runtime, const ShiTomasiConfig& config);
+  // Throws InvalidArgument on a bad config. Commands go to `queue` (default: runtime's queue);
+  // a second pipeline on its own queue of the same context can overlap with this one.
+  ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
+                    const ShiTomasiConfig& config,
+                    cl::CommandQueue queue = cl::CommandQueue());
+  // Waits for pending non-blocking transfers (they reference host memory of this object).
+  ~ShiTomasiPipeline();
+  ShiTomasiPipeline(const ShiTomasiPipeline&) = delete;
+  ShiTomasiPipeline& operator=(const ShiTomasiPipeline&) = delete;
 
   // Uploads `image` (CV_8U / CV_16U / CV_32F, 1, 3 (BGR) or 4 (BGRA) channels, >= 1 x 1) and
-  // enqueues grey conversion and the score map. Asynchronous; throws InvalidArgument on a bad
-  // image. Buffers are reused while the image size stays the same.
+  // enqueues grey conversion and the score map. Asynchronous (the upload too: the Mat is kept
+  // referenced, or copied when it does not own its pixels, until it completes; do not write to
+  // its pixels before the next blocking call); throws InvalidArgument on a bad image. Buffers
+  // are reused while the image size stays the same.
   void ComputeMaps(const cv::Mat& image, KernelTimer* timer = nullptr);
 
   // Runs NMS (threshold: S > threshold; border: pixels closer than `border` to an edge are
@@ -95,10 +105,23 @@ class ShiTomasiPipeline {
   std::vector<CandidateRecord> NmsRecords(int border,
                                           float threshold,
                                           KernelTimer* timer = nullptr);
+  // NmsRecords followed by the top-k selection on the device (kernels/detector/select.cl, a
+  // bitonic network on the compacted records): the best min(k, #candidates) records, sorted as
+  // SelectTopK sorts them (identical results). Only those are read back.
+  std::vector<CandidateRecord> TopKRecordsOnDevice(int k,
+                                                   int border,
+                                                   float threshold,
+                                                   KernelTimer* timer = nullptr);
   // All NMS candidates, sorted by score descending, ties by raster order (y, then x).
   std::vector<Candidate> Candidates(int border, float threshold, KernelTimer* timer = nullptr);
   // The best k of them (exactly min(k, #candidates)), same order.
   std::vector<Candidate> TopK(int k, int border, float threshold, KernelTimer* timer = nullptr);
+
+  // Throws InvalidArgument naming the image size, the bytes needed and the limit when the
+  // buffers for a width x height image with `image_bytes` of pixels do not fit the device
+  // (CL_DEVICE_MAX_MEM_ALLOC_SIZE per buffer, CL_DEVICE_GLOBAL_MEM_SIZE in total) or
+  // config.memory_limit_bytes. ComputeMaps calls it before allocating anything.
+  void CheckMemory(int width, int height, size_t image_bytes) const;
 
   // Valid after ComputeMaps.
   int width() const { return grey_layout_.width; }
@@ -117,13 +140,17 @@ class ShiTomasiPipeline {
   // The NMS relies on a -INFINITY halo, so only ComputeMaps + ScoreToHost are meaningful after.
   void FillScoreBits(uint32_t bits);
   // Whole buffers, padding and guard included (for guard-band tests).
-  std::vector<CandidateRecord> CandidateBufferToHost() {
-    return candidates_.ToHost(runtime_->queue());
-  }
-  std::vector<float> PaddedGreyToHost() { return grey_.ToHost(runtime_->queue()); }
-  std::vector<float> PaddedScoreToHost() { return score_.ToHost(runtime_->queue()); }
+  std::vector<CandidateRecord> CandidateBufferToHost() { return candidates_.ToHost(queue_); }
+  std::vector<float> PaddedGreyToHost() { return grey_.ToHost(queue_); }
+  std::vector<float> PaddedScoreToHost() { return score_.ToHost(queue_); }
+
+  // The two halves of NmsRecords: EnqueueNms enqueues the NMS and a non-blocking read of the
+  // count and returns at once; FinishNms waits for it and reads the records.
+  void EnqueueNms(int border, float threshold, KernelTimer* timer = nullptr);
+  std::vector<CandidateRecord> FinishNms();
 
   Runtime& runtime() { return *runtime_; }
+  cl::CommandQueue& queue() { return queue_; }
   const ShiTomasiConfig& config() const { return config_; }
 
  private:
@@ -133,6 +160,11 @@ class ShiTomasiPipeline {
 
   std::shared_ptr<Runtime> runtime_;
   ShiTomasiConfig config_;
+  cl::CommandQueue queue_;
+  cv::Mat staged_;          // the pixels of a pending non-blocking upload
+  cl::Event upload_event_;  // that upload
+  cl::Event count_event_;   // the non-blocking count read of EnqueueNms
+  uint32_t pending_count_ = 0;
   PaddedLayout grey_layout_;
   PaddedLayout score_layout_;
   DeviceBuffer<uint8_t> raw_;
@@ -144,6 +176,15 @@ class ShiTomasiPipeline {
   std::map<int, cl::Kernel> grey_kernels_;
   cl::Kernel score_kernel_;
   cl::Kernel nms_kernel_;
+  cl::Kernel bitonic_kernel_;
+  DeviceBuffer<CandidateRecord> sorted_;  // power-of-two sort buffer (device selection)
+  uint32_t RunNms(int border, float threshold, KernelTimer* timer);
+  uint32_t RunNmsWait();
+  uint32_t last_count_ = 0;
+
+ public:
+  // NMS survivors of the last NmsRecords / TopKRecordsOnDevice.
+  uint32_t last_count() const { return last_count_; }
 };
 
 // For SS-ST: the grey image (CV_32FC1 in [0, 1]) and every NMS candidate of `image` on the

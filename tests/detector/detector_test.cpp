@@ -73,6 +73,7 @@ TEST(Detector, MatchesReferencePipelineOnBuilding) {
   const cv::Mat image = Building();
   DetectorOptions o;
   o.num_keypoints = 500;
+  o.subpixel_method = SubpixelMethod::kNewton;
   o.subpixel_outlier = SubpixelOutlier::kKeep;
   auto det = Detector::Create(o);
   DetectOptions keep;
@@ -97,6 +98,45 @@ TEST(Detector, MatchesReferencePipelineOnBuilding) {
     if (i > 0) {
       EXPECT_GE(d.keypoints[i - 1].score, k.score);
     }
+  }
+}
+
+// The kTensor sub-pixel method against the brute-force double reference (a dense
+// 0.01 px grid; the library searches coarse to fine, so on a flat or multi-modal top it may stop
+// at another point: at least 90 % agree within 0.015 px, every point is within 0.2 % of the
+// reference maximum, and all stay in the pixel).
+TEST(Detector, TensorSubpixelMatchesReferenceOnBuilding) {
+  const cv::Mat image = Building();
+  for (const DetectorKind kind : {DetectorKind::kShiTomasi, DetectorKind::kHarris}) {
+    DetectorOptions o;
+    o.kind = kind;
+    o.num_keypoints = 60;
+    o.subpixel_method = SubpixelMethod::kTensor;
+    const auto kps = Detector::Create(o)->Detect(image).keypoints;
+    o.subpixel = false;  // the integer pixels (an offset of +-0.5 makes floor ambiguous)
+    const auto pixels = Detector::Create(o)->Detect(image).keypoints;
+    ASSERT_EQ(kps.size(), 60u);
+    ASSERT_EQ(pixels.size(), 60u);
+    const auto grey = reference::Grey(image);
+    size_t agree = 0;
+    for (size_t i = 0; i < kps.size(); ++i) {
+      const auto& k = kps[i];
+      const int x = static_cast<int>(pixels[i].x), y = static_cast<int>(pixels[i].y);
+      const auto off = reference::TensorSubpixelOffset(
+          grey, x, y, kind == DetectorKind::kHarris ? o.harris_k : -1.0);
+      const bool ok =
+          std::abs(k.x - (x + 0.5 + off.x)) <= 0.015 && std::abs(k.y - (y + 0.5 + off.y)) <= 0.015;
+      // Wherever it stops, the library's point is a maximum of the reference surface up to
+      // the fine grid step.
+      const double h = kind == DetectorKind::kHarris ? o.harris_k : -1.0;
+      const double ref_max = reference::TensorScoreAt(grey, x, y, off.x, off.y, h);
+      const double at_lib = reference::TensorScoreAt(grey, x, y, k.x - x - 0.5, k.y - y - 0.5, h);
+      EXPECT_GE(at_lib, ref_max - 2e-3 * std::abs(ref_max)) << x << " " << y;
+      agree += ok;
+      EXPECT_LE(std::abs(k.x - (x + 0.5)), 0.5f + 1e-6f);
+      EXPECT_LE(std::abs(k.y - (y + 0.5)), 0.5f + 1e-6f);
+    }
+    EXPECT_GE(agree, 54u) << ToString(kind);
   }
 }
 
@@ -149,6 +189,121 @@ TEST(Detector, BatchEqualsSingleAndIsDeterministic) {
     for (size_t j = 0; j < single.keypoints.size(); ++j) {
       EXPECT_EQ(single.keypoints[j].x, batch[i].keypoints[j].x);
       EXPECT_EQ(single.keypoints[j].y, batch[i].keypoints[j].y);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ness
+
+namespace ness {
+namespace {
+
+// Images too large for the device are refused with a message naming the image size and the
+// limit (an artificial limit here); images that fit still work on the same detector.
+TEST(Detector, RefusesImagesTooLargeForTheDevice) {
+  DetectorOptions o;
+  o.device_memory_limit_bytes = 4 << 20;  // 4 MiB
+  auto det = Detector::Create(o);
+  // 640 x 480 x 3 bytes + padded grey and score maps (~1.3 MB each) fit in 4 MiB ...
+  EXPECT_NO_THROW(det->Detect(cv::Mat(480, 640, CV_8UC3, cv::Scalar(7))));
+  // ... 1920 x 1080 does not: its float maps alone are 8 MB each.
+  try {
+    det->Detect(cv::Mat(1080, 1920, CV_8UC3, cv::Scalar(7)));
+    ADD_FAILURE() << "no exception";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("1920 x 1080"), std::string::npos) << what;
+    EXPECT_NE(what.find("device_memory_limit_bytes = 4194304"), std::string::npos) << what;
+  }
+  // The detector is still usable after the refusal.
+  auto rng = test::TestRng();
+  const cv::Mat small = test::RandomImage(97, 61, CV_8UC1, rng);
+  DetectorOptions plain;
+  EXPECT_EQ(det->Detect(small).keypoints.size(),
+            Detector::Create(plain)->Detect(small).keypoints.size());
+  // The real device limits are reported and positive.
+  EXPECT_GT(det->device().max_alloc_bytes, 0);
+  EXPECT_GT(det->device().global_memory_bytes, 0);
+  o.device_memory_limit_bytes = -1;
+  EXPECT_THROW(Detector::Create(o), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace ness
+
+namespace ness {
+namespace {
+
+// Device top-k (bitonic network) gives exactly the host's result: random images, building.jpg,
+// k below, at and above the candidate count, and an image full of equal scores (ties by raster
+// order).
+TEST(Detector, DeviceSelectionEqualsHostSelection) {
+  auto rng = test::TestRng();
+  std::vector<cv::Mat> images = {Building(),
+                                 test::RandomImage(203, 117, CV_8UC3, rng),
+                                 test::RandomImage(1, 40, CV_8UC1, rng),
+                                 test::RandomImage(33, 5, CV_8UC1, rng)};
+  cv::Mat ties(64, 96, CV_8UC1, cv::Scalar(0));
+  for (int y = 4; y < 64; y += 8)
+    for (int x = 4; x < 96; x += 8) ties.at<uint8_t>(y, x) = 255;  // identical isolated dots
+  images.push_back(ties);
+  for (const int k : {1, 7, 96, 2048, 100000}) {
+    DetectorOptions o;
+    o.num_keypoints = k;
+    auto host_det = Detector::Create(o);
+    o.select_on_device = true;
+    auto device_det = Detector::Create(o);
+    for (const auto& image : images) {
+      const auto a = host_det->Detect(image).keypoints;
+      const auto b = device_det->Detect(image).keypoints;
+      ASSERT_EQ(a.size(), b.size()) << k << " " << image.cols << "x" << image.rows;
+      EXPECT_EQ(host_det->last_timings().num_candidates, device_det->last_timings().num_candidates);
+      for (size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].x, b[i].x) << i;
+        ASSERT_EQ(a[i].y, b[i].y) << i;
+        ASSERT_EQ(a[i].score, b[i].score) << i;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ness
+
+namespace ness {
+namespace {
+
+// DetectBatch (two queues, overlapped) returns exactly what Detect returns image by image:
+// sizes change within the batch (reallocation), types differ, maps kept.
+TEST(Detector, BatchEqualsSingle) {
+  auto rng = test::TestRng();
+  std::vector<cv::Mat> images = {Building(),
+                                 test::RandomImage(203, 117, CV_8UC3, rng),
+                                 test::RandomImage(203, 117, CV_16UC1, rng),
+                                 test::RandomImage(1, 1, CV_8UC1, rng),
+                                 Building(),
+                                 test::RandomImage(64, 300, CV_32FC4, rng)};
+  for (const auto method : {SubpixelMethod::kTensor, SubpixelMethod::kNewton}) {
+    DetectorOptions o;
+    o.num_keypoints = 300;
+    o.subpixel_method = method;
+    auto det = Detector::Create(o);
+    DetectOptions keep;
+    keep.keep_maps = true;
+    const auto batch = det->DetectBatch(images, keep);
+    ASSERT_EQ(batch.size(), images.size());
+    for (size_t i = 0; i < images.size(); ++i) {
+      const auto single = det->Detect(images[i], keep);
+      EXPECT_EQ(batch[i].width, single.width);
+      EXPECT_EQ(batch[i].height, single.height);
+      ASSERT_EQ(batch[i].keypoints.size(), single.keypoints.size()) << i;
+      for (size_t j = 0; j < single.keypoints.size(); ++j) {
+        ASSERT_EQ(batch[i].keypoints[j].x, single.keypoints[j].x) << i << " " << j;
+        ASSERT_EQ(batch[i].keypoints[j].y, single.keypoints[j].y) << i << " " << j;
+        ASSERT_EQ(batch[i].keypoints[j].score, single.keypoints[j].score) << i << " " << j;
+      }
+      EXPECT_EQ(cv::norm(batch[i].score_map, single.score_map, cv::NORM_INF), 0.0) << i;
     }
   }
 }

@@ -39,6 +39,20 @@ enum class SubpixelOutlier {
   kDiscard,  // drop the offset: the keypoint stays at its pixel centre
 };
 
+// How the sub-pixel step locates the maximum (DetectorOptions::subpixel_method).
+enum class SubpixelMethod {
+  // Spec section 4: one Newton step -H^-1 g on 3 x 3 central differences of S, taken where
+  // det H > subpixel_min_det; subpixel_outlier bounds it. Every detector kind.
+  kNewton,
+  // The maximum over the keypoint's pixel of the score recomputed from the structure tensor
+  // A, B, C interpolated with a normalised Lanczos-3 kernel (grid search, 0.01 px step). For
+  // shi-tomasi and harris; doh and log use kNewton. The offset is within [-0.5, 0.5] by
+  // construction (subpixel_outlier and subpixel_min_det do not apply). Why: min-eig has a
+  // kink exactly at corners (where A = C, B = 0), a peak narrower than a pixel that no quadratic
+  // through 3 x 3 samples of S can locate; A, B, C are smooth.
+  kTensor,
+};
+
 // "shi-tomasi", "harris", "doh", "log", "ss-st", "rs-st", "ness-st".
 std::string ToString(DetectorKind kind);
 // Inverse of ToString; throws InvalidArgument listing the valid names.
@@ -57,14 +71,28 @@ struct DetectorOptions {
   int border = 2;
   // Sub-pixel Newton step on the base score (spec section 4).
   bool subpixel = true;
-  // Measured on building.jpg shifted by known sub-pixel amounts (tests/detector/subpixel_test):
-  // median errors clamp 0.18-0.36 px = keep, discard 0.19-0.37 px; clamp is kept (bounded).
+  // kNewton only. Measured on exact sub-pixel shifts of real content (tests/detector/
+  // subpixel_test): keep and clamp agree within 0.002 px, discard is 0.01-0.02 px worse; clamp
+  // is kept (bounded).
   SubpixelOutlier subpixel_outlier = SubpixelOutlier::kClamp;
-  // The Newton step is taken only where det H > subpixel_min_det (H: the Hessian of S by
+  // kNewton only: the step is taken only where det H > subpixel_min_det (H: the Hessian of S by
   // central differences). Spec section 4 / authors: 1e-3 for S of [0, 1] images. That bound is
   // absolute: on smooth content S is small and almost nothing is refined; 0 refines every
   // maximum with det H > 1e-8 (see tests/detector/subpixel_test.cpp for measurements).
   float subpixel_min_det = 1e-3f;
+  // Measured on real content shifted exactly by k/f pixels (building.jpg and graf1.png area-
+  // averaged over f x f blocks with offset grids, f = 2, 3, 4, top 300; tests/detector/
+  // subpixel_test.cpp), pooled median error: kNewton as specified 0.20-0.25 px (det > 0:
+  // 0.19-0.24), kTensor 0.09-0.13 px; with a lens blur of sigma 0.5 px before the pixel
+  // integration: kNewton 0.21-0.35 (det > 0: 0.20-0.25), kTensor 0.06-0.09 px. kNewton (the
+  // paper's step, computed inside the NMS kernel) is the default, so that detections follow the
+  // paper and SS-ST / NeSS-ST (which always use it) rank the same points; kTensor meets a 0.1 px
+  // goal on realistically blurred content at a cost in host
+  // time, about 4.2 us per keypoint and thread (8.6 ms CPU for 2048 on a 2.6 GHz Xeon core,
+  // benchmarks/detector_benchmark BM_TensorOffsets2048), spread over up to 4 threads
+  // (DetectTimings::subpixel_ms), against ~0 for kNewton (computed inside the NMS kernel). At
+  // 640x480 that is more than the rest of the detection: choose kNewton for speed.
+  SubpixelMethod subpixel_method = SubpixelMethod::kNewton;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
   // SS-ST / RS-ST only (spec section 5): the stability score settings (m, d, patch, seed).
@@ -76,7 +104,20 @@ struct DetectorOptions {
   StabilityOptions stability;
   // kNessSt only: the U-Net weights (safetensors, ness/ness_model.hpp). Required for ness-st.
   std::string model_path;
+  // Where the top-k selection runs: false = host (nth_element + sort of the read-back NMS
+  // candidates), true = device (bitonic network on the compacted candidates, only k records read
+  // back). The results are identical (tests/detector/detector_test). Measured on the PoCL CPU
+  // device (2-core Xeon, loaded; benchmarks/detector_benchmark device_select:1 vs :0, building.jpg,
+  // k = 2048): 640x480 (5.8k candidates) host 0.17 ms vs device 6.3 ms (1.5 ms of it sort
+  // kernels, 66 launches); 1920x1080 (41k) host 0.37 ms vs device 80 ms (136 launches). Host
+  // is the default.
+  bool select_on_device = false;
   DeviceOptions device;
+  // Images whose device buffers do not fit are refused (InvalidArgument naming the image size,
+  // the bytes needed and the limit): no buffer may exceed CL_DEVICE_MAX_MEM_ALLOC_SIZE and all of
+  // them together not CL_DEVICE_GLOBAL_MEM_SIZE. > 0: an extra, lower limit in bytes applied to
+  // both (for tests, or to leave device memory to others). 0: the device's limits only.
+  long long device_memory_limit_bytes = 0;
 
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
   // constraint: nms_size is odd and >= 1") when an option is invalid. Constraints:
@@ -101,11 +142,15 @@ struct DetectOptions {
 
 // Milliseconds spent in the last Detect call, by stage (device times from profiling events).
 struct DetectTimings {
-  double upload_ms = 0;     // host wall time of the (blocking) upload and kernel enqueues
-  double grey_ms = 0;       // detector_grey kernel
-  double score_ms = 0;      // detector_score kernel
-  double nms_ms = 0;        // detector_nms kernel (NMS + sub-pixel of every candidate)
-  double select_ms = 0;     // host wall time of the top-k selection
+  double upload_ms = 0;  // host wall time of the (non-blocking) upload and kernel enqueues
+  double grey_ms = 0;    // detector_grey kernel
+  double score_ms = 0;   // detector_score kernel
+  double nms_ms = 0;     // detector_nms kernel (NMS + sub-pixel of every candidate)
+  // Host wall time of the top-k selection (and kTensor refinement); with select_on_device it
+  // also covers the NMS launch, the bitonic steps and the read-back of the k records.
+  double select_ms = 0;
+  double sort_ms = 0;       // detector_bitonic_step kernels (select_on_device only)
+  double subpixel_ms = 0;   // host wall time of the kTensor refinement (0 for kNewton)
   double total_ms = 0;      // host wall time of the whole Detect call
   double stability_ms = 0;  // SS-ST / RS-ST: host wall time of the stability scoring
   int num_candidates = 0;   // NMS survivors before top-k
@@ -120,7 +165,9 @@ class Detector {
   // image: CV_8U, CV_16U (full range) or CV_32F (in [0, 1]) with 1, 3 (BGR, as cv::imread
   // returns) or 4 (BGRA) channels, any size >= 1 x 1. Throws InvalidArgument otherwise.
   virtual Detection Detect(const cv::Mat& image, const DetectOptions& options = {}) = 0;
-  // The same for several images (may overlap transfers and compute).
+  // The same for several images, results identical to Detect on each. The base detectors
+  // overlap: image i + 1 is uploaded and processed on a second device queue while the host
+  // selects and refines image i (not with select_on_device). last_timings(): the last image.
   virtual std::vector<Detection> DetectBatch(const std::vector<cv::Mat>& images,
                                              const DetectOptions& options = {});
 
