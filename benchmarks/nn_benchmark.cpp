@@ -20,6 +20,7 @@ namespace {
 
 using ness::host::nn::DeviceArray;
 using ness::host::nn::NnContext;
+using ness::host::nn::NnTiles;
 using ness::host::nn::Tensor;
 
 ness::host::Runtime& Rt() {
@@ -81,10 +82,15 @@ void TimeAgainstPeak(benchmark::State& state, double flops, Run run) {
 
 enum Pass { kForward = 0, kBackwardData = 1, kBackwardWeights = 2 };
 
-// args: C, OC, H, W, pass.
+// args: C, OC, H, W, pass, profile (0 = as chosen for the device / $NESS_NN_PROFILE, 1 = cpu,
+// 2 = gpu).
 void BM_Conv3x3(benchmark::State& state) {
   auto& rt = Rt();
   NnContext ctx(rt);
+  if (state.range(5) > 0) {
+    ctx.set_tiles(NnTiles::ForProfile(state.range(5) == 2 ? ness::host::nn::NnProfile::kGpu
+                                                          : ness::host::nn::NnProfile::kCpu));
+  }
   const int c = state.range(0), oc = state.range(1), h = state.range(2), w = state.range(3);
   const Pass pass = static_cast<Pass>(state.range(4));
   Tensor<float> x(rt.context(), rt.queue(), 1, c, h, w);
@@ -120,7 +126,8 @@ void BM_Conv3x3(benchmark::State& state) {
   TimeAgainstPeak(state, 2.0 * h * w * c * oc * 9, run);
   static const char* kNames[] = {"fwd", "bwd_data", "bwd_weights"};
   state.SetLabel(std::string(kNames[pass]) + " " + std::to_string(c) + "->" + std::to_string(oc) +
-                 " " + std::to_string(w) + "x" + std::to_string(h));
+                 " " + std::to_string(w) + "x" + std::to_string(h) + " " +
+                 ness::host::nn::NnProfileName(ctx.tiles().profile));
 }
 
 // The distinct 3x3 conv shapes of the U-Net at 640 x 480.
@@ -142,9 +149,17 @@ void ConvShapes(benchmark::internal::Benchmark* b) {
                            {80, 80, 480, 640},
                            {80, 1, 480, 640}};
   for (int pass = 0; pass < 3; ++pass)
-    for (const auto& s : shapes) b->Args({s[0], s[1], s[2], s[3], pass});
+    for (const auto& s : shapes) b->Args({s[0], s[1], s[2], s[3], pass, 0});
 }
 BENCHMARK(BM_Conv3x3)->Apply(ConvShapes)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+// Both kernel profiles of one source on the same device in the same run (on PoCL the GPU
+// profile's __local tiles and barriers are expected to be far slower: engine.md 1.2).
+BENCHMARK(BM_Conv3x3)
+    ->Name("BM_Conv3x3Profiles")
+    ->ArgsProduct({{32}, {32}, {60}, {80}, {0, 1, 2}, {1, 2}})
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Tile sweep of the weight gradient: args C, OC, H, W, ICB, minimum work-items, chunk bytes.
 void BM_Conv3x3BwdWeightsTiles(benchmark::State& state) {

@@ -5,7 +5,68 @@
 // Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l], plane = (H+2)*PITCH(W)*16.
 // Forward weights wf[(((ocb*C + c)*3 + ky)*3 + kx)*16 + l]; the same kernel computes bwd-data
 // with the flipped, transposed packing. Backward weights: row-split partials + fixed-order sum.
+// -DUSE_LOCAL=1 selects the GPU profile of conv3x3_fwd and conv3x3_bwd_weights_partial (same
+// arguments, same layouts, same partials): work-group tiles staged in __local memory with
+// barriers (engine.md 5.3), tile sizes as -D parameters below. The OC == 1 kernels have one
+// (register-tiled) body for both profiles.
 #include "nn/real.clh"
+
+#ifndef USE_LOCAL
+#define USE_LOCAL 0
+#endif
+
+#if USE_LOCAL
+// GPU profile, forward / bwd-data: a work-group computes a GTW x GTH output tile of one
+// 16-channel output block; a work-item WPX consecutive pixels x WOC output channels (lanes
+// q*WOC .. q*WOC+WOC-1 of the block). Local size (GTW/WPX, GTH, 16/WOC). Per chunk of KC input
+// channels, the (GTH+2) x (GTW+2) x KC input window and the KC x 9 x 16 weights are staged.
+#ifndef GTW
+#define GTW 32
+#endif
+#ifndef GTH
+#define GTH 4
+#endif
+#ifndef WPX
+#define WPX 4
+#endif
+#ifndef WOC
+#define WOC 4
+#endif
+#ifndef KC
+#define KC 8
+#endif
+// GPU profile, bwd-weights: a work-group owns KCW input channels x 9 taps x 16 output
+// channels of one row chunk; work-item (p, q, k) = pixel lane p of PXG, lanes q*WOC.. of the
+// output block, input channel k. Rows are walked in segments of PXG*SPX pixels staged in
+// __local (dy: all 16 lanes, x: KCW channels x 3 rows); the PXG per-lane sums are added in
+// fixed order at the end. Local size (PXG, 16/WOC, KCW).
+#ifndef PXG
+#define PXG 8
+#endif
+#ifndef SPX
+#define SPX 4
+#endif
+#ifndef KCW
+#define KCW 4
+#endif
+#if GTW % WPX != 0 || GTH < 1 || WPX < 1
+#error "GTW must be a multiple of WPX"
+#endif
+#if WOC != 4 && WOC != 8 && WOC != 16
+#error "WOC must be 4, 8 or 16"
+#endif
+#if (KC != 1 && KC != 2 && KC != 4 && KC != 8 && KC != 16) || \
+    (KCW != 1 && KCW != 2 && KCW != 4 && KCW != 8 && KCW != 16)
+#error "KC and KCW must divide 16"
+#endif
+#if PXG < 1 || SPX < 1
+#error "PXG and SPX must be >= 1"
+#endif
+#define REALV NN_CAT(REAL, WOC)
+#define VLOADV NN_CAT(vload, WOC)
+#define VSTOREV NN_CAT(vstore, WOC)
+#define LQ (CB / WOC)
+#endif  // USE_LOCAL
 
 #ifndef OWB
 #define OWB 16
@@ -21,7 +82,8 @@
 #endif
 
 // out(n, ocb, y, x0..x0+OWB) (+)= bias + sum_c sum_ky,kx in(n, c, y+ky-1, x+kx-1) * w.
-// global: (ceil(W/OWB), H, N*ocbs).
+// CPU profile global: (ceil(W/OWB), H, N*ocbs), local NULL. GPU profile (USE_LOCAL):
+// global (ceil(W/GTW)*GTW/WPX, ceil(H/GTH)*GTH, N*ocbs*16/WOC), local (GTW/WPX, GTH, 16/WOC).
 __kernel void conv3x3_fwd(__global const REAL* in_gm,
                           const int in_off,
                           const int in_img,
@@ -38,6 +100,84 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
                           const int accumulate,
                           const int H,
                           const int W) {
+#if USE_LOCAL
+  __local REAL in_l[KC * (GTH + 2) * (GTW + 2)];
+  __local REAL w_l[KC * 9 * CB];
+  const int tx = get_local_id(0);
+  const int ty = get_local_id(1);
+  const int q = get_local_id(2);
+  const int lid = (q * GTH + ty) * (GTW / WPX) + tx;
+  const int threads = (GTW / WPX) * GTH * LQ;
+  const int tile_x = get_group_id(0) * GTW;
+  const int tile_y = get_group_id(1) * GTH;
+  const int n = get_group_id(2) / ocbs;
+  const int ocb = get_group_id(2) % ocbs;
+  const int x0 = tile_x + tx * WPX;
+  const int y = tile_y + ty;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+
+  REAL bias_pm[WOC];
+  for (int l = 0; l < WOC; ++l) {
+    const int oc = ocb * CB + q * WOC + l;
+    bias_pm[l] = oc < bias_count ? bias_gm[bias_off + oc] : (REAL)0;
+  }
+  const REALV b = VLOADV(0, bias_pm);
+  REALV acc_pm[WPX];
+#pragma unroll
+  for (int i = 0; i < WPX; ++i) acc_pm[i] = b;
+
+  __global const REAL* ib = in_gm + in_off + n * in_img;
+  __global const REAL* wb = w_gm + w_off + ocb * C * 9 * CB;
+  // Every work-item of the group runs the same number of chunks (C is uniform), so the
+  // barriers are reached by all, also by work-items outside the image.
+  for (int c0 = 0; c0 < C; c0 += KC) {
+    barrier(CLK_LOCAL_MEM_FENCE);
+    // Input window: padded rows tile_y .. tile_y+GTH+1, padded columns tile_x .. tile_x+GTW+1;
+    // e runs over (row, col, channel) with the channel fastest, as in global memory.
+    for (int e = lid; e < KC * (GTH + 2) * (GTW + 2); e += threads) {
+      const int cc = e % KC;
+      const int col = (e / KC) % (GTW + 2);
+      const int row = e / (KC * (GTW + 2));
+      const int c = c0 + cc;
+      const int yy = tile_y + row;
+      const int xx = tile_x + col;
+      REAL v = (REAL)0;
+      if (c < C && yy < H + 2 && xx < W + 2)
+        v = ib[(c >> 4) * plane + (yy * pitch + xx) * CB + (c & 15)];
+      in_l[(cc * (GTH + 2) + row) * (GTW + 2) + col] = v;
+    }
+    for (int e = lid; e < KC * 9 * CB; e += threads)
+      w_l[e] = c0 + e / (9 * CB) < C ? wb[c0 * 9 * CB + e] : (REAL)0;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    for (int cc = 0; cc < KC; ++cc) {
+      __local const REAL* rp = in_l + (cc * (GTH + 2) + ty) * (GTW + 2) + tx * WPX;
+#pragma unroll
+      for (int ky = 0; ky < 3; ++ky) {
+        REAL r_pm[WPX + 2];
+#pragma unroll
+        for (int j = 0; j < WPX + 2; ++j) r_pm[j] = rp[ky * (GTW + 2) + j];
+#pragma unroll
+        for (int kx = 0; kx < 3; ++kx) {
+          const REALV wv = VLOADV(0, w_l + (cc * 9 + ky * 3 + kx) * CB + q * WOC);
+#pragma unroll
+          for (int i = 0; i < WPX; ++i) acc_pm[i] = fma((REALV)(r_pm[i + kx]), wv, acc_pm[i]);
+        }
+      }
+    }
+  }
+  if (y >= H) return;
+  __global REAL* op =
+      out_gm + out_off + n * out_img + ocb * plane + ((y + 1) * pitch + x0 + 1) * CB + q * WOC;
+#pragma unroll
+  for (int i = 0; i < WPX; ++i) {
+    if (x0 + i < W) {
+      REALV v = acc_pm[i];
+      if (accumulate) v += VLOADV(0, op + i * CB);
+      VSTOREV(v, 0, op + i * CB);
+    }
+  }
+#else
   const int x0 = get_global_id(0) * OWB;
   const int y = get_global_id(1);
   const int n = get_global_id(2) / ocbs;
@@ -85,6 +225,7 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
       vstore16(v, i, op);
     }
   }
+#endif  // USE_LOCAL
 }
 
 #ifndef OWB1
@@ -158,7 +299,9 @@ __kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
 // Partial weight gradients of one row chunk: a work-item owns ICB input channels x 9 taps x
 // 16 output channels. part[((chunk*ocbs + ocb)*Cp + c)*9 + t][16], Cp = ceil(C/ICB)*ICB; the
 // bias partial (from the work-items of channel group 0) at bpart[(chunk*ocbs + ocb)*16 + l].
-// Rows r = n*H + y in [chunk*rows_per_chunk, ...). global: (ceil(C/ICB)*ocbs, chunks).
+// Rows r = n*H + y in [chunk*rows_per_chunk, ...). CPU profile global: (ceil(C/ICB)*ocbs,
+// chunks). GPU profile (USE_LOCAL): ICB := KCW; global (PXG*ceil(C/KCW), ocbs*16/WOC,
+// KCW*chunks), local (PXG, 16/WOC, KCW).
 __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
                                           const int x_off,
                                           const int x_img,
@@ -174,6 +317,88 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
                                           __global REAL* part_gm,
                                           const int part_off,
                                           const int bpart_off) {
+#if USE_LOCAL
+  __local REAL dy_l[PXG * SPX * CB];
+  __local REAL x_l[KCW * 3 * (PXG * SPX + 2)];
+  __local REALV red_l[KCW * LQ * PXG];
+  const int p = get_local_id(0);
+  const int q = get_local_id(1);
+  const int k = get_local_id(2);
+  const int lid = (k * LQ + q) * PXG + p;
+  const int threads = PXG * LQ * KCW;
+  const int g = get_group_id(0);
+  const int ocb = get_group_id(1);
+  const int chunk = get_group_id(2);
+  const int groups = (C + KCW - 1) / KCW;
+  const int seg = PXG * SPX;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+  const int r0 = chunk * rows_per_chunk;
+  const int r1 = min(r0 + rows_per_chunk, N * H);
+
+  REALV acc_pm[9];
+#pragma unroll
+  for (int t = 0; t < 9; ++t) acc_pm[t] = (REALV)(0);
+  REALV bacc = (REALV)(0);
+  // Trip counts depend on group-uniform values only: every barrier is reached by all.
+  for (int r = r0; r < r1; ++r) {
+    const int n = r / H;
+    const int y = r % H;
+    __global const REAL* dp =
+        dy_gm + dy_off + n * dy_img + ocb * plane + ((y + 1) * pitch + 1) * CB;
+    __global const REAL* xp = x_gm + x_off + n * x_img + (y * pitch) * CB;
+    for (int s0 = 0; s0 < W; s0 += seg) {
+      barrier(CLK_LOCAL_MEM_FENCE);
+      // dy pixels s0 .. s0+seg-1 of row y (0 beyond W): contiguous in global memory.
+      for (int e = lid; e < seg * CB; e += threads)
+        dy_l[e] = s0 + e / CB < W ? dp[s0 * CB + e] : (REAL)0;
+      // x padded rows y .. y+2, padded columns s0 .. s0+seg+1, channels g*KCW .. (fastest).
+      for (int e = lid; e < KCW * 3 * (seg + 2); e += threads) {
+        const int kk = e % KCW;
+        const int col = (e / KCW) % (seg + 2);
+        const int ky = e / (KCW * (seg + 2));
+        const int c = g * KCW + kk;
+        REAL v = (REAL)0;
+        if (c < C && s0 + col < W + 2)
+          v = xp[(c >> 4) * plane + (ky * pitch + s0 + col) * CB + (c & 15)];
+        x_l[(kk * 3 + ky) * (seg + 2) + col] = v;
+      }
+      barrier(CLK_LOCAL_MEM_FENCE);
+      for (int jj = 0; jj < SPX; ++jj) {
+        const int j = jj * PXG + p;
+        const REALV d = VLOADV(0, dy_l + j * CB + q * WOC);
+        bacc += d;
+        __local const REAL* xw = x_l + k * 3 * (seg + 2) + j;
+#pragma unroll
+        for (int ky = 0; ky < 3; ++ky)
+#pragma unroll
+          for (int kx = 0; kx < 3; ++kx)
+            acc_pm[ky * 3 + kx] = fma((REALV)(xw[ky * (seg + 2) + kx]), d, acc_pm[ky * 3 + kx]);
+      }
+    }
+  }
+
+  // Sum the PXG pixel lanes in fixed order (taps 0..8, then the bias sum as "tap" 9).
+  const int c = g * KCW + k;
+  __global REAL* out =
+      part_gm + part_off + (((chunk * ocbs + ocb) * groups * KCW + c) * 9) * CB + q * WOC;
+  __local REALV* mine = red_l + (k * LQ + q) * PXG;
+#pragma unroll
+  for (int t = 0; t < 10; ++t) {
+    barrier(CLK_LOCAL_MEM_FENCE);
+    mine[p] = t < 9 ? acc_pm[t < 9 ? t : 0] : bacc;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    if (p == 0) {
+      REALV s = mine[0];
+      for (int i = 1; i < PXG; ++i) s += mine[i];
+      if (t < 9) {
+        VSTOREV(s, 0, out + t * CB);
+      } else if (g == 0 && k == 0) {
+        VSTOREV(s, 0, part_gm + bpart_off + (chunk * ocbs + ocb) * CB + q * WOC);
+      }
+    }
+  }
+#else
   const int groups = (C + ICB - 1) / ICB;
   const int g = get_global_id(0) % groups;
   const int ocb = get_global_id(0) / groups;
@@ -225,6 +450,7 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
     for (int t = 0; t < 9; ++t) vstore16(acc_pm[i][t], t, out);
   }
   if (g == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
+#endif  // USE_LOCAL
 }
 
 // OC == 1 weight gradient, lanes over input channels: a work-item owns one input-channel

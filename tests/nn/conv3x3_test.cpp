@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // kernels/nn/conv3x3.cl through host/launch/nn/conv3x3.hpp: forward, backward-data and
 // backward-weights vs the double reference on odd shapes and tile tails, guard bands, the
-// adjoint identity, finite differences in double and bitwise determinism.
+// adjoint identity, finite differences in double and bitwise determinism, for tile variants of
+// both kernel profiles (CPU register tiles; GPU __local work-group tiles, forced on PoCL).
 #include "host/launch/nn/conv3x3.hpp"
 
 #include <gtest/gtest.h>
@@ -57,22 +58,60 @@ struct Layer {
   }
 };
 
+// Tile variants of both kernel profiles (the GPU profile is forced: it runs on PoCL too).
+// cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails.
+enum Variant { kCpu0, kCpu1, kCpu2, kGpu0, kGpu1, kGpu2 };
+std::string VariantName(int v) {
+  static const char* kNames[] = {"cpu0", "cpu1", "cpu2", "gpu0", "gpu1", "gpu2"};
+  return kNames[v];
+}
+NnTiles VariantTiles(int variant) {
+  NnTiles tiles =
+      NnTiles::ForProfile(variant >= kGpu0 ? host::nn::NnProfile::kGpu : host::nn::NnProfile::kCpu);
+  switch (variant) {
+    case kCpu1:
+      tiles.conv_owb = 5;
+      tiles.bwdw_icb = 1;
+      tiles.bwdw_min_items = 1;
+      break;
+    case kCpu2:
+      tiles.conv_owb = 8;
+      tiles.bwdw_icb = 4;
+      tiles.bwdw_min_items = 1000;
+      break;
+    case kGpu1:  // odd tiles, 8-wide channel vectors, one channel per stage / per group
+      tiles.gpu_tile_w = 6;
+      tiles.gpu_wpx = 3;
+      tiles.gpu_tile_h = 3;
+      tiles.gpu_woc = 8;
+      tiles.gpu_kc = 1;
+      tiles.gpu_bwdw_pxg = 3;
+      tiles.gpu_bwdw_spx = 2;
+      tiles.gpu_bwdw_kc = 1;
+      tiles.bwdw_min_items = 1;
+      break;
+    case kGpu2:  // whole 16-channel vectors and stages, one row per tile, few lanes
+      tiles.gpu_tile_w = 8;
+      tiles.gpu_wpx = 8;
+      tiles.gpu_tile_h = 1;
+      tiles.gpu_woc = 16;
+      tiles.gpu_kc = 16;
+      tiles.gpu_bwdw_pxg = 1;
+      tiles.gpu_bwdw_spx = 5;
+      tiles.gpu_bwdw_kc = 16;
+      tiles.bwdw_min_items = 7;
+      break;
+    default:
+      break;
+  }
+  return tiles;
+}
+
 class Conv3x3 : public ::testing::TestWithParam<std::tuple<Shape, int>> {
  protected:
   NnContext Ctx() {
     NnContext ctx(test::TestRuntime());
-    NnTiles tiles = ctx.tiles();
-    const int variant = std::get<1>(GetParam());
-    if (variant == 1) {
-      tiles.conv_owb = 5;
-      tiles.bwdw_icb = 1;
-      tiles.bwdw_min_items = 1;
-    } else if (variant == 2) {
-      tiles.conv_owb = 8;
-      tiles.bwdw_icb = 4;
-      tiles.bwdw_min_items = 1000;
-    }
-    ctx.set_tiles(tiles);
+    ctx.set_tiles(VariantTiles(std::get<1>(GetParam())));
     return ctx;
   }
 };
@@ -161,23 +200,24 @@ TEST_P(Conv3x3, AdjointIdentity) {
   EXPECT_NEAR(lhs, rhs, 1e-5 * scale) << lhs << " vs " << rhs;
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes,
-                         Conv3x3,
-                         ::testing::Combine(::testing::ValuesIn(kShapes),
-                                            ::testing::Values(0, 1, 2)),
-                         [](const auto& info) {
-                           return Name(std::get<0>(info.param)) + "_tiles" +
-                                  std::to_string(std::get<1>(info.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Shapes,
+    Conv3x3,
+    ::testing::Combine(::testing::ValuesIn(kShapes),
+                       ::testing::Values(kCpu0, kCpu1, kCpu2, kGpu0, kGpu1, kGpu2)),
+    [](const auto& info) {
+      return Name(std::get<0>(info.param)) + "_" + VariantName(std::get<1>(info.param));
+    });
 
 // Finite differences in double: L = <conv(x, w) + b, g>; dL/dx, dL/dw, dL/db from the
 // backward kernels (REAL=double) against central differences of the forward kernel.
-class Conv3x3Gradient : public ::testing::TestWithParam<Shape> {};
+class Conv3x3Gradient : public ::testing::TestWithParam<std::tuple<Shape, int>> {};
 
 TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
   auto& rt = test::TestRuntime();
   NnContext ctx(rt);
-  const Shape s = GetParam();
+  ctx.set_tiles(VariantTiles(std::get<1>(GetParam())));
+  const Shape s = std::get<0>(GetParam());
   auto rng = test::TestRng();
   Layer<double> layer(rt, s, rng);
   layer.Pack(ctx);
@@ -231,8 +271,13 @@ TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
 // OC = 17: the general kernels; OC = 1: the last-layer kernels (lanes over input channels).
 INSTANTIATE_TEST_SUITE_P(Shapes,
                          Conv3x3Gradient,
-                         ::testing::Values(Shape{2, 5, 17, 4, 6}, Shape{2, 18, 1, 3, 5}),
-                         [](const auto& info) { return Name(info.param); });
+                         ::testing::Combine(::testing::Values(Shape{2, 5, 17, 4, 6},
+                                                              Shape{2, 18, 1, 3, 5}),
+                                            ::testing::Values(kCpu0, kGpu0)),
+                         [](const auto& info) {
+                           return Name(std::get<0>(info.param)) + "_" +
+                                  VariantName(std::get<1>(info.param));
+                         });
 
 }  // namespace
 }  // namespace ness

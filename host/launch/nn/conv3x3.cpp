@@ -32,8 +32,8 @@ void LaunchConv(NnContext& ctx,
                 const char* where) {
   RequireDisjoint(in, out, where);
   RequireSpan(packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, where, "weights");
-  const int owb = ctx.tiles().conv_owb;
-  cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, "-DOWB=" + std::to_string(owb));
+  const NnTiles& tiles = ctx.tiles();
+  cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, tiles.ConvOptions());
   const int ocbs = out.blocks();
   SetArgs(k,
           in.buffer,
@@ -52,6 +52,17 @@ void LaunchConv(NnContext& ctx,
           int(accumulate),
           in.h,
           in.w);
+  if (tiles.profile == NnProfile::kGpu) {
+    const size_t lx = tiles.gpu_tile_w / tiles.gpu_wpx, lq = kChannelBlock / tiles.gpu_woc;
+    const size_t tiles_x = (in.w + tiles.gpu_tile_w - 1) / tiles.gpu_tile_w;
+    const size_t tiles_y = (in.h + tiles.gpu_tile_h - 1) / tiles.gpu_tile_h;
+    ctx.Run(k,
+            cl::NDRange(tiles_x * lx, tiles_y * tiles.gpu_tile_h, size_t(in.n) * ocbs * lq),
+            cl::NDRange(lx, tiles.gpu_tile_h, lq),
+            where);
+    return;
+  }
+  const int owb = tiles.conv_owb;
   ctx.Run(k, cl::NDRange((in.w + owb - 1) / owb, in.h, size_t(in.n) * ocbs));
 }
 
@@ -147,7 +158,10 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
     p.bpart_count = size_t(p.split.chunks);
     return p;
   }
-  p.icb = ctx.tiles().bwdw_icb;
+  // CPU profile: a work-item per (ICB channels, output block); GPU profile: a work-group per
+  // (gpu_bwdw_kc channels, output block). Both write the same partial layout.
+  const bool gpu = ctx.tiles().profile == NnProfile::kGpu;
+  p.icb = gpu ? ctx.tiles().gpu_bwdw_kc : ctx.tiles().bwdw_icb;
   p.groups = (x.c + p.icb - 1) / p.icb;
   p.c_padded = p.groups * p.icb;
   p.ocbs = Blocks(c_out);
@@ -225,8 +239,9 @@ void Conv3x3BackwardWeights(NnContext& ctx,
     BackwardWeightsOc1(ctx, x, dy, dweights, dbias, scratch, p);
     return;
   }
-  cl::Kernel& k = ctx.Kernel(
-      "conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, "-DICB=" + std::to_string(p.icb));
+  const NnTiles& tiles = ctx.tiles();
+  cl::Kernel& k =
+      ctx.Kernel("conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, tiles.BwdWeightsOptions());
   SetArgs(k,
           x.buffer,
           ToInt(x.offset, where),
@@ -243,7 +258,16 @@ void Conv3x3BackwardWeights(NnContext& ctx,
           scratch.buffer,
           ToInt(scratch.offset, where),
           ToInt(scratch.offset + p.part_count, where));
-  ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks));
+  if (tiles.profile == NnProfile::kGpu) {
+    const size_t pxg = tiles.gpu_bwdw_pxg, lq = kChannelBlock / tiles.gpu_woc;
+    const size_t kc = tiles.gpu_bwdw_kc;
+    ctx.Run(k,
+            cl::NDRange(pxg * p.groups, lq * p.ocbs, kc * p.split.chunks),
+            cl::NDRange(pxg, lq, kc),
+            where);
+  } else {
+    ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks));
+  }
   internal::ReduceWeightPartials(
       ctx, scratch, p.part_count, p.split.chunks, x.c, p.c_padded, dy.c, 9, true, dweights, dbias);
 }

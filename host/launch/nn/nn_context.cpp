@@ -2,13 +2,56 @@
 // NnContext: kernel cache, launch and timing for the U-Net launchers; per-device tile profiles.
 #include "host/launch/nn/nn_context.hpp"
 
+#include <cctype>
+#include <cstdlib>
+
 #include "ness/error.hpp"
+
+#include "host/cl/cl_error.hpp"
 
 namespace ness::host::nn {
 
-NnTiles NnTiles::ForDevice(const Runtime& rt) {
-  (void)rt;  // One (CPU) profile so far; GPUs get the same register-tiled kernels.
-  return NnTiles{};
+const char* NnProfileName(NnProfile profile) { return profile == NnProfile::kGpu ? "gpu" : "cpu"; }
+
+bool ParseNnProfile(const std::string& text, NnProfile* profile) {
+  std::string lower;
+  for (char ch : text) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (lower == "cpu") {
+    *profile = NnProfile::kCpu;
+  } else if (lower == "gpu") {
+    *profile = NnProfile::kGpu;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+NnTiles NnTiles::ForProfile(NnProfile profile) {
+  NnTiles tiles;
+  tiles.profile = profile;
+  if (profile == NnProfile::kGpu) {
+    // Many independent work-groups for the row split; the L2 chunk rule is a CPU rule.
+    tiles.bwdw_min_items = 1024;
+    tiles.bwdw_chunk_bytes = 0;
+  }
+  return tiles;
+}
+
+NnTiles NnTiles::ForDevice(const Runtime& rt, const std::string& profile_override) {
+  std::string text = profile_override;
+  std::string source = "profile override";
+  if (text.empty()) {
+    const char* env = std::getenv("NESS_NN_PROFILE");
+    if (env != nullptr && *env != '\0') {
+      text = env;
+      source = "$NESS_NN_PROFILE";
+    }
+  }
+  NnProfile profile = rt.info().type == "GPU" ? NnProfile::kGpu : NnProfile::kCpu;
+  if (!text.empty() && !ParseNnProfile(text, &profile)) {
+    throw InvalidArgument(source + " is '" + text + "': expected 'cpu' or 'gpu'");
+  }
+  return ForProfile(profile);
 }
 
 bool NnTiles::Check(std::string* error) const {
@@ -16,6 +59,7 @@ bool NnTiles::Check(std::string* error) const {
     if (error) *error = "Invalid NnTiles: " + what;
     return false;
   };
+  auto divides16 = [](int v) { return v == 1 || v == 2 || v == 4 || v == 8 || v == 16; };
   if (conv_owb < 1 || conv_owb > 16) return fail("conv_owb must be in [1, 16]");
   if (bwdw_icb != 1 && bwdw_icb != 2 && bwdw_icb != 4) return fail("bwdw_icb must be 1, 2 or 4");
   if (bwdw_min_items < 1) return fail("bwdw_min_items must be >= 1");
@@ -23,7 +67,30 @@ bool NnTiles::Check(std::string* error) const {
   if (bwdw_max_partials < 1) return fail("bwdw_max_partials must be >= 1");
   if (convt_owb < 1 || convt_owb > 8) return fail("convt_owb must be in [1, 8]");
   if (convt_bwd_owb < 1 || convt_bwd_owb > 16) return fail("convt_bwd_owb must be in [1, 16]");
+  if (gpu_wpx < 1 || gpu_wpx > 16) return fail("gpu_wpx must be in [1, 16]");
+  if (gpu_tile_w < gpu_wpx || gpu_tile_w > 256 || gpu_tile_w % gpu_wpx != 0)
+    return fail("gpu_tile_w must be a multiple of gpu_wpx in [gpu_wpx, 256]");
+  if (gpu_tile_h < 1 || gpu_tile_h > 64) return fail("gpu_tile_h must be in [1, 64]");
+  if (gpu_woc != 4 && gpu_woc != 8 && gpu_woc != 16) return fail("gpu_woc must be 4, 8 or 16");
+  if (!divides16(gpu_kc)) return fail("gpu_kc must be 1, 2, 4, 8 or 16");
+  if (gpu_bwdw_pxg < 1 || gpu_bwdw_pxg > 256) return fail("gpu_bwdw_pxg must be in [1, 256]");
+  if (gpu_bwdw_spx < 1 || gpu_bwdw_spx > 64) return fail("gpu_bwdw_spx must be in [1, 64]");
+  if (!divides16(gpu_bwdw_kc)) return fail("gpu_bwdw_kc must be 1, 2, 4, 8 or 16");
   return true;
+}
+
+std::string NnTiles::ConvOptions() const {
+  if (profile == NnProfile::kCpu) return "-DOWB=" + std::to_string(conv_owb);
+  return "-DUSE_LOCAL=1 -DGTW=" + std::to_string(gpu_tile_w) +
+         " -DGTH=" + std::to_string(gpu_tile_h) + " -DWPX=" + std::to_string(gpu_wpx) +
+         " -DWOC=" + std::to_string(gpu_woc) + " -DKC=" + std::to_string(gpu_kc);
+}
+
+std::string NnTiles::BwdWeightsOptions() const {
+  if (profile == NnProfile::kCpu) return "-DICB=" + std::to_string(bwdw_icb);
+  return "-DUSE_LOCAL=1 -DPXG=" + std::to_string(gpu_bwdw_pxg) +
+         " -DSPX=" + std::to_string(gpu_bwdw_spx) + " -DKCW=" + std::to_string(gpu_bwdw_kc) +
+         " -DWOC=" + std::to_string(gpu_woc);
 }
 
 void NnContext::set_tiles(const NnTiles& tiles) {
@@ -48,6 +115,24 @@ cl::Kernel& NnContext::Kernel(const std::string& file,
 
 void NnContext::Run(cl::Kernel& kernel, const cl::NDRange& global) {
   Launch(rt_.queue(), kernel, global, cl::NullRange, timer_);
+}
+
+void NnContext::Run(cl::Kernel& kernel,
+                    const cl::NDRange& global,
+                    const cl::NDRange& local,
+                    const char* where) {
+  size_t items = 1;
+  for (cl_uint d = 0; d < local.dimensions(); ++d) items *= local[d];
+  size_t limit = 0;
+  NESS_CL_CHECK(kernel.getWorkGroupInfo(rt_.device(), CL_KERNEL_WORK_GROUP_SIZE, &limit),
+                "clGetKernelWorkGroupInfo",
+                where);
+  if (items > limit) {
+    throw InvalidArgument(std::string(where) + ": work-group of " + std::to_string(items) +
+                          " work-items exceeds this kernel's limit of " + std::to_string(limit) +
+                          " on " + rt_.info().name + " (reduce the GPU-profile tiles)");
+  }
+  Launch(rt_.queue(), kernel, global, local, timer_);
 }
 
 }  // namespace ness::host::nn

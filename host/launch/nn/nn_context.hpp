@@ -15,11 +15,25 @@
 
 namespace ness::host::nn {
 
+// The two kernel profiles of one source (issue 5 item 2, engine.md 5.2 / 5.3). kCpu: one
+// work-item = one register tile (float16 over the channel block), no __local, no barriers.
+// kGpu: conv3x3 fwd / bwd-data / bwd-weights as work-group tiles staged in __local memory with
+// barriers (-DUSE_LOCAL=1); the other kernels are shared. Same tensor and weight layouts (the
+// channel block stays 16 on both: see ARCHITECTURE.md), so the profile never changes results
+// beyond rounding.
+enum class NnProfile { kCpu, kGpu };
+const char* NnProfileName(NnProfile profile);  // "cpu" / "gpu"
+// "cpu" / "gpu" (case-insensitive) -> *profile; false for anything else.
+bool ParseNnProfile(const std::string& text, NnProfile* profile);
+
 // Tile sizes, passed to the kernels as -D options. Defaults are those of the CPU profile.
 struct NnTiles {
-  int conv_owb = 16;        // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
-  int bwdw_icb = 2;         // conv3x3 bwd-weights: input channels per work-item (1, 2 or 4)
-  int bwdw_min_items = 96;  // conv3x3 / convT bwd-weights: minimum work-items (row split)
+  NnProfile profile = NnProfile::kCpu;
+  int conv_owb = 16;  // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
+  int bwdw_icb = 2;   // conv3x3 bwd-weights: input channels per work-item (1, 2 or 4)
+  // conv3x3 / convT bwd-weights: minimum work-items (row split); in the GPU profile, minimum
+  // work-groups of the conv3x3 bwd-weights kernel.
+  int bwdw_min_items = 96;
   // conv3x3 / convT bwd-weights: rows per chunk are also limited so that one chunk's input and
   // gradient rows (all channel blocks) fit this many bytes: the work-items of a chunk run one
   // after another and then reuse those rows from cache. 0: no limit.
@@ -28,9 +42,32 @@ struct NnTiles {
   int bwdw_max_partials = 1 << 24;
   int convt_owb = 4;      // convT 2x2 fwd: input pixels per work-item (1..8)
   int convt_bwd_owb = 8;  // convT 2x2 bwd-data: input pixels per work-item (1..16)
-  // Profile for the device (today the CPU profile everywhere; a GPU profile is future work).
-  static NnTiles ForDevice(const Runtime& rt);
+
+  // GPU profile (profile == kGpu) only; kernels/nn/conv3x3.cl documents the mapping.
+  // conv3x3 fwd / bwd-data: work-group output tile gpu_tile_w x gpu_tile_h pixels of one
+  // 16-channel block; a work-item gpu_wpx pixels x gpu_woc channels; gpu_kc input channels
+  // staged per barrier. Local size (tile_w/wpx, tile_h, 16/woc).
+  int gpu_tile_w = 32;
+  int gpu_tile_h = 4;
+  int gpu_wpx = 4;
+  int gpu_woc = 4;  // 4, 8 or 16 (also used by bwd-weights)
+  int gpu_kc = 8;   // 1, 2, 4, 8 or 16
+  // conv3x3 bwd-weights: gpu_bwdw_pxg pixel lanes x 16/gpu_woc x gpu_bwdw_kc channels per
+  // work-group, row segments of pxg*spx pixels staged per barrier.
+  int gpu_bwdw_pxg = 8;
+  int gpu_bwdw_spx = 4;
+  int gpu_bwdw_kc = 4;  // 1, 2, 4, 8 or 16
+
+  // The defaults of a profile.
+  static NnTiles ForProfile(NnProfile profile);
+  // The profile for the device: `profile_override` ("cpu" / "gpu") if not empty, else
+  // $NESS_NN_PROFILE if set and not empty, else kGpu for GPU devices and kCpu otherwise.
+  // Throws InvalidArgument for an unknown override (naming where it came from).
+  static NnTiles ForDevice(const Runtime& rt, const std::string& profile_override = "");
   bool Check(std::string* error) const;
+  // The -D options of the conv3x3 fwd/bwd-data and bwd-weights kernels for this profile.
+  std::string ConvOptions() const;
+  std::string BwdWeightsOptions() const;
 };
 
 class NnContext {
@@ -53,6 +90,12 @@ class NnContext {
                      const std::string& options = "");
   // Enqueues (no synchronisation) and records the launch in the timer if one is set.
   void Run(cl::Kernel& kernel, const cl::NDRange& global);
+  // The same with an explicit local size (the GPU profile's work-groups); throws
+  // InvalidArgument naming `where` when the work-group exceeds the kernel's limit.
+  void Run(cl::Kernel& kernel,
+           const cl::NDRange& global,
+           const cl::NDRange& local,
+           const char* where);
 
  private:
   Runtime& rt_;

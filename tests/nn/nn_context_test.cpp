@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: MIT
+// host/launch/nn/nn_context.hpp: the kernel profile chosen per device and its overrides
+// (argument, $NESS_NN_PROFILE), tile validation, and the clear error for a work-group that the
+// device cannot run.
+#include "host/launch/nn/nn_context.hpp"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include "ness/error.hpp"
+
+#include "host/launch/nn/conv3x3.hpp"
+#include "tests/nn/nn_test_util.hpp"
+
+namespace ness {
+namespace {
+
+using host::nn::NnContext;
+using host::nn::NnProfile;
+using host::nn::NnTiles;
+
+// Sets $NESS_NN_PROFILE for one scope and restores it.
+class ScopedProfileEnv {
+ public:
+  explicit ScopedProfileEnv(const char* value) {
+    const char* old = std::getenv("NESS_NN_PROFILE");
+    had_ = old != nullptr;
+    if (had_) old_ = old;
+    if (value) {
+      setenv("NESS_NN_PROFILE", value, 1);
+    } else {
+      unsetenv("NESS_NN_PROFILE");
+    }
+  }
+  ~ScopedProfileEnv() {
+    if (had_) {
+      setenv("NESS_NN_PROFILE", old_.c_str(), 1);
+    } else {
+      unsetenv("NESS_NN_PROFILE");
+    }
+  }
+
+ private:
+  bool had_ = false;
+  std::string old_;
+};
+
+TEST(NnProfile, ParseAndName) {
+  NnProfile p = NnProfile::kCpu;
+  EXPECT_TRUE(host::nn::ParseNnProfile("GPU", &p));
+  EXPECT_EQ(p, NnProfile::kGpu);
+  EXPECT_TRUE(host::nn::ParseNnProfile("cpu", &p));
+  EXPECT_EQ(p, NnProfile::kCpu);
+  EXPECT_FALSE(host::nn::ParseNnProfile("fpga", &p));
+  EXPECT_FALSE(host::nn::ParseNnProfile("", &p));
+  EXPECT_STREQ(host::nn::NnProfileName(NnProfile::kGpu), "gpu");
+}
+
+TEST(NnProfile, DeviceTypeDecidesWithoutOverride) {
+  ScopedProfileEnv env(nullptr);
+  auto& rt = test::TestRuntime();
+  const NnTiles tiles = NnTiles::ForDevice(rt);
+  EXPECT_EQ(tiles.profile, rt.info().type == "GPU" ? NnProfile::kGpu : NnProfile::kCpu);
+}
+
+TEST(NnProfile, EnvironmentAndArgumentOverride) {
+  auto& rt = test::TestRuntime();
+  {
+    ScopedProfileEnv env("gpu");
+    EXPECT_EQ(NnTiles::ForDevice(rt).profile, NnProfile::kGpu);
+    EXPECT_EQ(NnContext(rt).tiles().profile, NnProfile::kGpu);
+    // The argument wins over the environment.
+    EXPECT_EQ(NnTiles::ForDevice(rt, "cpu").profile, NnProfile::kCpu);
+  }
+  {
+    ScopedProfileEnv env("cpu");
+    EXPECT_EQ(NnTiles::ForDevice(rt).profile, NnProfile::kCpu);
+    EXPECT_EQ(NnTiles::ForDevice(rt, "gpu").profile, NnProfile::kGpu);
+  }
+  {
+    ScopedProfileEnv env("");  // empty: as if unset
+    EXPECT_EQ(NnTiles::ForDevice(rt).profile, NnTiles::ForDevice(rt, "").profile);
+  }
+}
+
+TEST(NnProfile, UnknownOverrideIsAClearError) {
+  auto& rt = test::TestRuntime();
+  {
+    ScopedProfileEnv env("tpu");
+    try {
+      NnTiles::ForDevice(rt);
+      FAIL() << "no throw";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("NESS_NN_PROFILE"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("tpu"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(NnTiles::ForDevice(rt, "fast"), InvalidArgument);
+}
+
+TEST(NnTiles, ProfileDefaultsAreValidAndChecked) {
+  std::string error;
+  EXPECT_TRUE(NnTiles::ForProfile(NnProfile::kCpu).Check(&error)) << error;
+  EXPECT_TRUE(NnTiles::ForProfile(NnProfile::kGpu).Check(&error)) << error;
+  NnTiles bad = NnTiles::ForProfile(NnProfile::kGpu);
+  bad.gpu_tile_w = 30;  // not a multiple of gpu_wpx = 4
+  EXPECT_FALSE(bad.Check(&error));
+  EXPECT_NE(error.find("gpu_tile_w"), std::string::npos);
+  bad = NnTiles::ForProfile(NnProfile::kGpu);
+  bad.gpu_woc = 2;
+  EXPECT_FALSE(bad.Check(&error));
+  bad = NnTiles::ForProfile(NnProfile::kGpu);
+  bad.gpu_bwdw_kc = 3;
+  EXPECT_FALSE(bad.Check(&error));
+  NnContext ctx(test::TestRuntime());
+  EXPECT_THROW(ctx.set_tiles(bad), InvalidArgument);
+}
+
+TEST(NnTiles, OversizedWorkGroupIsAClearError) {
+  auto& rt = test::TestRuntime();
+  NnContext ctx(rt);
+  NnTiles tiles = NnTiles::ForProfile(NnProfile::kGpu);
+  tiles.gpu_tile_w = 256;
+  tiles.gpu_wpx = 1;
+  tiles.gpu_tile_h = 16;  // 256 x 16 x 4 = 16384 work-items per group: no device allows it
+  ctx.set_tiles(tiles);
+  test::GuardedTensor<float> x(rt, 1, 16, 4, 4), y(rt, 1, 16, 4, 4);
+  test::GuardedArray<float> w(rt, host::nn::Conv3x3PackedForwardCount(16, 16)), b(rt, 16);
+  try {
+    host::nn::Conv3x3Forward(ctx, x.view(), w.span(), b.span(), y.view());
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("Conv3x3Forward"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("work-group"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ness
