@@ -29,5 +29,7 @@ void RegisterReportCommand(CLI::App& app);
 void RegisterEvalPoseCommand(CLI::App& app);
 // `ness make-benchmark pose` (adds the `make-benchmark` group when absent).
 void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
+// `ness tune` (cli/tune_command.cpp).
+void RegisterTuneCommand(CLI::App& app);
 
 }  // namespace ness::cli

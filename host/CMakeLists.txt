@@ -8,7 +8,8 @@ ness_target_defaults(ness_host)
 target_include_directories(ness_host PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/libness/include>)
-target_link_libraries(ness_host PUBLIC OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
+target_link_libraries(ness_host PUBLIC OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads
+  nlohmann_json::nlohmann_json)
 if(NESS_KERNELS_FROM_DISK)
   target_compile_definitions(ness_host PRIVATE NESS_DEFAULT_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels")
 endif()

@@ -28,6 +28,7 @@ class Runtime {
   const cl::Device& device() const { return device_; }
   cl::CommandQueue& queue() { return queue_; }
   ProgramCache& cache() { return *cache_; }
+  const ProgramCache& cache() const { return *cache_; }
   const std::string& kernel_dir() const { return kernel_dir_; }
   bool is_cpu() const { return info_.type == "CPU"; }
 

@@ -8,6 +8,7 @@
 #include "ness/error.hpp"
 
 #include "host/cl/cl_error.hpp"
+#include "host/launch/nn/nn_tuning.hpp"
 
 namespace ness::host::nn {
 
@@ -50,6 +51,12 @@ NnTiles NnTiles::ForDevice(const Runtime& rt, const std::string& profile_overrid
   NnProfile profile = rt.info().type == "GPU" ? NnProfile::kGpu : NnProfile::kCpu;
   if (!text.empty() && !ParseNnProfile(text, &profile)) {
     throw InvalidArgument(source + " is '" + text + "': expected 'cpu' or 'gpu'");
+  }
+  // Tiles stored by `ness tune` for this device, when they are of the chosen profile.
+  NnTiles tuned;
+  if (LoadTunedTiles(TunedTilesPath(rt.cache().disk_dir()), rt.info(), &tuned) &&
+      tuned.profile == profile) {
+    return tuned;
   }
   return ForProfile(profile);
 }

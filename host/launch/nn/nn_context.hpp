@@ -62,7 +62,9 @@ struct NnTiles {
   static NnTiles ForProfile(NnProfile profile);
   // The profile for the device: `profile_override` ("cpu" / "gpu") if not empty, else
   // $NESS_NN_PROFILE if set and not empty, else kGpu for GPU devices and kCpu otherwise.
-  // Throws InvalidArgument for an unknown override (naming where it came from).
+  // Then the tiles `ness tune` stored for this device next to the program cache
+  // (nn_tuning.hpp) if they are of that profile, else the profile's defaults. Throws
+  // InvalidArgument for an unknown override (naming where it came from).
   static NnTiles ForDevice(const Runtime& rt, const std::string& profile_override = "");
   bool Check(std::string* error) const;
   // The -D options of the conv3x3 fwd/bwd-data and bwd-weights kernels for this profile.

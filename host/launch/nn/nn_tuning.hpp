@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: MIT
+// Tuned tile sizes of the conv kernels per device (issue 5 item 2, `ness tune`): a search over
+// a small grid of NnTiles for one profile, timed on representative U-Net layers, and the JSON
+// store next to the program cache that NnTiles::ForDevice reads.
+//
+// File <cache dir>/nn_tiles.json (written to a temporary file, then renamed):
+//   {"format": "ness-nn-tiles-v1",
+//    "devices": {"<device name> | <driver version>": {"profile": "cpu", "conv_owb": 16, ...}}}
+// Unknown or missing fields keep the profile's defaults; an unreadable file or an invalid entry
+// is ignored (one line on stderr), never fatal.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host/launch/nn/nn_context.hpp"
+
+namespace ness::host::nn {
+
+// "<cache_dir>/nn_tiles.json"; "" when cache_dir is "" (disk cache off: nothing is read).
+std::string TunedTilesPath(const std::string& cache_dir);
+// The key of a device in the file: "<name> | <driver version>".
+std::string TunedTilesKey(const DeviceInfo& device);
+
+// The stored tiles of `device` into *tiles. False (tiles untouched) when the file or the entry
+// is missing, unreadable or invalid.
+bool LoadTunedTiles(const std::string& path, const DeviceInfo& device, NnTiles* tiles);
+// Adds or replaces the entry of `device`, keeping the others. Throws IoError naming the path.
+void StoreTunedTiles(const std::string& path, const DeviceInfo& device, const NnTiles& tiles);
+
+struct TuneSearchOptions {
+  NnProfile profile = NnProfile::kCpu;
+  int width = 320;  // full-resolution layer size; the second layer runs at width/4 x height/4
+  int height = 240;
+  int repeats = 3;  // best of this many timed runs per candidate
+  bool Check(std::string* error) const;
+};
+
+struct TuneSearchResult {
+  NnTiles best;
+  double default_ms = 0;  // the profile defaults: fwd + bwd-data + bwd-weights, all layers
+  double best_ms = 0;
+  int candidates = 0;  // timed configurations
+  int rejected = 0;    // configurations that failed to run or disagreed with the defaults
+  std::vector<std::string> log;
+};
+
+// Times the candidates of options.profile (coordinate search: the fwd/bwd-data tiles first,
+// then the bwd-weights tiles; within a stage all candidates are timed round-robin, `repeats`
+// rounds, best round kept, so that machine load hits them alike) and returns the fastest.
+// Every candidate's outputs must agree with those of the defaults (relative to the largest
+// value, 1e-4), or it is rejected. `progress` (may be empty) gets one line per candidate.
+TuneSearchResult TuneConvTiles(Runtime& rt,
+                               const TuneSearchOptions& options,
+                               const std::function<void(const std::string&)>& progress = {});
+
+}  // namespace ness::host::nn

@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: MIT
+// RunTune: the conv tile search of host/launch/nn/nn_tuning.hpp behind the public API.
+#include "ness/tune.hpp"
+
+#include <sstream>
+
+#include "ness/error.hpp"
+
+#include "host/launch/nn/nn_tuning.hpp"
+#include "host/program_cache.hpp"
+#include "host/runtime.hpp"
+
+namespace ness {
+
+bool TuneOptions::Check(std::string* error) const {
+  if (!device.Check(error)) return false;
+  host::nn::NnProfile p;
+  if (!profile.empty() && !host::nn::ParseNnProfile(profile, &p)) {
+    if (error) *error = "--profile must be 'cpu' or 'gpu', not '" + profile + "'";
+    return false;
+  }
+  host::nn::TuneSearchOptions search;
+  search.width = width;
+  search.height = height;
+  search.repeats = repeats;
+  return search.Check(error);
+}
+
+std::string TuneReport::Summary() const {
+  std::ostringstream s;
+  s << "device: " << Describe(device) << "\nprofile: " << profile << "\ncandidates: " << candidates
+    << " (" << rejected << " rejected)\ndefaults: " << default_ms << " ms\nbest: " << best_ms
+    << " ms (" << (best_ms > 0 ? default_ms / best_ms : 0) << "x)\ntiles:";
+  for (const auto& w : winners) s << " " << w;
+  s << "\n";
+  if (!saved_path.empty()) s << "saved: " << saved_path << "\n";
+  return s.str();
+}
+
+TuneReport RunTune(const TuneOptions& options,
+                   void (*progress)(const std::string& line, void* user),
+                   void* user) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  const std::string cache_dir =
+      options.cache_dir.empty() ? host::ProgramCache::DefaultDiskDir() : options.cache_dir;
+  if (options.save && cache_dir.empty()) {
+    throw InvalidArgument(
+        "the program cache is off (NESS_CL_CACHE_DIR=off): nowhere to store tuned tiles; "
+        "set a cache directory or do not save");
+  }
+  auto rt = host::Runtime::Create(options.device, cache_dir);
+  host::nn::TuneSearchOptions search;
+  // The profile the engine would pick, ignoring earlier tuned tiles.
+  search.profile = host::nn::NnTiles::ForDevice(*rt, options.profile).profile;
+  search.width = options.width;
+  search.height = options.height;
+  search.repeats = options.repeats;
+  const auto result = host::nn::TuneConvTiles(*rt, search, [&](const std::string& line) {
+    if (progress) progress(line, user);
+  });
+  TuneReport report;
+  report.device = rt->info();
+  report.profile = host::nn::NnProfileName(search.profile);
+  report.default_ms = result.default_ms;
+  report.best_ms = result.best_ms;
+  report.candidates = result.candidates;
+  report.rejected = result.rejected;
+  report.log = result.log;
+  const auto& t = result.best;
+  if (t.profile == host::nn::NnProfile::kCpu) {
+    report.winners = {"conv_owb=" + std::to_string(t.conv_owb),
+                      "bwdw_icb=" + std::to_string(t.bwdw_icb),
+                      "bwdw_min_items=" + std::to_string(t.bwdw_min_items),
+                      "bwdw_chunk_bytes=" + std::to_string(t.bwdw_chunk_bytes)};
+  } else {
+    report.winners = {"gpu_tile_w=" + std::to_string(t.gpu_tile_w),
+                      "gpu_tile_h=" + std::to_string(t.gpu_tile_h),
+                      "gpu_wpx=" + std::to_string(t.gpu_wpx),
+                      "gpu_woc=" + std::to_string(t.gpu_woc),
+                      "gpu_kc=" + std::to_string(t.gpu_kc),
+                      "gpu_bwdw_pxg=" + std::to_string(t.gpu_bwdw_pxg),
+                      "gpu_bwdw_spx=" + std::to_string(t.gpu_bwdw_spx),
+                      "gpu_bwdw_kc=" + std::to_string(t.gpu_bwdw_kc),
+                      "bwdw_min_items=" + std::to_string(t.bwdw_min_items)};
+  }
+  if (options.save) {
+    report.saved_path = host::nn::TunedTilesPath(cache_dir);
+    host::nn::StoreTunedTiles(report.saved_path, rt->info(), result.best);
+  }
+  return report;
+}
+
+}  // namespace ness
