@@ -29,5 +29,6 @@ void RegisterReportCommand(CLI::App& app);
 void RegisterEvalPoseCommand(CLI::App& app);
 // `ness make-benchmark pose` (adds the `make-benchmark` group when absent).
 void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
+void RegisterMakeListsCommand(CLI::App& app);
 
 }  // namespace ness::cli

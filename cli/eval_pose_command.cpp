@@ -28,7 +28,8 @@ namespace fs = std::filesystem;
 
 struct EvalPoseArgs {
   std::string pairs, root, layout = "auto", estimator = "fundamental", output, method, dataset;
-  std::string usac = "magsac";
+  std::string usac = "magsac", cache;
+  bool quiet = false;
   FeatureOptions features;
   double ratio = -1, threshold = -1, pixel_offset = -1;
   int max_iterations = -1, threads = 0, limit = 0;
@@ -40,7 +41,7 @@ double Now() {
 
 // Runs fn(i) for i in [0, n) on `threads` workers, printing progress every ~2 s.
 template <typename Fn>
-void ParallelFor(size_t n, int threads, const char* what, Fn&& fn) {
+void ParallelFor(size_t n, int threads, const char* what, bool progress, Fn&& fn) {
   std::atomic<size_t> next{0}, done{0};
   std::mutex error_mutex;
   std::string first_error;
@@ -53,7 +54,7 @@ void ParallelFor(size_t n, int threads, const char* what, Fn&& fn) {
         const size_t d = ++done;
         static std::atomic<double> last{0};
         const double now = Now();
-        if (now - last.load() > 2.0 || d == n) {
+        if (progress && (now - last.load() > 2.0 || d == n)) {
           last = now;
           std::fprintf(stderr, "\r%s %zu/%zu (%.1f s)", what, d, n, now - start);
           std::fflush(stderr);
@@ -68,7 +69,7 @@ void ParallelFor(size_t n, int threads, const char* what, Fn&& fn) {
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker, t);
   for (auto& t : pool) t.join();
-  std::fprintf(stderr, "\n");
+  if (progress) std::fprintf(stderr, "\n");
   if (!first_error.empty()) throw Error(first_error);
 }
 
@@ -107,46 +108,27 @@ void RunEvalPose(const EvalPoseArgs& a) {
       if (index.emplace(key, images.size()).second) images.push_back(key);
     }
   }
-  std::fprintf(stderr,
-               "eval pose: %zu pairs, %zu images, %s, %s + %s, %d threads\n",
-               pairs.size(),
-               images.size(),
-               a.estimator.c_str(),
-               a.features.detector.c_str(),
-               a.features.descriptor.c_str(),
-               threads);
+  if (!a.quiet)
+    std::fprintf(stderr,
+                 "eval pose: %zu pairs, %zu images, %s, %s + %s, %d threads\n",
+                 pairs.size(),
+                 images.size(),
+                 a.estimator.c_str(),
+                 a.features.detector.c_str(),
+                 a.features.descriptor.c_str(),
+                 threads);
 
-  std::vector<Features> features(images.size());
-  std::vector<double> extract_seconds(images.size());
-  struct ExtractFn {
-    const EvalPoseArgs& a;
-    const std::string& root;
-    const std::vector<std::pair<std::string, int>>& images;
-    std::vector<Features>& features;
-    std::vector<double>& seconds;
-    std::unique_ptr<FeatureExtractor> MakeState(int) {
-      return FeatureExtractor::Create(a.features);
-    }
-    void operator()(std::unique_ptr<FeatureExtractor>& ex, size_t i) {
-      const std::string path = (fs::path(root) / images[i].first).string();
-      cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
-      if (img.empty()) throw IoError("cannot read image '" + path + "'");
-      const int rot = images[i].second;
-      cv::Mat rotated = img;
-      for (int k = 0; k < rot; ++k) cv::rotate(rotated, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
-      const double t0 = Now();
-      Features f = ex->Extract(rotated);
-      seconds[i] = Now() - t0;
-      for (auto& p : f.points) p = UnrotatePoint(p, rot, img.cols, img.rows);
-      f.width = img.cols;
-      f.height = img.rows;
-      features[i] = std::move(f);
-    }
-  };
-  const double t_extract = Now();
-  ParallelFor(
-      images.size(), threads, "features", ExtractFn{a, root, images, features, extract_seconds});
-  const double extract_wall = Now() - t_extract;
+  std::vector<PoseImage> pose_images;
+  for (const auto& [path, rot] : images) pose_images.push_back({path, rot});
+  PoseFeatureOptions fo;
+  fo.features = a.features;
+  fo.root = root;
+  fo.cache_path = a.cache;
+  fo.num_threads = threads;
+  fo.progress = !a.quiet;
+  const PoseFeatureSet fs_set = ExtractPoseFeatures(pose_images, fo);
+  const std::vector<Features>& features = fs_set.features;
+  const double extract_wall = fs_set.wall_seconds;
 
   std::vector<PosePairResult> results(pairs.size());
   struct PairFn {
@@ -163,7 +145,8 @@ void RunEvalPose(const EvalPoseArgs& a) {
     }
   };
   const double t_pairs = Now();
-  ParallelFor(pairs.size(), threads, "pairs", PairFn{pairs, index, features, opt, results});
+  ParallelFor(
+      pairs.size(), threads, "pairs", !a.quiet, PairFn{pairs, index, features, opt, results});
   const double pairs_wall = Now() - t_pairs;
 
   EvalResult r;
@@ -188,12 +171,15 @@ void RunEvalPose(const EvalPoseArgs& a) {
   r.numeric_parameters["pixel_offset"] = opt.pixel_offset;
   if (!essential) r.text_parameters["usac"] = ToString(opt.fundamental.preset);
   double ex = 0, mt = 0, es = 0;
-  for (double s : extract_seconds) ex += s;
+  for (double s : fs_set.extract_seconds) ex += s;
   for (const auto& pr : results) {
     mt += pr.match_seconds;
     es += pr.estimate_seconds;
   }
-  r.timing["extract_per_image"] = ex / static_cast<double>(images.size());
+  r.timing["extract_per_image"] = fs_set.extracted > 0 ? ex / fs_set.extracted : 0.0;
+  r.numeric_parameters["num_images"] = static_cast<double>(images.size());
+  r.numeric_parameters["feature_cache_hits"] = fs_set.cache_hits;
+  r.numeric_parameters["images_extracted"] = fs_set.extracted;
   r.timing["match_per_pair"] = mt / static_cast<double>(pairs.size());
   r.timing["estimate_per_pair"] = es / static_cast<double>(pairs.size());
   r.timing["extract_wall"] = extract_wall;
@@ -244,6 +230,8 @@ void RegisterEvalPoseCommand(CLI::App& app) {
                 "added to OpenCV-convention points before estimation (default 0 for pairs text, "
                 "0.5 for the CSV layouts)");
   c->add_option("--threads", a->threads, "worker threads (default: all cores)");
+  c->add_option("--cache", a->cache, "HDF5 feature cache (resumes when present)");
+  c->add_flag("--quiet", a->quiet, "no progress on stderr");
   c->add_option("--limit", a->limit, "evaluate only the first N pairs");
   c->add_option("--method", a->method, "method name in the result (default detector+descriptor)");
   c->add_option("--dataset", a->dataset, "dataset name in the result (default: list file stem)");

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   ness::cli::RegisterReportCommand(app);
   ness::cli::RegisterEvalPoseCommand(app);
   ness::cli::RegisterMakeBenchmarkPoseCommand(app);
+  ness::cli::RegisterMakeListsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -12,3 +12,11 @@ add_test(NAME pose/degensac_compare_test
                  $<TARGET_FILE:pose_degensac_compare_tool> ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR}/pose-venv ${CMAKE_CURRENT_BINARY_DIR}/degensac_compare)
 set_tests_properties(pose/degensac_compare_test PROPERTIES LABELS "reference" TIMEOUT 900)
+find_program(NESS_POSE_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT NESS_POSE_TEST_PYTHON)
+  set(NESS_POSE_TEST_PYTHON /usr/bin/python3)
+endif()
+ness_add_test(NAME pose/make_lists_test SRCS make_lists_test.cpp LIBS hdf5::hdf5)
+set_property(TEST pose/make_lists_test APPEND PROPERTY ENVIRONMENT
+             "NESS_TEST_PYTHON=${NESS_POSE_TEST_PYTHON}")
+ness_add_test(NAME pose/pose_features_test SRCS pose_features_test.cpp LIBS hdf5::hdf5)

@@ -63,6 +63,38 @@ void SummarizePose(const std::vector<PosePairResult>& results,
                    int max_threshold_deg,
                    EvalResult* out);
 
+// One image of a pose list: path relative to a root, and the quarter turns applied before
+// detection (PosePair::rot0 / rot1).
+struct PoseImage {
+  std::string path;
+  int rotation = 0;
+};
+
+struct PoseFeatureOptions {
+  FeatureOptions features;
+  std::string root;        // images are read from root / PoseImage::path
+  std::string cache_path;  // HDF5 feature cache ("" = none): loaded first, written per image
+  int num_threads = 0;     // 0 = all cores; one FeatureExtractor per thread
+  bool progress = false;   // progress and cache status on stderr
+
+  bool Check(std::string* error) const;
+};
+
+struct PoseFeatureSet {
+  std::vector<Features> features;       // one per image, in the stored (unrotated) frame
+  std::vector<double> extract_seconds;  // per image; 0 for cache hits
+  int cache_hits = 0;
+  int extracted = 0;
+  double wall_seconds = 0;
+};
+
+// Features of every image (rotated by PoseImage::rotation before detection, points mapped back).
+// With a cache, images already in it are loaded, the others extracted and stored one at a time,
+// so an interrupted run resumes where it stopped. Throws IoError (unreadable image, cache of
+// another signature) / InvalidArgument.
+PoseFeatureSet ExtractPoseFeatures(const std::vector<PoseImage>& images,
+                                   const PoseFeatureOptions& options);
+
 // Maps a point of the image rotated by `quarter_turns` counter-clockwise quarter turns
 // (np.rot90 / cv::ROTATE_90_COUNTERCLOCKWISE) back to the unrotated image of size
 // width x height (OpenCV convention).

@@ -5,6 +5,7 @@
 #include <hdf5.h>
 
 #include <filesystem>
+#include <sstream>
 #include <vector>
 
 #include "ness/error.hpp"
@@ -91,6 +92,13 @@ void WriteSignature(hid_t file, const std::string& sig) {
 }
 
 }  // namespace
+
+std::string FeatureSignature(const FeatureOptions& f) {
+  std::ostringstream s;
+  s << "detector=" << f.detector << ";k=" << f.num_keypoints << ";descriptor=" << f.descriptor
+    << ";patch=" << f.patch_size << ";model=" << f.model;
+  return s.str();
+}
 
 FeatureCache::FeatureCache(const std::string& path, const std::string& signature) : path_(path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes here

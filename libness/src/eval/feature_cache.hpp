@@ -11,6 +11,10 @@
 
 namespace ness::eval {
 
+// The signature of features made with `options` (detector, top-k, descriptor, patch size,
+// model): a cache holds features of one signature. Shared by `ness eval homography` and `pose`.
+std::string FeatureSignature(const FeatureOptions& options);
+
 class FeatureCache {
  public:
   // Opens or creates `path`. Throws IoError when the file exists with another signature (a

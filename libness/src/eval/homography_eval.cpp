@@ -76,13 +76,6 @@ class Progress {
   std::mutex mu_;
 };
 
-std::string Signature(const FeatureOptions& f) {
-  std::ostringstream s;
-  s << "detector=" << f.detector << ";k=" << f.num_keypoints << ";descriptor=" << f.descriptor
-    << ";patch=" << f.patch_size << ";model=" << f.model;
-  return s.str();
-}
-
 struct PairSearch {
   NeighborPairs nn12, nn21;
   std::string error;  // search failed (counted as a failed pair)
@@ -223,7 +216,8 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
   fs.features.resize(fs.keys.size());
   std::unique_ptr<eval::FeatureCache> cache;
   if (!options.cache_path.empty())
-    cache = std::make_unique<eval::FeatureCache>(options.cache_path, Signature(options.features));
+    cache = std::make_unique<eval::FeatureCache>(options.cache_path,
+                                                 eval::FeatureSignature(options.features));
   std::vector<int> todo;
   for (size_t i = 0; i < fs.keys.size(); ++i) {
     if (cache && cache->Load(fs.keys[i], &fs.features[i])) {

@@ -53,6 +53,12 @@ NpyArray MakeFloatArray(std::string name,
   return MakeArray(std::move(name), "<f4", std::move(shape), values);
 }
 
+NpyArray MakeDoubleArray(std::string name,
+                         std::vector<uint64_t> shape,
+                         const std::vector<double>& values) {
+  return MakeArray(std::move(name), "<f8", std::move(shape), values);
+}
+
 NpyArray MakeInt64Array(std::string name,
                         std::vector<uint64_t> shape,
                         const std::vector<int64_t>& values) {

@@ -20,6 +20,9 @@ struct NpyArray {
 NpyArray MakeFloatArray(std::string name,
                         std::vector<uint64_t> shape,
                         const std::vector<float>& values);
+NpyArray MakeDoubleArray(std::string name,
+                         std::vector<uint64_t> shape,
+                         const std::vector<double>& values);
 NpyArray MakeInt64Array(std::string name,
                         std::vector<uint64_t> shape,
                         const std::vector<int64_t>& values);

@@ -22,9 +22,25 @@ std::vector<double> ReadH5Doubles(const std::string& path,
 
 // IMC-PT: datasets R (3x3), T (3), K (3x3).
 Calibration ReadImcPtCalibration(const std::string& path);
-// MegaDepth: np.save'd dict with 'extrinsics' (4x4 or 3x4 world->camera) and 'intrinsics' (3x3).
+// MegaDepth: np.save'd dict (.npy) or np.savez archive (.npz) with 'extrinsics' (4x4 or 3x4
+// world->camera) and 'intrinsics' (3x3).
 Calibration ReadMegaDepthCalibration(const std::string& path);
 // A rows x cols matrix of numbers in a text file (ScanNet pose / intrinsic files).
 std::vector<double> ReadMatrixText(const std::string& path, int rows, int cols);
+
+// Writes double datasets (name -> values, each stored 1-D when its shape is {n}, else rows x cols
+// given by shape) into a new HDF5 file through a temporary file + rename. Throws IoError.
+struct H5Dataset {
+  std::string name;
+  std::vector<size_t> shape;
+  std::vector<double> values;
+};
+void WriteH5Doubles(const std::string& path, const std::vector<H5Dataset>& datasets);
+
+// Writes an IMC-PT calibration file (datasets R 3x3, T 3, K 3x3).
+void WriteImcPtCalibration(const std::string& path, const Calibration& calibration);
+// Writes a MegaDepth calibration archive (.npz of float64 'extrinsics' 4x4, 'intrinsics' 3x3)
+// with the project's npz writer, through a temporary file + rename.
+void WriteMegaDepthCalibration(const std::string& path, const Calibration& calibration);
 
 }  // namespace ness::pose_internal

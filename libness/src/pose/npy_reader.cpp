@@ -2,6 +2,8 @@
 // Internal: .npy reader with a minimal pickle interpreter for np.save'd dicts of arrays.
 #include "libness/src/pose/npy_reader.hpp"
 
+#include <zlib.h>
+
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -21,44 +23,100 @@ std::string ReadAll(const std::string& path) {
   return s.str();
 }
 
-// Converts raw little/big-endian bytes of a dtype ('<f8', '|u1', ...) to doubles.
-std::vector<double> Convert(const std::string& raw,
-                            const std::string& descr,
-                            size_t count,
-                            const std::string& what) {
-  if (descr.size() < 3) throw IoError(what + ": unsupported dtype '" + descr + "'");
-  const char order = descr[0], kind = descr[1];
-  const int size = std::stoi(descr.substr(2));
-  if (order == '>') throw IoError(what + ": big-endian dtype '" + descr + "' is not supported");
-  if (raw.size() < count * static_cast<size_t>(size)) {
-    throw IoError(what + ": array data is truncated");
-  }
-  std::vector<double> out(count);
-  for (size_t i = 0; i < count; ++i) {
-    const char* p = raw.data() + i * size;
-    if (kind == 'f' && size == 8) {
-      double v;
-      std::memcpy(&v, p, 8);
-      out[i] = v;
-    } else if (kind == 'f' && size == 4) {
-      float v;
-      std::memcpy(&v, p, 4);
-      out[i] = v;
-    } else if (kind == 'i' && size == 4) {
-      int32_t v;
-      std::memcpy(&v, p, 4);
-      out[i] = v;
-    } else if (kind == 'i' && size == 8) {
-      int64_t v;
-      std::memcpy(&v, p, 8);
-      out[i] = static_cast<double>(v);
-    } else if (kind == 'u' && size == 1) {
-      out[i] = static_cast<unsigned char>(*p);
+// UTF-32LE code points -> UTF-8 (NumPy '<U' strings; trailing NULs are padding).
+std::string Utf8FromUtf32(const char* p, size_t chars) {
+  std::string out;
+  for (size_t i = 0; i < chars; ++i) {
+    uint32_t c;
+    std::memcpy(&c, p + 4 * i, 4);
+    if (c == 0) break;
+    if (c < 0x80) {
+      out += static_cast<char>(c);
+    } else if (c < 0x800) {
+      out += static_cast<char>(0xc0 | (c >> 6));
+      out += static_cast<char>(0x80 | (c & 0x3f));
+    } else if (c < 0x10000) {
+      out += static_cast<char>(0xe0 | (c >> 12));
+      out += static_cast<char>(0x80 | ((c >> 6) & 0x3f));
+      out += static_cast<char>(0x80 | (c & 0x3f));
     } else {
-      throw IoError(what + ": unsupported dtype '" + descr + "'");
+      out += static_cast<char>(0xf0 | (c >> 18));
+      out += static_cast<char>(0x80 | ((c >> 12) & 0x3f));
+      out += static_cast<char>(0x80 | ((c >> 6) & 0x3f));
+      out += static_cast<char>(0x80 | (c & 0x3f));
     }
   }
   return out;
+}
+
+template <typename T>
+double Load(const char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return static_cast<double>(v);
+}
+
+// Decodes `count` elements of dtype `descr` ('<f8', '|u1', '<U12', '|S5', '|b1', ...) from raw
+// little-endian bytes into out->data (numbers) or out->strings (string dtypes).
+void Decode(const std::string& raw,
+            const std::string& descr,
+            size_t count,
+            const std::string& what,
+            NpyArray* out) {
+  if (descr.size() < 3) throw IoError(what + ": unsupported dtype '" + descr + "'");
+  const char order = descr[0], kind = descr[1];
+  const std::string digits = descr.substr(2);
+  if (digits.find_first_not_of("0123456789") != std::string::npos) {
+    throw IoError(what + ": unsupported dtype '" + descr + "'");
+  }
+  const size_t n = std::stoul(digits);
+  if (order == '>' && n > 1) {
+    throw IoError(what + ": big-endian dtype '" + descr + "' is not supported");
+  }
+  const size_t size = kind == 'U' ? 4 * n : n;
+  if (size == 0 || raw.size() < count * size) throw IoError(what + ": array data is truncated");
+  out->data.clear();
+  out->strings.clear();
+  if (kind == 'U' || kind == 'S') {
+    for (size_t i = 0; i < count; ++i) {
+      const char* p = raw.data() + i * size;
+      if (kind == 'U') {
+        out->strings.push_back(Utf8FromUtf32(p, n));
+      } else {
+        out->strings.emplace_back(p, strnlen(p, n));
+      }
+    }
+    return;
+  }
+  out->data.resize(count);
+  for (size_t i = 0; i < count; ++i) {
+    const char* p = raw.data() + i * size;
+    double v;
+    if (kind == 'f' && n == 8) {
+      v = Load<double>(p);
+    } else if (kind == 'f' && n == 4) {
+      v = Load<float>(p);
+    } else if (kind == 'i' && n == 1) {
+      v = Load<int8_t>(p);
+    } else if (kind == 'i' && n == 2) {
+      v = Load<int16_t>(p);
+    } else if (kind == 'i' && n == 4) {
+      v = Load<int32_t>(p);
+    } else if (kind == 'i' && n == 8) {
+      v = Load<int64_t>(p);
+    } else if ((kind == 'u' || kind == 'b') && n == 1) {
+      v = Load<uint8_t>(p);
+    } else if (kind == 'u' && n == 2) {
+      v = Load<uint16_t>(p);
+    } else if (kind == 'u' && n == 4) {
+      v = Load<uint32_t>(p);
+    } else if (kind == 'u' && n == 8) {
+      v = Load<uint64_t>(p);
+    } else {
+      throw IoError(what + ": unsupported dtype '" + descr + "'");
+    }
+    out->data[i] = v;
+  }
 }
 
 // ---- pickle values ----
@@ -150,6 +208,15 @@ class Unpickler {
         case 'J':
           PushInt(static_cast<int32_t>(U32()));
           break;
+        case 0x8a: {  // LONG1: little-endian two's complement of n bytes
+          const unsigned n = U8();
+          if (n > 8) throw IoError(what_ + ": pickle integer wider than 64 bits");
+          uint64_t v = 0;
+          for (unsigned k = 0; k < n; ++k) v |= static_cast<uint64_t>(U8()) << (8 * k);
+          if (n > 0 && n < 8 && (v >> (8 * n - 1)) & 1) v |= ~uint64_t{0} << (8 * n);
+          PushInt(static_cast<long long>(v));
+          break;
+        }
         case 'G': {  // BINFLOAT, big-endian double
           uint64_t v = 0;
           for (int k = 0; k < 8; ++k) v = (v << 8) | U8();
@@ -392,7 +459,7 @@ bool ToArray(const Ref& o, const std::string& what, NpyArray* out) {
     out->shape.push_back(static_cast<int>(d->i));
     count *= static_cast<size_t>(d->i);
   }
-  out->data = Convert(raw, order + code, count, what);
+  Decode(raw, order + code, count, what, out);
   return true;
 }
 
@@ -414,27 +481,27 @@ struct NpyHeader {
   size_t data_offset = 0;
 };
 
-NpyHeader ParseHeader(const std::string& b, const std::string& path) {
+NpyHeader ParseHeader(const std::string& b, const std::string& what) {
   if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0)
-    throw IoError("'" + path + "' is not a .npy file");
+    throw IoError(what + " is not a .npy file");
   const int major = static_cast<unsigned char>(b[6]);
   size_t len = 0, start = 0;
   if (major == 1) {
     len = static_cast<unsigned char>(b[8]) | (static_cast<unsigned char>(b[9]) << 8);
     start = 10;
   } else {
-    if (b.size() < 12) throw IoError("'" + path + "': truncated .npy header");
+    if (b.size() < 12) throw IoError(what + ": truncated .npy header");
     for (int k = 0; k < 4; ++k)
       len |= static_cast<size_t>(static_cast<unsigned char>(b[8 + k])) << (8 * k);
     start = 12;
   }
-  if (start + len > b.size()) throw IoError("'" + path + "': truncated .npy header");
+  if (start + len > b.size()) throw IoError(what + ": truncated .npy header");
   const std::string h = b.substr(start, len);
   NpyHeader out;
   out.data_offset = start + len;
   auto value_after = [&](const std::string& key) {
     const size_t k = h.find("'" + key + "'");
-    if (k == std::string::npos) throw IoError("'" + path + "': .npy header lacks '" + key + "'");
+    if (k == std::string::npos) throw IoError(what + ": .npy header lacks '" + key + "'");
     return h.find(':', k) + 1;
   };
   size_t p = h.find('\'', value_after("descr"));
@@ -452,23 +519,130 @@ NpyHeader ParseHeader(const std::string& b, const std::string& path) {
   return out;
 }
 
+// A NumPy scalar pickle: numpy.core.multiarray.scalar(dtype, bytes).
+bool ScalarValue(const Ref& o, const std::string& what, double* out) {
+  if (!o || o->kind != Obj::kObject || !o->callable || !EndsWith(o->callable->s, ".scalar") ||
+      !o->args || o->args->items.size() < 2) {
+    return false;
+  }
+  const Ref& dtype = o->args->items[0];
+  if (!dtype || dtype->kind != Obj::kObject || !dtype->args || dtype->args->items.empty())
+    return false;
+  std::string raw;
+  if (!LatinBytes(o->args->items[1], &raw)) return false;
+  NpyArray a;
+  Decode(raw, "<" + dtype->args->items[0]->s, 1, what, &a);
+  if (a.data.size() != 1) return false;
+  *out = a.data[0];
+  return true;
+}
+
+NpyValue ToValue(const Ref& o, const std::string& what) {
+  NpyValue v;
+  if (!o || o->kind == Obj::kNone) return v;
+  double x = 0;
+  if (o->kind == Obj::kInt || o->kind == Obj::kBool) {
+    v.kind = NpyValue::kNumber;
+    v.number = static_cast<double>(o->i);
+  } else if (o->kind == Obj::kFloat) {
+    v.kind = NpyValue::kNumber;
+    v.number = o->f;
+  } else if (o->kind == Obj::kStr) {
+    v.kind = NpyValue::kString;
+    v.text = o->s;
+  } else if (IsNdarray(o) && ToArray(o, what, &v.array)) {
+    v.kind = NpyValue::kArray;
+  } else if (ScalarValue(o, what, &x)) {
+    v.kind = NpyValue::kNumber;
+    v.number = x;
+  } else {
+    v.kind = NpyValue::kOther;
+  }
+  return v;
+}
+
+// Numbers of a list / tuple of numbers or NumPy scalars, or of a numeric ndarray.
+bool Numbers(const Ref& o, const std::string& what, std::vector<double>* out) {
+  out->clear();
+  if (IsNdarray(o)) {
+    NpyArray a;
+    if (!ToArray(o, what, &a) || a.data.empty()) return false;
+    *out = a.data;
+    return true;
+  }
+  if (!o || (o->kind != Obj::kList && o->kind != Obj::kTuple)) return false;
+  for (const Ref& r : o->items) {
+    const NpyValue v = ToValue(r, what);
+    if (v.kind != NpyValue::kNumber) return false;
+    out->push_back(v.number);
+  }
+  return true;
+}
+
+uint32_t Le32(const std::string& b, size_t at) {
+  uint32_t v = 0;
+  for (int k = 0; k < 4; ++k)
+    v |= static_cast<uint32_t>(static_cast<unsigned char>(b[at + k])) << (8 * k);
+  return v;
+}
+
+uint32_t Le16(const std::string& b, size_t at) {
+  return static_cast<unsigned char>(b[at]) | (static_cast<unsigned char>(b[at + 1]) << 8);
+}
+
+std::string Inflate(const std::string& in, size_t out_size, const std::string& what) {
+  std::string out(out_size, '\0');
+  z_stream z{};
+  if (inflateInit2(&z, -MAX_WBITS) != Z_OK) throw IoError(what + ": zlib initialisation failed");
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
+  z.avail_in = static_cast<uInt>(in.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = static_cast<uInt>(out.size());
+  const int rc = inflate(&z, Z_FINISH);
+  const size_t produced = out.size() - z.avail_out;
+  inflateEnd(&z);
+  if (rc != Z_STREAM_END || produced != out_size) {
+    throw IoError(what + ": corrupt deflate data (zlib code " + std::to_string(rc) + ")");
+  }
+  return out;
+}
+
 }  // namespace
 
-NpyArray ReadNpyArray(const std::string& path) {
-  const std::string b = ReadAll(path);
-  const NpyHeader h = ParseHeader(b, path);
-  if (h.descr.find('O') != std::string::npos) {
-    throw IoError("'" + path + "' holds pickled objects, not a numeric array");
-  }
-  if (h.fortran) throw IoError("'" + path + "': Fortran-order arrays are not supported");
-  NpyArray a;
-  a.shape = h.shape;
+NpyContent ParseNpy(const std::string& b, const std::string& what) {
+  const NpyHeader h = ParseHeader(b, what);
+  NpyContent c;
+  if (h.fortran) throw IoError(what + ": Fortran-order arrays are not supported");
   size_t count = 1;
   for (int d : h.shape) count *= static_cast<size_t>(d);
-  std::string descr = h.descr;
-  if (descr[0] == '|' || descr[0] == '=') descr[0] = '<';
-  a.data = Convert(b.substr(h.data_offset), descr, count, "'" + path + "'");
-  return a;
+  if (h.descr.find('O') == std::string::npos) {
+    c.array.shape = h.shape;
+    std::string descr = h.descr;
+    if (descr[0] == '=') descr[0] = '<';
+    Decode(b.substr(h.data_offset), descr, count, what, &c.array);
+    return c;
+  }
+  const std::string pickle = b.substr(h.data_offset);  // Unpickler keeps a reference
+  Unpickler u(pickle, what);
+  const Ref root = u.Run();
+  if (!IsNdarray(root) || root->state->items[4]->kind != Obj::kList) {
+    throw IoError(what + ": the pickle is not an object array");
+  }
+  c.is_object = true;
+  for (const Ref& d : root->state->items[1]->items) c.shape.push_back(static_cast<int>(d->i));
+  for (const Ref& r : root->state->items[4]->items) c.objects.push_back(ToValue(r, what));
+  if (c.objects.size() != count) {
+    throw IoError(what + ": object array holds " + std::to_string(c.objects.size()) +
+                  " elements, its shape " + std::to_string(count));
+  }
+  return c;
+}
+
+NpyArray ReadNpyArray(const std::string& path) {
+  NpyContent c = ParseNpy(ReadAll(path), "'" + path + "'");
+  if (c.is_object) throw IoError("'" + path + "' holds pickled objects, not a numeric array");
+  if (!c.array.strings.empty()) throw IoError("'" + path + "' holds strings, not numbers");
+  return std::move(c.array);
 }
 
 std::map<std::string, NpyArray> ParsePickledArrayDict(const std::string& bytes,
@@ -488,11 +662,91 @@ std::map<std::string, NpyArray> ParsePickledArrayDict(const std::string& bytes,
 
 std::map<std::string, NpyArray> ReadNpyPickledDict(const std::string& path) {
   const std::string b = ReadAll(path);
-  const NpyHeader h = ParseHeader(b, path);
+  const NpyHeader h = ParseHeader(b, "'" + path + "'");
   if (h.descr.find('O') == std::string::npos) {
     throw IoError("'" + path + "' holds a numeric array, not a pickled dict");
   }
-  return ParsePickledArrayDict(b.substr(h.data_offset), "'" + path + "'");
+  const std::string pickle = b.substr(h.data_offset);
+  return ParsePickledArrayDict(pickle, "'" + path + "'");
+}
+
+std::map<std::string, std::string> ReadNpzEntries(const std::string& path) {
+  const std::string b = ReadAll(path);
+  const std::string what = "'" + path + "'";
+  // End of central directory: the last "PK\5\6" within the final 64 KiB + 22 bytes.
+  size_t eocd = std::string::npos;
+  for (size_t k = b.size() >= 22 ? b.size() - 22 : std::string::npos;
+       k != std::string::npos && b.size() - k <= 65557;
+       k = k == 0 ? std::string::npos : k - 1) {
+    if (b.compare(k, 4, "PK\x05\x06") == 0) {
+      eocd = k;
+      break;
+    }
+  }
+  if (eocd == std::string::npos) throw IoError(what + " is not a .npz (zip) archive");
+  const size_t entries = Le16(b, eocd + 10);
+  size_t cd = Le32(b, eocd + 16);
+  if (Le32(b, eocd + 16) == 0xffffffffu) throw IoError(what + ": ZIP64 archives are not supported");
+  std::map<std::string, std::string> out;
+  for (size_t e = 0; e < entries; ++e) {
+    if (cd + 46 > b.size() || b.compare(cd, 4, "PK\x01\x02") != 0)
+      throw IoError(what + ": corrupt zip central directory");
+    const uint32_t method = Le16(b, cd + 10), crc = Le32(b, cd + 16);
+    const size_t csize = Le32(b, cd + 20), usize = Le32(b, cd + 24);
+    const size_t nlen = Le16(b, cd + 28), xlen = Le16(b, cd + 30), clen = Le16(b, cd + 32);
+    const size_t local = Le32(b, cd + 42);
+    if (cd + 46 + nlen > b.size()) throw IoError(what + ": corrupt zip central directory");
+    const std::string name = b.substr(cd + 46, nlen);
+    cd += 46 + nlen + xlen + clen;
+    const std::string where = what + " entry '" + name + "'";
+    if (csize == 0xffffffffu || usize == 0xffffffffu || local == 0xffffffffu)
+      throw IoError(where + ": ZIP64 entries are not supported");
+    if (local + 30 > b.size() || b.compare(local, 4, "PK\x03\x04") != 0)
+      throw IoError(where + ": corrupt local header");
+    const size_t data = local + 30 + Le16(b, local + 26) + Le16(b, local + 28);
+    if (data + csize > b.size()) throw IoError(where + ": truncated");
+    const std::string packed = b.substr(data, csize);
+    std::string raw;
+    if (method == 0) {
+      raw = packed;
+    } else if (method == 8) {
+      raw = Inflate(packed, usize, where);
+    } else {
+      throw IoError(where + ": unsupported zip compression method " + std::to_string(method));
+    }
+    if (raw.size() != usize) throw IoError(where + ": size mismatch");
+    const uLong got =
+        crc32(0L, reinterpret_cast<const Bytef*>(raw.data()), static_cast<uInt>(raw.size()));
+    if (got != crc) throw IoError(where + ": CRC mismatch (corrupt archive)");
+    std::string key = name;
+    if (EndsWith(key, ".npy")) key.resize(key.size() - 4);
+    out[key] = std::move(raw);
+  }
+  return out;
+}
+
+std::vector<PickledPairEntry> ParsePickledPairDict(const std::string& bytes,
+                                                   const std::string& what) {
+  Unpickler u(bytes, what);
+  const Ref root = u.Run();
+  const Ref dict = FindDict(root);
+  if (!dict) throw IoError(what + ": the pickle holds no dict");
+  std::vector<PickledPairEntry> out;
+  for (const auto& [key, value] : dict->dict) {
+    PickledPairEntry e;
+    if (key->kind != Obj::kTuple || key->items.size() != 2 || key->items[0]->kind != Obj::kInt ||
+        key->items[1]->kind != Obj::kInt) {
+      throw IoError(what + ": a key of the pair dict is not an (int, int) tuple");
+    }
+    e.first = key->items[0]->i;
+    e.second = key->items[1]->i;
+    if (!Numbers(value, what, &e.values)) {
+      throw IoError(what + ": the value of pair (" + std::to_string(e.first) + ", " +
+                    std::to_string(e.second) + ") is not a sequence of numbers");
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
 }
 
 }  // namespace ness::pose_internal
