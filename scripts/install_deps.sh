@@ -13,6 +13,7 @@ packages=(
   python3-h5py python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-format
+  python3-torch  # tests/python: the PyTorch cross-check of the U-Net (test-only)
 )
 if [[ "${1:-}" == "--with-dev-tools" ]]; then
   packages+=(clang-tidy)
