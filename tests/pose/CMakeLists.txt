@@ -20,3 +20,6 @@ ness_add_test(NAME pose/make_lists_test SRCS make_lists_test.cpp LIBS hdf5::hdf5
 set_property(TEST pose/make_lists_test APPEND PROPERTY ENVIRONMENT
              "NESS_TEST_PYTHON=${NESS_POSE_TEST_PYTHON}")
 ness_add_test(NAME pose/pose_features_test SRCS pose_features_test.cpp LIBS hdf5::hdf5)
+add_test(NAME pose/eval_pose_cache_cli_test
+         COMMAND ${NESS_POSE_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/eval_pose_cache_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${CMAKE_CURRENT_BINARY_DIR}/eval_pose_cache_scratch)

@@ -84,9 +84,14 @@ PoseFeatureSet ExtractPoseFeatures(const std::vector<PoseImage>& images,
   std::string first_error;
   size_t done = 0;
   double last_print = 0;
-  auto worker = [&] {
+  // Extractors are created here, one after the other: concurrent OpenCL platform / context
+  // creation from several threads is not reliable on every runtime (PoCL 3.1 fails it).
+  std::vector<std::unique_ptr<FeatureExtractor>> extractors;
+  for (int t = 0; t < threads && !todo.empty(); ++t)
+    extractors.push_back(FeatureExtractor::Create(options.features));
+  auto worker = [&](int t) {
     try {
-      auto extractor = FeatureExtractor::Create(options.features);
+      FeatureExtractor* extractor = extractors[t].get();
       for (size_t n; (n = next++) < todo.size();) {
         const size_t i = todo[n];
         cv::Mat img = cv::imread(paths[i], cv::IMREAD_GRAYSCALE);
@@ -123,8 +128,8 @@ PoseFeatureSet ExtractPoseFeatures(const std::vector<PoseImage>& images,
     }
   };
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  if (!todo.empty()) worker();
+  for (int t = 1; t < static_cast<int>(extractors.size()); ++t) pool.emplace_back(worker, t);
+  if (!todo.empty()) worker(0);
   for (auto& th : pool) th.join();
   out.wall_seconds = Now() - start;
   if (!first_error.empty()) throw IoError("feature extraction failed: " + first_error);
