@@ -74,6 +74,7 @@ void ParallelFor(size_t n, int threads, const char* what, bool progress, Fn&& fn
 }
 
 void RunEvalPose(const EvalPoseArgs& a) {
+  const double t_start = Now();
   PoseEvalOptions opt;
   opt.estimator = ParsePoseEstimator(a.estimator);
   const bool essential = opt.estimator == PoseEstimator::kEssential;
@@ -184,6 +185,7 @@ void RunEvalPose(const EvalPoseArgs& a) {
   r.timing["estimate_per_pair"] = es / static_cast<double>(pairs.size());
   r.timing["extract_wall"] = extract_wall;
   r.timing["pairs_wall"] = pairs_wall;
+  r.timing["total_s"] = Now() - t_start;  // list loading + features (cache hits are free) + pairs
   r.versions["opencv"] = CV_VERSION;
   WriteEvalResult(a.output, r);
   std::printf("%s on %s: R-mAA %.4f  t-mAA %.4f  failures %d/%d  (%.3f s/image extract)\n",
