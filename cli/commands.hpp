@@ -31,5 +31,6 @@ void RegisterEvalPoseCommand(CLI::App& app);
 void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
 // `ness tune` (cli/tune_command.cpp).
 void RegisterTuneCommand(CLI::App& app);
+void RegisterMakeListsCommand(CLI::App& app);
 
 }  // namespace ness::cli

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   ness::cli::RegisterEvalPoseCommand(app);
   ness::cli::RegisterMakeBenchmarkPoseCommand(app);
   ness::cli::RegisterTuneCommand(app);
+  ness::cli::RegisterMakeListsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
