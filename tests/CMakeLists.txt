@@ -18,3 +18,4 @@ add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unet_tests.cmake)
+add_subdirectory(detector)
