@@ -19,3 +19,4 @@ add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unet_tests.cmake)
 add_subdirectory(detector)
+add_subdirectory(stability)
