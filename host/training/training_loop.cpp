@@ -1,0 +1,227 @@
+// SPDX-License-Identifier: MIT
+// The outer training loop: scheduling, stepping, validating, checkpointing, logging
+// (contract in training_loop.hpp).
+#include "host/training/training_loop.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ness/error.hpp"
+
+#include "host/training/counter_rng.hpp"
+
+namespace ness::host::training {
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string CheckpointPath(const std::string& dir) {
+  return (fs::path(dir) / "checkpoint.safetensors").string();
+}
+std::string BestCheckpointPath(const std::string& dir) {
+  return (fs::path(dir) / "best.safetensors").string();
+}
+std::string LogPath(const std::string& dir) { return (fs::path(dir) / "log.jsonl").string(); }
+
+bool LoopOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = "Invalid LoopOptions::" + what;
+    return false;
+  };
+  if (iterations < 0) return fail("iterations < 0");
+  if (checkpoint_every < 1) return fail("checkpoint_every < 1");
+  if (validate_every < 0) return fail("validate_every < 0");
+  if (log_every < 1) return fail("log_every < 1");
+  if (output_dir.empty()) return fail("output_dir is empty");
+  return scheduler.Check(error);
+}
+
+namespace {
+
+std::string FormatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  long long t = static_cast<long long>(s + 0.5);
+  char buf[64];
+  if (t >= 3600) {
+    std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t / 60) % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%lldm%02llds", t / 60, t % 60);
+  }
+  return buf;
+}
+
+// Keeps the log lines of iterations <= last (those the checkpoint covers); rewrites atomically.
+void TruncateLog(const std::string& path, long long last) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string kept, line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    Json j = Json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.contains("iteration")) continue;  // a torn last line
+    if (j["iteration"].get<long long>() <= last) kept += line + "\n";
+  }
+  in.close();
+  const std::string tmp = path + ".tmp.truncate";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << kept;
+    if (!out) throw IoError("cannot rewrite training log '" + tmp + "'");
+  }
+  fs::rename(tmp, path);
+}
+
+bool Better(const ValidationResult& r, double best) {
+  if (std::isnan(best)) return true;
+  return r.higher_is_better ? r.value > best : r.value < best;
+}
+
+}  // namespace
+
+LoopSummary RunTrainingLoop(TrainModel& model,
+                            const std::vector<std::string>& images,
+                            const LoopOptions& options,
+                            const Validator& validator,
+                            const std::function<bool()>& stop_requested) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  fs::create_directories(options.output_dir);
+  const std::string ckpt_path = CheckpointPath(options.output_dir);
+  const std::string log_path = LogPath(options.output_dir);
+
+  TrainingState state;
+  state.seed = options.seed;
+  state.config = options.config;
+  if (options.resume && fs::exists(ckpt_path)) {
+    state = ReadCheckpoint(ckpt_path);
+    if (state.seed != options.seed || state.config != options.config) {
+      throw InvalidArgument("--resume: checkpoint '" + ckpt_path +
+                            "' was written with other options (seed/config differ):\n  " +
+                            state.config + " (seed " + std::to_string(state.seed) + ")\nvs\n  " +
+                            options.config + " (seed " + std::to_string(options.seed) + ")");
+    }
+    model.Load(state);
+    TruncateLog(log_path, state.iteration);
+  } else if (!options.resume && fs::exists(ckpt_path)) {
+    throw InvalidArgument("output directory '" + options.output_dir +
+                          "' already holds a checkpoint: pass --resume or another directory");
+  } else if (!options.resume) {
+    std::error_code ec;
+    fs::remove(log_path, ec);
+  }
+
+  LoopSummary summary;
+  summary.first_iteration = summary.iteration = state.iteration;
+  summary.best_metric = state.best_metric;
+  summary.best_iteration = state.best_iteration;
+  std::ofstream log(log_path, std::ios::app);
+  if (!log) throw IoError("cannot open training log '" + log_path + "'");
+
+  auto checkpoint = [&](long long it) {
+    state.iteration = it;
+    model.Save(&state);
+    WriteCheckpoint(ckpt_path, state);
+    summary.checkpoint = ckpt_path;
+  };
+  auto validate = [&](long long it) {
+    ValidationResult r = validator(model);
+    Json j = {{"type", "validation"}, {"iteration", it}, {"metric", r.metric}, {"value", r.value}};
+    const bool better = Better(r, state.best_metric);
+    if (better) {
+      state.best_metric = r.value;
+      state.best_iteration = it;
+      state.iteration = it;
+      model.Save(&state);
+      WriteCheckpoint(BestCheckpointPath(options.output_dir), state);
+    }
+    j["best"] = better;
+    log << j.dump() << "\n" << std::flush;
+    if (!options.quiet) {
+      std::fprintf(stderr,
+                   "ness train: validation at %lld: %s = %.6g%s\n",
+                   it,
+                   r.metric.c_str(),
+                   r.value,
+                   better ? " (best)" : "");
+    }
+    return r;
+  };
+
+  if (state.iteration >= options.iterations) return summary;
+  BatchSchedulerOptions sched = options.scheduler;
+  sched.seed = options.seed;
+  sched.first_iteration = state.iteration;
+  sched.end_iteration = options.iterations;
+  BatchScheduler scheduler(images, sched);
+
+  const auto t_start = Clock::now();
+  std::string last_val = "-";
+  long long it = state.iteration;
+  while (it < options.iterations) {
+    TrainingBatch batch = scheduler.Next();
+    const auto t0 = Clock::now();
+    StepStats s = model.Step(batch, DeriveSeed(options.seed, RngStream::kHomography, it));
+    const auto t1 = Clock::now();
+    ++it;
+    summary.iteration = it;
+    summary.losses.push_back(s.loss);
+    summary.step_seconds += std::chrono::duration<double>(t1 - t0).count();
+    const double elapsed = std::chrono::duration<double>(t1 - t_start).count();
+    const double rate = (it - summary.first_iteration) / std::max(elapsed, 1e-9);
+    const SchedulerStats st = scheduler.stats();
+    Json j = {{"type", "step"},
+              {"iteration", it},
+              {"loss", s.loss},
+              {"images", s.images_counted},
+              {"keypoints", s.masked_keypoints},
+              {"it_per_s", rate},
+              {"elapsed_s", elapsed},
+              {"step_s", std::chrono::duration<double>(t1 - t0).count()},
+              {"data_wait_s", st.last_wait_seconds},
+              {"data_wait_total_s", st.wait_seconds}};
+    log << j.dump() << "\n" << std::flush;
+    if (validator && options.validate_every > 0 && it % options.validate_every == 0) {
+      ValidationResult r = validate(it);
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%s %.4g", r.metric.c_str(), r.value);
+      last_val = buf;
+    }
+    const bool stop = stop_requested && stop_requested();
+    if (!options.quiet && (it % options.log_every == 0 || it == options.iterations || stop)) {
+      std::fprintf(stderr,
+                   "ness train: it %lld/%lld loss %.6f %.3f it/s ETA %s data-wait %.3fs "
+                   "val %s\n",
+                   it,
+                   options.iterations,
+                   s.loss,
+                   rate,
+                   FormatDuration((options.iterations - it) / rate).c_str(),
+                   st.wait_seconds,
+                   last_val.c_str());
+    }
+    if (stop) {
+      summary.interrupted = true;
+      break;
+    }
+    if (it % options.checkpoint_every == 0 && it < options.iterations) checkpoint(it);
+  }
+  scheduler.Stop();
+  checkpoint(it);
+  summary.data_wait_seconds = scheduler.stats().wait_seconds;
+  summary.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+  summary.best_metric = state.best_metric;
+  summary.best_iteration = state.best_iteration;
+  if (!options.quiet && summary.interrupted) {
+    std::fprintf(stderr,
+                 "ness train: stopped at iteration %lld; checkpoint %s (continue with --resume)\n",
+                 it,
+                 ckpt_path.c_str());
+  }
+  return summary;
+}
+
+}  // namespace ness::host::training

@@ -1,0 +1,93 @@
+// SPDX-License-Identifier: MIT
+// The outer loop of `ness train` (issue 7), independent of the network: batches from the
+// BatchScheduler, one TrainModel::Step per iteration, validation and best-model keeping every
+// validate_every iterations, checkpoints every checkpoint_every iterations and when a stop is
+// requested (SIGINT/SIGTERM in the CLI), progress on stderr and a JSONL log.
+// Resume contract: iteration i always uses batch i and homography seed DeriveSeed(seed,
+// kHomography, i); the model/optimiser state is restored bit for bit from the checkpoint, so an
+// interrupted and resumed run equals an uninterrupted one with the same seed.
+// Files in output_dir: checkpoint.safetensors (latest), best.safetensors (best validation
+// score), log.jsonl (one JSON object per logged step or validation).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host/training/batch_scheduler.hpp"
+#include "host/training/checkpoint.hpp"
+
+namespace ness::host::training {
+
+struct StepStats {
+  double loss = 0;                 // the batch loss L (spec section 7)
+  int images_counted = 0;          // images with at least one masked keypoint
+  long long masked_keypoints = 0;  // sum over the batch of mask_i
+};
+
+// A network plus its optimiser. Implementations: the NeSS U-Net on the device; small host models
+// in tests of this loop.
+class TrainModel {
+ public:
+  virtual ~TrainModel() = default;
+  // Forward, targets, loss, backward and one optimiser update on `batch`. homography_seed seeds
+  // the iteration's random homographies.
+  virtual StepStats Step(const TrainingBatch& batch, uint64_t homography_seed) = 0;
+  // Writes the network and optimiser state (model, optimizer, adam_step) into *state.
+  virtual void Save(TrainingState* state) const = 0;
+  // Restores what Save wrote. Throws IoError when the tensors do not fit this model.
+  virtual void Load(const TrainingState& state) = 0;
+};
+
+struct ValidationResult {
+  std::string metric;  // e.g. "h_maa" or "mean_loss"
+  double value = 0;
+  bool higher_is_better = true;
+};
+
+// Scores the current model on held-out data; must not change the model's state.
+using Validator = std::function<ValidationResult(TrainModel&)>;
+
+struct LoopOptions {
+  long long iterations = 1000;  // total iterations of the run (resume continues up to it)
+  int checkpoint_every = 500;   // iterations between checkpoints (>= 1)
+  int validate_every = 1000;    // iterations between validations (0: never)
+  int log_every = 10;           // iterations between stderr lines (every step goes to JSONL)
+  std::string output_dir;       // required
+  bool resume = false;          // continue from output_dir/checkpoint.safetensors
+  uint64_t seed = 0;
+  std::string config;               // canonical JSON of the trajectory-shaping options
+  BatchSchedulerOptions scheduler;  // seed, first/end iteration are set by the loop
+  bool quiet = false;               // no stderr progress
+
+  bool Check(std::string* error) const;
+};
+
+struct LoopSummary {
+  long long first_iteration = 0;  // iterations done before this call (resume)
+  long long iteration = 0;        // completed iterations at exit
+  bool interrupted = false;       // stop requested
+  std::vector<double> losses;     // of the steps run in this call
+  double seconds = 0;
+  double data_wait_seconds = 0;  // total consumer wait for batches
+  double step_seconds = 0;       // total time in TrainModel::Step
+  double best_metric = 0;
+  long long best_iteration = -1;
+  std::string checkpoint;  // path of the last checkpoint written
+};
+
+// Runs until options.iterations are complete or stop_requested() returns true (polled after
+// every step). Throws InvalidArgument / IoError (bad options, resume mismatch, bad images).
+LoopSummary RunTrainingLoop(TrainModel& model,
+                            const std::vector<std::string>& images,
+                            const LoopOptions& options,
+                            const Validator& validator = nullptr,
+                            const std::function<bool()>& stop_requested = nullptr);
+
+// Output file names inside output_dir.
+std::string CheckpointPath(const std::string& output_dir);
+std::string BestCheckpointPath(const std::string& output_dir);
+std::string LogPath(const std::string& output_dir);
+
+}  // namespace ness::host::training
