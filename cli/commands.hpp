@@ -14,5 +14,6 @@ void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
 
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
+void RegisterTrainCommand(CLI::App& app);
 
 }  // namespace ness::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "ness 0.1.0");
   ness::cli::RegisterDevicesCommand(app);
   ness::cli::RegisterSelfCheckCommand(app);
+  ness::cli::RegisterTrainCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -5,3 +5,4 @@ ness_add_test(NAME host/training/job_queue_test SRCS host/training/job_queue_tes
 ness_add_test(NAME host/training/batch_scheduler_test SRCS host/training/batch_scheduler_test.cpp)
 ness_add_test(NAME host/training/checkpoint_test SRCS host/training/checkpoint_test.cpp)
 ness_add_test(NAME host/training/training_loop_test SRCS host/training/training_loop_test.cpp)
+ness_add_test(NAME host/training/online_targets_test SRCS host/training/online_targets_test.cpp LABELS device)

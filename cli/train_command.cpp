@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: MIT
+// `ness train`: every TrainingOptions field as an option with the paper's defaults; SIGINT and
+// SIGTERM set a flag that the training loop polls, so it checkpoints and exits cleanly.
+#include <csignal>
+#include <cstdio>
+#include <memory>
+
+#include "ness/error.hpp"
+#include "ness/training.hpp"
+
+#include "cli/commands.hpp"
+
+namespace ness::cli {
+namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+void OnStopSignal(int signal) { g_stop_signal = signal; }
+
+struct TrainArgs {
+  TrainingOptions options;
+  std::string base_detector = "shi-tomasi";
+  std::string target = "stability";
+};
+
+}  // namespace
+
+void RegisterTrainCommand(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  TrainingOptions& o = args->options;
+  CLI::App* c = app.add_subcommand("train", "Train the NeSS regressor from images (spec section 7)");
+  c->add_option("--train-list", o.train_list, "training images: data_lists/ file or folder")
+      ->required();
+  c->add_option("--val-list", o.val_list, "held-out validation images (list or folder)");
+  c->add_option("--data-root", o.data_root, "root for relative paths in the lists");
+  c->add_option("--output", o.output_dir, "output dir: checkpoints, best model, log.jsonl")
+      ->required();
+  c->add_option("--crop", o.crop_size, "random crop size, multiple of 16")->capture_default_str();
+  c->add_option("--batch", o.batch_size, "images per batch")->capture_default_str();
+  c->add_option("--iterations", o.iterations, "total iterations")->capture_default_str();
+  c->add_option("--lr", o.learning_rate, "Adam learning rate")->capture_default_str();
+  c->add_option("--keypoints", o.num_keypoints, "n: keypoints per image")->capture_default_str();
+  c->add_option("--homographies", o.num_homographies, "m: homographies per iteration")
+      ->capture_default_str();
+  c->add_option("--scale-factor", o.scale_factor, "d: homography scale factor")
+      ->capture_default_str();
+  c->add_option("--nms", o.nms_size, "NMS window on the base score")->capture_default_str();
+  c->add_option("--t-shi", o.shi_threshold, "t_Shi: mask s_i > t_Shi")->capture_default_str();
+  c->add_option("--border", o.border, "selection border (-1: ps + floor(4 d) = 27)")
+      ->capture_default_str();
+  c->add_option("--min-ness", o.min_ness, "NeSS clamp, lower")->capture_default_str();
+  c->add_option("--max-ness", o.max_ness, "NeSS clamp, upper")->capture_default_str();
+  c->add_option("--base-detector",
+                args->base_detector,
+                "shi-tomasi (NeSS-ST), harris, doh, log (NeSS-Harris, -DoH, -LoG)")
+      ->capture_default_str();
+  c->add_option("--target", args->target, "stability (NeSS) or repeatability (NeRS)")
+      ->capture_default_str();
+  c->add_option("--width", o.network_width, "U-Net base width (paper 16)")->capture_default_str();
+  c->add_option("--seed", o.seed, "seed: order, crops, homographies, weights")
+      ->capture_default_str();
+  c->add_option("--checkpoint-every", o.checkpoint_every, "iterations between checkpoints")
+      ->capture_default_str();
+  c->add_option("--validate-every", o.validate_every, "iterations between validations (0 off)")
+      ->capture_default_str();
+  c->add_option("--log-every", o.log_every, "iterations between progress lines")
+      ->capture_default_str();
+  c->add_flag("--resume", o.resume, "continue from <output>/checkpoint.safetensors");
+  c->add_option("--workers", o.workers, "image decoding threads")->capture_default_str();
+  c->add_option("--queue", o.queue_capacity, "prefetched batches")->capture_default_str();
+  c->add_flag("--skip-bad-images", o.skip_bad_images, "skip undecodable images");
+  AddDeviceOptions(c, &o.device);
+  c->callback([args] {
+    args->options.base_detector = ParseDetectorKind(args->base_detector);
+    args->options.target = ParseTrainingTarget(args->target);
+    std::string error;
+    if (!args->options.Check(&error)) throw InvalidArgument(error);
+    struct sigaction sa {};
+    sa.sa_handler = OnStopSignal;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    const TrainingSummary s = Train(args->options, [] { return g_stop_signal != 0; });
+    std::printf("%s", s.Summary().c_str());
+  });
+}
+
+}  // namespace ness::cli

@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: MIT
+// Training the NeSS regressor from images only (spec section 7, issue 7): options with the
+// paper's defaults, and Train(), which runs the resumable loop (checkpoints every N iterations
+// and on a stop request, validation, best model, JSONL log) in options.output_dir.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "ness/detector.hpp"
+#include "ness/device.hpp"
+
+namespace ness {
+
+// What the network regresses: the stability score lambda (NeSS-ST, default) or the
+// repeatability score (NeRS-ST ablation).
+enum class TrainingTarget { kStability, kRepeatability };
+// "stability" / "repeatability"; Parse throws InvalidArgument listing the valid names.
+std::string ToString(TrainingTarget target);
+TrainingTarget ParseTrainingTarget(const std::string& name);
+
+struct TrainingOptions {
+  // Data. train_list: a data_lists/ text file (paths relative to data_root, or to the list's
+  // folder when data_root is empty) or a folder of images. val_list: held-out validation data,
+  // the same forms (mean loss on fixed crops) or empty for no validation.
+  std::string train_list;
+  std::string val_list;
+  std::string data_root;
+  std::string output_dir;  // checkpoints, best model, log.jsonl (required)
+
+  // Batches (paper: MegaDepth, random 560 x 560 crops, batch 7).
+  int crop_size = 560;   // pixels; a multiple of the network's size multiple (16)
+  int batch_size = 7;
+  // 8 epochs of 23 100 crops at batch 7 (paper) = 26 400 iterations.
+  long long iterations = 26400;
+
+  // Optimiser (paper: Adam, lr 1e-4).
+  double learning_rate = 1e-4;
+
+  // Online ground truth (spec sections 5 and 7; authors' configuration).
+  int num_keypoints = 1024;      // n: keypoints per image selected with the current NeSS
+  int num_homographies = 100;    // m: fresh homographies per iteration, shared by the batch
+  double scale_factor = 2.0;     // d: homography reference square / patch
+  int nms_size = 5;              // NMS window on the base score
+  int stability_border = 2;      // patch margin of the stability score (p = nms + 2 * border)
+  float shi_threshold = 0.005f;  // t_Shi: mask s_i > t_Shi ([0, 1] grey scale)
+  // Candidates closer than this to an edge are never selected; -1: ps + floor(4 d) = 27.
+  int border = -1;
+  float min_ness = 0.0f;  // NeSS output clamp [min_ness, max_ness] (authors: [0, 32])
+  float max_ness = 32.0f;
+  DetectorKind base_detector = DetectorKind::kShiTomasi;  // harris/doh/log: NeSS-Harris etc.
+  TrainingTarget target = TrainingTarget::kStability;     // repeatability: NeRS-ST
+
+  // Network: base width w of the U-Net (paper 16; smaller for quick runs), weights seed.
+  int network_width = 16;
+
+  // Run control.
+  uint64_t seed = 0;              // order, crops, homographies, initial weights
+  int checkpoint_every = 500;     // iterations
+  int validate_every = 2000;      // iterations (0: never)
+  int log_every = 10;             // iterations between stderr progress lines
+  bool resume = false;            // continue output_dir/checkpoint.safetensors
+  int workers = 2;                // decoding threads of the batch scheduler
+  int queue_capacity = 2;         // prefetched batches
+  bool skip_bad_images = false;   // skip undecodable images instead of stopping
+  DeviceOptions device;
+
+  // ps + floor(4 d) when border < 0, else border.
+  int EffectiveBorder() const;
+  // The canonical JSON of every option that shapes the trajectory (a resume must match it).
+  std::string TrajectoryConfig() const;
+  // Returns false and fills *error ("Invalid TrainingOptions::crop_size = 500. Violated
+  // constraint: crop_size is a multiple of 16") when an option is invalid.
+  bool Check(std::string* error) const;
+};
+
+struct TrainingSummary {
+  long long first_iteration = 0;  // completed before this run (resume)
+  long long iteration = 0;        // completed at exit
+  bool interrupted = false;
+  double final_loss = 0;
+  double seconds = 0;
+  double iterations_per_second = 0;
+  double data_wait_seconds = 0;  // time the training loop waited for batches
+  double best_metric = 0;
+  long long best_iteration = -1;
+  std::string checkpoint;  // last checkpoint written
+  std::string Summary() const;
+};
+
+// Runs (or resumes) training. stop_requested is polled after every iteration (the CLI's
+// SIGINT/SIGTERM flag); when it returns true, a checkpoint is written and Train returns.
+// Throws InvalidArgument (options), IoError (data, checkpoints), DeviceError.
+TrainingSummary Train(const TrainingOptions& options,
+                      const std::function<bool()>& stop_requested = nullptr);
+
+}  // namespace ness

@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: MIT
+// TrainingOptions: validation, the effective border, and the trajectory config JSON.
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "ness/error.hpp"
+#include "ness/training.hpp"
+
+namespace ness {
+
+std::string ToString(TrainingTarget target) {
+  return target == TrainingTarget::kStability ? "stability" : "repeatability";
+}
+
+TrainingTarget ParseTrainingTarget(const std::string& name) {
+  if (name == "stability") return TrainingTarget::kStability;
+  if (name == "repeatability") return TrainingTarget::kRepeatability;
+  throw InvalidArgument("unknown training target '" + name +
+                        "' (valid: stability, repeatability)");
+}
+
+int TrainingOptions::EffectiveBorder() const {
+  if (border >= 0) return border;
+  const int p = nms_size + 2 * stability_border;
+  const int ps = static_cast<int>(std::floor(p * scale_factor)) / 2 * 2 + 1;
+  return ps + static_cast<int>(std::floor(4 * scale_factor));
+}
+
+std::string TrainingOptions::TrajectoryConfig() const {
+  nlohmann::json j = {{"crop_size", crop_size},
+                      {"batch_size", batch_size},
+                      {"learning_rate", learning_rate},
+                      {"num_keypoints", num_keypoints},
+                      {"num_homographies", num_homographies},
+                      {"scale_factor", scale_factor},
+                      {"nms_size", nms_size},
+                      {"stability_border", stability_border},
+                      {"shi_threshold", shi_threshold},
+                      {"border", EffectiveBorder()},
+                      {"min_ness", min_ness},
+                      {"max_ness", max_ness},
+                      {"base_detector", ToString(base_detector)},
+                      {"target", ToString(target)},
+                      {"network_width", network_width},
+                      {"skip_bad_images", skip_bad_images}};
+  return j.dump();  // keys sorted: canonical
+}
+
+bool TrainingOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& field, const std::string& value, const std::string& rule) {
+    if (error) {
+      *error = "Invalid TrainingOptions::" + field + " = " + value +
+               ". Violated constraint: " + rule;
+    }
+    return false;
+  };
+  auto s = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return std::string(buf);
+  };
+  if (train_list.empty()) return fail("train_list", "\"\"", "a list file or folder is given");
+  if (output_dir.empty()) return fail("output_dir", "\"\"", "an output directory is given");
+  if (crop_size < 16 || crop_size % 16 != 0) {
+    return fail("crop_size", s(crop_size), "crop_size is a multiple of 16 and >= 16");
+  }
+  if (batch_size < 1) return fail("batch_size", s(batch_size), "batch_size >= 1");
+  if (iterations < 0) return fail("iterations", s(iterations), "iterations >= 0");
+  if (!(learning_rate > 0)) return fail("learning_rate", s(learning_rate), "learning_rate > 0");
+  if (num_keypoints < 1) return fail("num_keypoints", s(num_keypoints), "num_keypoints >= 1");
+  if (num_homographies < 1) {
+    return fail("num_homographies", s(num_homographies), "num_homographies >= 1");
+  }
+  if (!(scale_factor > 1)) return fail("scale_factor", s(scale_factor), "scale_factor > 1");
+  if (nms_size < 1 || nms_size % 2 == 0) {
+    return fail("nms_size", s(nms_size), "nms_size is odd and >= 1");
+  }
+  if (stability_border < 1) {
+    return fail("stability_border", s(stability_border), "stability_border >= 1");
+  }
+  if (!(shi_threshold >= 0)) return fail("shi_threshold", s(shi_threshold), "shi_threshold >= 0");
+  if (border < -1) return fail("border", s(border), "border >= 0 (or -1 for ps + floor(4 d))");
+  if (2 * EffectiveBorder() >= crop_size) {
+    return fail("border", s(EffectiveBorder()), "2 * border < crop_size");
+  }
+  if (!(max_ness > min_ness)) return fail("max_ness", s(max_ness), "max_ness > min_ness");
+  if (base_detector != DetectorKind::kShiTomasi && base_detector != DetectorKind::kHarris &&
+      base_detector != DetectorKind::kDoH && base_detector != DetectorKind::kLoG) {
+    return fail("base_detector",
+                ToString(base_detector),
+                "one of shi-tomasi, harris, doh, log");
+  }
+  if (network_width < 4 || network_width % 4 != 0) {
+    return fail("network_width",
+                s(network_width),
+                "network_width is a multiple of 4 (4 w channels must fill 16-channel blocks)");
+  }
+  if (checkpoint_every < 1) {
+    return fail("checkpoint_every", s(checkpoint_every), "checkpoint_every >= 1");
+  }
+  if (validate_every < 0) return fail("validate_every", s(validate_every), "validate_every >= 0");
+  if (log_every < 1) return fail("log_every", s(log_every), "log_every >= 1");
+  if (workers < 1) return fail("workers", s(workers), "workers >= 1");
+  if (queue_capacity < 1) return fail("queue_capacity", s(queue_capacity), "queue_capacity >= 1");
+  return device.Check(error);
+}
+
+std::string TrainingSummary::Summary() const {
+  char buf[512];
+  std::snprintf(buf,
+                sizeof buf,
+                "iterations %lld -> %lld%s, final loss %.6g, %.1f s, %.3f it/s, data wait %.2f s, "
+                "best validation %.6g at %lld, checkpoint %s\n",
+                first_iteration,
+                iteration,
+                interrupted ? " (interrupted)" : "",
+                final_loss,
+                seconds,
+                iterations_per_second,
+                data_wait_seconds,
+                best_metric,
+                best_iteration,
+                checkpoint.c_str());
+  return buf;
+}
+
+}  // namespace ness
