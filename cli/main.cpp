@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   ness::cli::RegisterDevicesCommand(app);
   ness::cli::RegisterSelfCheckCommand(app);
   ness::cli::RegisterTrainCommand(app);
+  ness::cli::RegisterEvalHomographyCommand(app);
+  ness::cli::RegisterMakeBenchmarkHomographyCommand(app);
+  ness::cli::RegisterReportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
