@@ -5,6 +5,7 @@
 # data/debian/, then copies the photos listed in data_lists/photos/benchmark_photos.txt into
 # data/photos/. Packages: opencv-doc (examples/data: graf1/graf3, H1to3p), python3-skimage
 # (skimage/data), plasma-workspace-wallpapers (KDE wallpapers, photographic ones).
+# Also checks the training/validation photos of data_lists/training/ (used in place).
 # Usage: scripts/fetch_photos.sh [--opencv-doc-only]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,3 +34,14 @@ while read -r rel name; do
   n=$((n + 1))
 done < data_lists/photos/benchmark_photos.txt
 echo "copied $n photos into data/photos/"
+# Training / validation photos of `ness train` (data_lists/training/*.txt): used in place from
+# the extraction root (--data-root data/debian/root); only checked here.
+for list in data_lists/training/train.txt data_lists/training/val.txt; do
+  m=0
+  while read -r rel; do
+    [[ -z "$rel" || "$rel" == \#* ]] && continue
+    [[ -f "$root/root/$rel" ]] || { echo "fetch_photos.sh: $root/root/$rel (listed in $list) missing" >&2; exit 1; }
+    m=$((m + 1))
+  done < "$list"
+  echo "$list: $m photos present under $root/root"
+done

@@ -6,3 +6,4 @@ ness_add_test(NAME host/training/batch_scheduler_test SRCS host/training/batch_s
 ness_add_test(NAME host/training/checkpoint_test SRCS host/training/checkpoint_test.cpp)
 ness_add_test(NAME host/training/training_loop_test SRCS host/training/training_loop_test.cpp)
 ness_add_test(NAME host/training/online_targets_test SRCS host/training/online_targets_test.cpp LABELS device)
+ness_add_test(NAME host/training/data_lists_test SRCS host/training/data_lists_test.cpp)

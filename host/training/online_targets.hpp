@@ -24,13 +24,13 @@ namespace ness::host::training {
 // get padding entries with mask 0, which the loss ignores: no fake keypoint is ever counted).
 struct BatchTargets {
   int images = 0;
-  int keypoints_per_image = 0;          // K
-  std::vector<float> keypoints;         // [n][k][{x, y}], pixel centres (i + 0.5, j + 0.5)
-  std::vector<float> targets;           // [n][k]
-  std::vector<float> mask;              // [n][k], 1 where selected and s_i > t_Shi
-  std::vector<float> base_scores;       // [n][k], s_i (0 for padding)
-  std::vector<int> selected;            // per image: real keypoints (<= K)
-  long long masked = 0;                 // sum of mask
+  int keypoints_per_image = 0;     // K
+  std::vector<float> keypoints;    // [n][k][{x, y}], pixel centres (i + 0.5, j + 0.5)
+  std::vector<float> targets;      // [n][k]
+  std::vector<float> mask;         // [n][k], 1 where selected and s_i > t_Shi
+  std::vector<float> base_scores;  // [n][k], s_i (0 for padding)
+  std::vector<int> selected;       // per image: real keypoints (<= K)
+  long long masked = 0;            // sum of mask
 };
 
 // Selects up to k candidates by exp(-ness(x, y)) descending, ties by raster index (y * width +

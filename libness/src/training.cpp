@@ -3,8 +3,9 @@
 // device U-Net train step. The step needs the U-Net training engine (host/nn/unet.hpp, issue 7
 // dependency); until it is part of the build, Train stops with a clear error after checking
 // the options and the data lists.
-#include "ness/error.hpp"
 #include "ness/training.hpp"
+
+#include "ness/error.hpp"
 
 #include "host/training/image_list.hpp"
 

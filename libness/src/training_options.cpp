@@ -16,8 +16,7 @@ std::string ToString(TrainingTarget target) {
 TrainingTarget ParseTrainingTarget(const std::string& name) {
   if (name == "stability") return TrainingTarget::kStability;
   if (name == "repeatability") return TrainingTarget::kRepeatability;
-  throw InvalidArgument("unknown training target '" + name +
-                        "' (valid: stability, repeatability)");
+  throw InvalidArgument("unknown training target '" + name + "' (valid: stability, repeatability)");
 }
 
 int TrainingOptions::EffectiveBorder() const {
@@ -50,8 +49,8 @@ std::string TrainingOptions::TrajectoryConfig() const {
 bool TrainingOptions::Check(std::string* error) const {
   auto fail = [&](const std::string& field, const std::string& value, const std::string& rule) {
     if (error) {
-      *error = "Invalid TrainingOptions::" + field + " = " + value +
-               ". Violated constraint: " + rule;
+      *error =
+          "Invalid TrainingOptions::" + field + " = " + value + ". Violated constraint: " + rule;
     }
     return false;
   };
@@ -87,9 +86,7 @@ bool TrainingOptions::Check(std::string* error) const {
   if (!(max_ness > min_ness)) return fail("max_ness", s(max_ness), "max_ness > min_ness");
   if (base_detector != DetectorKind::kShiTomasi && base_detector != DetectorKind::kHarris &&
       base_detector != DetectorKind::kDoH && base_detector != DetectorKind::kLoG) {
-    return fail("base_detector",
-                ToString(base_detector),
-                "one of shi-tomasi, harris, doh, log");
+    return fail("base_detector", ToString(base_detector), "one of shi-tomasi, harris, doh, log");
   }
   if (network_width < 4 || network_width % 4 != 0) {
     return fail("network_width",

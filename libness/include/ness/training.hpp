@@ -30,7 +30,7 @@ struct TrainingOptions {
   std::string output_dir;  // checkpoints, best model, log.jsonl (required)
 
   // Batches (paper: MegaDepth, random 560 x 560 crops, batch 7).
-  int crop_size = 560;   // pixels; a multiple of the network's size multiple (16)
+  int crop_size = 560;  // pixels; a multiple of the network's size multiple (16)
   int batch_size = 7;
   // 8 epochs of 23 100 crops at batch 7 (paper) = 26 400 iterations.
   long long iterations = 26400;
@@ -56,14 +56,14 @@ struct TrainingOptions {
   int network_width = 16;
 
   // Run control.
-  uint64_t seed = 0;              // order, crops, homographies, initial weights
-  int checkpoint_every = 500;     // iterations
-  int validate_every = 2000;      // iterations (0: never)
-  int log_every = 10;             // iterations between stderr progress lines
-  bool resume = false;            // continue output_dir/checkpoint.safetensors
-  int workers = 2;                // decoding threads of the batch scheduler
-  int queue_capacity = 2;         // prefetched batches
-  bool skip_bad_images = false;   // skip undecodable images instead of stopping
+  uint64_t seed = 0;             // order, crops, homographies, initial weights
+  int checkpoint_every = 500;    // iterations
+  int validate_every = 2000;     // iterations (0: never)
+  int log_every = 10;            // iterations between stderr progress lines
+  bool resume = false;           // continue output_dir/checkpoint.safetensors
+  int workers = 2;               // decoding threads of the batch scheduler
+  int queue_capacity = 2;        // prefetched batches
+  bool skip_bad_images = false;  // skip undecodable images instead of stopping
   DeviceOptions device;
 
   // ps + floor(4 d) when border < 0, else border.
