@@ -25,5 +25,6 @@ void RegisterTrainCommand(CLI::App& app);
 void RegisterEvalHomographyCommand(CLI::App& app);
 void RegisterMakeBenchmarkHomographyCommand(CLI::App& app);
 void RegisterReportCommand(CLI::App& app);
+void RegisterExtractCommand(CLI::App& app);
 
 }  // namespace ness::cli

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   ness::cli::RegisterEvalHomographyCommand(app);
   ness::cli::RegisterMakeBenchmarkHomographyCommand(app);
   ness::cli::RegisterReportCommand(app);
+  ness::cli::RegisterExtractCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
