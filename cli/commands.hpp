@@ -19,12 +19,16 @@ CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::st
 
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
+void RegisterExtractCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 // `ness eval homography`, `ness make-benchmark homography`, `ness report` (cli/eval_homography.cpp,
 // cli/make_benchmark_homography.cpp, cli/report_command.cpp).
 void RegisterEvalHomographyCommand(CLI::App& app);
 void RegisterMakeBenchmarkHomographyCommand(CLI::App& app);
 void RegisterReportCommand(CLI::App& app);
-void RegisterExtractCommand(CLI::App& app);
+// `ness eval pose` (adds the `eval` group when absent).
+void RegisterEvalPoseCommand(CLI::App& app);
+// `ness make-benchmark pose` (adds the `make-benchmark` group when absent).
+void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
 
 }  // namespace ness::cli

@@ -87,6 +87,74 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
   }
 }
 
+#ifndef OWB1
+#define OWB1 8
+#endif
+
+inline REAL nn_hsum16(REAL16 v) {
+  const NN_CAT(REAL, 8) a = v.lo + v.hi;
+  const REAL4 b = a.lo + a.hi;
+  const NN_CAT(REAL, 2) c = b.lo + b.hi;
+  return c.lo + c.hi;
+}
+
+// OC == 1 (the U-Net's last conv): lanes = input channels, so one float16 FMA covers 16 input
+// channels of one tap and each output is a fixed-order horizontal sum. Weights packed
+// [cb][ky][kx][16] = w[0][16*cb + l][ky][kx]. A work-item: OWB1 pixels of a row.
+// global: (ceil(W/OWB1), H, N).
+__kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
+                              const int in_off,
+                              const int in_img,
+                              const int C,
+                              __global const REAL* w_gm,
+                              const int w_off,
+                              __global const REAL* bias_gm,
+                              const int bias_off,
+                              __global REAL* out_gm,
+                              const int out_off,
+                              const int out_img,
+                              const int accumulate,
+                              const int H,
+                              const int W) {
+  const int x0 = get_global_id(0) * OWB1;
+  const int y = get_global_id(1);
+  const int n = get_global_id(2);
+  if (x0 >= W || y >= H) return;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+  REAL16 acc_pm[OWB1];
+#pragma unroll
+  for (int i = 0; i < OWB1; ++i) acc_pm[i] = (REAL16)(0);
+  const int cbs = (C + CB - 1) / CB;
+  for (int cb = 0; cb < cbs; ++cb) {
+    __global const REAL* p = in_gm + in_off + n * in_img + cb * plane + (y * pitch + x0) * CB;
+    __global const REAL* wc = w_gm + w_off + cb * 9 * CB;
+#pragma unroll
+    for (int ky = 0; ky < 3; ++ky) {
+      REAL16 r_pm[OWB1 + 2];
+#pragma unroll
+      for (int j = 0; j < OWB1 + 2; ++j) r_pm[j] = vload16(ky * pitch + j, p);
+#pragma unroll
+      for (int kx = 0; kx < 3; ++kx) {
+        const REAL16 wv = vload16(ky * 3 + kx, wc);
+#pragma unroll
+        for (int i = 0; i < OWB1; ++i) acc_pm[i] = fma(r_pm[i + kx], wv, acc_pm[i]);
+      }
+    }
+  }
+  const REAL b = bias_gm[bias_off];
+  __global REAL* op = out_gm + out_off + n * out_img + ((y + 1) * pitch + x0 + 1) * CB;
+#pragma unroll
+  for (int i = 0; i < OWB1; ++i) {
+    if (x0 + i < W) {
+      REAL16 v = (REAL16)(0);
+      v.s0 = b + nn_hsum16(acc_pm[i]);
+      if (accumulate) v += vload16(i, op);
+      vstore16(v, i, op);
+    }
+  }
+}
+
 // Partial weight gradients of one row chunk: a work-item owns ICB input channels x 9 taps x
 // 16 output channels. part[((chunk*ocbs + ocb)*Cp + c)*9 + t][16], Cp = ceil(C/ICB)*ICB; the
 // bias partial (from the work-items of channel group 0) at bpart[(chunk*ocbs + ocb)*16 + l].
@@ -129,35 +197,21 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
         dy_gm + dy_off + n * dy_img + ocb * plane + ((y + 1) * pitch + 1) * CB;
     // Window top-left (padded row y, padded column x) for output pixel (y, x).
     __global const REAL* xp = x_gm + x_off + n * x_img + (y * pitch) * CB;
-    REAL win_pm[ICB][3][3];
-#pragma unroll
-    for (int i = 0; i < ICB; ++i) {
-      const int c = g * ICB + i;
-      __global const REAL* p = xp + (c >> 4) * plane + (c & 15);
-#pragma unroll
-      for (int ky = 0; ky < 3; ++ky) {
-        win_pm[i][ky][1] = p[(ky * pitch + 0) * CB];
-        win_pm[i][ky][2] = p[(ky * pitch + 1) * CB];
-      }
-    }
     for (int x = 0; x < W; ++x) {
       const REAL16 d = vload16(x, dp);
       bacc += d;
+      // Scalars are broadcast straight from memory (a load-port operation): keeping a sliding
+      // window in registers instead costs a register-to-vector shuffle per FMA.
 #pragma unroll
       for (int i = 0; i < ICB; ++i) {
         const int c = g * ICB + i;
-        __global const REAL* p = xp + (c >> 4) * plane + (c & 15);
-#pragma unroll
-        for (int ky = 0; ky < 3; ++ky) {
-          win_pm[i][ky][0] = win_pm[i][ky][1];
-          win_pm[i][ky][1] = win_pm[i][ky][2];
-          win_pm[i][ky][2] = p[(ky * pitch + x + 2) * CB];
-        }
+        __global const REAL* p = xp + (c >> 4) * plane + (c & 15) + x * CB;
 #pragma unroll
         for (int ky = 0; ky < 3; ++ky)
 #pragma unroll
           for (int kx = 0; kx < 3; ++kx)
-            acc_pm[i][ky * 3 + kx] = fma((REAL16)(win_pm[i][ky][kx]), d, acc_pm[i][ky * 3 + kx]);
+            acc_pm[i][ky * 3 + kx] =
+                fma((REAL16)(p[(ky * pitch + kx) * CB]), d, acc_pm[i][ky * 3 + kx]);
       }
     }
   }
@@ -171,4 +225,82 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
     for (int t = 0; t < 9; ++t) vstore16(acc_pm[i][t], t, out);
   }
   if (g == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
+}
+
+// OC == 1 weight gradient, lanes over input channels: a work-item owns one input-channel
+// block x 9 taps over a chunk of rows: part[((chunk*cbs + cb)*9 + t)*16 + l] =
+// sum x[16*cb + l][y+ky-1][x+kx-1] * dy[0][y][x]; bias partial bpart[chunk] (from cb == 0).
+// global: (cbs, chunks).
+__kernel void conv3x3_bwd_weights_oc1_partial(__global const REAL* x_gm,
+                                              const int x_off,
+                                              const int x_img,
+                                              const int C,
+                                              __global const REAL* dy_gm,
+                                              const int dy_off,
+                                              const int dy_img,
+                                              const int N,
+                                              const int H,
+                                              const int W,
+                                              const int rows_per_chunk,
+                                              __global REAL* part_gm,
+                                              const int part_off,
+                                              const int bpart_off) {
+  const int cb = get_global_id(0);
+  const int chunk = get_global_id(1);
+  const int cbs = (C + CB - 1) / CB;
+  const int pitch = PITCH(W);
+  const int plane = (H + 2) * pitch * CB;
+  const int r0 = chunk * rows_per_chunk;
+  const int r1 = min(r0 + rows_per_chunk, N * H);
+  REAL16 acc_pm[9];
+#pragma unroll
+  for (int t = 0; t < 9; ++t) acc_pm[t] = (REAL16)(0);
+  REAL bacc = (REAL)0;
+  for (int r = r0; r < r1; ++r) {
+    const int n = r / H;
+    const int y = r % H;
+    __global const REAL* dp = dy_gm + dy_off + n * dy_img + ((y + 1) * pitch + 1) * CB;
+    __global const REAL* xp = x_gm + x_off + n * x_img + cb * plane + (y * pitch) * CB;
+    for (int x = 0; x < W; ++x) {
+      const REAL d = dp[x * CB];
+      bacc += d;
+      const REAL16 dv = (REAL16)(d);
+#pragma unroll
+      for (int ky = 0; ky < 3; ++ky)
+#pragma unroll
+        for (int kx = 0; kx < 3; ++kx)
+          acc_pm[ky * 3 + kx] = fma(vload16(ky * pitch + x + kx, xp), dv, acc_pm[ky * 3 + kx]);
+    }
+  }
+  __global REAL* out = part_gm + part_off + ((chunk * cbs + cb) * 9) * CB;
+#pragma unroll
+  for (int t = 0; t < 9; ++t) vstore16(acc_pm[t], t, out);
+  if (cb == 0) part_gm[bpart_off + chunk] = bacc;
+}
+
+// dw[c*9 + t] = sum over chunks (in order) of the OC == 1 partials; db[0] = sum of the bias
+// partials. global: C*9 + 1.
+__kernel void conv3x3_reduce_oc1(__global const REAL* part_gm,
+                                 const int part_off,
+                                 const int bpart_off,
+                                 const int chunks,
+                                 const int C,
+                                 __global REAL* dw_gm,
+                                 const int dw_off,
+                                 __global REAL* db_gm,
+                                 const int db_off) {
+  const int e = get_global_id(0);
+  const int cbs = (C + CB - 1) / CB;
+  if (e < C * 9) {
+    const int c = e / 9;
+    const int t = e % 9;
+    REAL s = (REAL)0;
+    for (int k = 0; k < chunks; ++k)
+      s += part_gm[part_off + ((k * cbs + c / CB) * 9 + t) * CB + c % CB];
+    dw_gm[dw_off + e] = s;
+  } else if (e == C * 9) {
+    REAL s = (REAL)0;
+    for (int k = 0; k < chunks; ++k) s += part_gm[bpart_off + k];
+    db_gm[db_off] = s;
+  }
 }
