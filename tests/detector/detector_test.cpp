@@ -60,18 +60,15 @@ TEST(DetectorOptionsCheck, RejectsInvalidValues) {
   EXPECT_THROW(Detector::Create(o), InvalidArgument);
 }
 
-TEST(DetectorCreate, LaterDetectorsAreNotBuiltInYet) {
-  for (auto kind : {DetectorKind::kNessSt}) {  // ss-st and rs-st: tests/stability
-    DetectorOptions o;
-    o.kind = kind;
-    try {
-      Detector::Create(o);
-      FAIL() << "no exception";
-    } catch (const InvalidArgument& e) {
-      EXPECT_NE(std::string(e.what()).find("not built in yet"), std::string::npos);
-      EXPECT_NE(std::string(e.what()).find(ToString(kind)), std::string::npos);
-    }
-  }
+TEST(DetectorCreate, NessStNeedsAModel) {
+  // Every kind is built in now (ss-st / rs-st: tests/stability, ness-st:
+  // tests/libness/ness_model_test.cpp); ness-st without model_path is rejected by Check.
+  DetectorOptions o;
+  o.kind = DetectorKind::kNessSt;
+  std::string error;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("model_path"), std::string::npos) << error;
+  EXPECT_THROW(Detector::Create(o), InvalidArgument);
 }
 
 TEST(Detector, RejectsBadImages) {

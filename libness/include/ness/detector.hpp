@@ -74,6 +74,8 @@ struct DetectorOptions {
   // stability.seed when the detector is created and used for every image, so Detect results do
   // not depend on the order images are processed in.
   StabilityOptions stability;
+  // kNessSt only: the U-Net weights (safetensors, ness/ness_model.hpp). Required for ness-st.
+  std::string model_path;
   DeviceOptions device;
 
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
