@@ -124,7 +124,7 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
   c->add_option("--patch-size",
                 a->eval.features.patch_size,
                 "descriptor support size in px (cv::KeyPoint::size, default 12)");
-  c->add_option("--model", a->eval.features.model, "NeSS-ST model (default: shipped)");
+  c->add_option("--model", a->eval.features.model, "NeSS-ST model file (required for ness-st)");
   c->add_option("--ratio", a->ratio, "Lowe ratio for the homography (default 0.99)");
   c->add_option("--threshold", a->threshold, "RANSAC inlier threshold, px (default 5.4)");
   c->add_option("--params", a->params, "tuned parameters JSON written by --tune");

@@ -69,6 +69,14 @@ void RegisterTrainCommand(CLI::App& app) {
   c->add_option("--workers", o.workers, "image decoding threads")->capture_default_str();
   c->add_option("--queue", o.queue_capacity, "prefetched batches")->capture_default_str();
   c->add_flag("--skip-bad-images", o.skip_bad_images, "skip undecodable images");
+  c->add_option("--val-width", o.val_image_width, "validation benchmark image width")
+      ->capture_default_str();
+  c->add_option("--val-height", o.val_image_height, "validation benchmark image height")
+      ->capture_default_str();
+  c->add_option("--val-keypoints", o.val_num_keypoints, "keypoints per validation image")
+      ->capture_default_str();
+  c->add_option("--val-crops", o.val_crops_per_image, "validation loss crops per photo")
+      ->capture_default_str();
   AddDeviceOptions(c, &o.device);
   c->callback([args] {
     args->options.base_detector = ParseDetectorKind(args->base_detector);

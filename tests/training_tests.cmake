@@ -7,3 +7,6 @@ ness_add_test(NAME host/training/checkpoint_test SRCS host/training/checkpoint_t
 ness_add_test(NAME host/training/training_loop_test SRCS host/training/training_loop_test.cpp)
 ness_add_test(NAME host/training/online_targets_test SRCS host/training/online_targets_test.cpp LABELS device)
 ness_add_test(NAME host/training/data_lists_test SRCS host/training/data_lists_test.cpp)
+ness_add_test(NAME host/training/unet_trainer_test SRCS host/training/unet_trainer_test.cpp LABELS device)
+ness_add_test(NAME host/training/unet_trainer_gradient_test SRCS host/training/unet_trainer_gradient_test.cpp LABELS device)
+ness_add_test(NAME libness/training_test SRCS libness/training_test.cpp LABELS device)

@@ -681,6 +681,30 @@ void UNetEngine<T>::SetParameterArray(const std::vector<T>& values) {
 }
 
 template <typename T>
+void UNetEngine<T>::GetAdamState(std::vector<T>* m, std::vector<T>* v) {
+  if (m) *m = impl_->adam_m.buffer().ToHost(ctx_.queue());
+  if (v) *v = impl_->adam_v.buffer().ToHost(ctx_.queue());
+}
+
+template <typename T>
+void UNetEngine<T>::SetAdamState(const std::vector<T>& m, const std::vector<T>& v, long long step) {
+  if (m.size() != impl_->n_params || v.size() != impl_->n_params || step < 0)
+    throw InvalidArgument("UNetEngine::SetAdamState: " + std::to_string(m.size()) + " / " +
+                          std::to_string(v.size()) + " moment values and step " +
+                          std::to_string(step) + ", expected " + std::to_string(impl_->n_params) +
+                          " each and step >= 0");
+  impl_->adam_m.buffer().Write(ctx_.queue(), m);
+  impl_->adam_v.buffer().Write(ctx_.queue(), v);
+  adam_steps_ = step;
+}
+
+template <typename T>
+std::vector<T> UNetEngine<T>::DownloadOutput() {
+  if (impl_->y.n() == 0) throw InvalidArgument("UNetEngine::DownloadOutput: no Forward yet");
+  return impl_->y.Download(ctx_.queue());
+}
+
+template <typename T>
 std::vector<T> UNetEngine<T>::Run(const std::vector<T>& nchw, int n, int h, int w, bool training) {
   Impl& m = *impl_;
   if (nchw.size() != size_t(n) * arch_.in_channels * h * w)

@@ -99,6 +99,14 @@ class UNetEngine {
                        const AdamOptions& options);
 
   long long adam_steps() const { return adam_steps_; }
+  // Adam state for training checkpoints: the first and second moments in the parameter-array
+  // layout (GetParameterArray) and the step counter t. Get blocks; Set uploads (blocking) and
+  // must follow SetWeights, which restarts the optimiser. Set throws InvalidArgument for wrong
+  // sizes or a negative step.
+  void GetAdamState(std::vector<T>* m, std::vector<T>* v);
+  void SetAdamState(const std::vector<T>& m, const std::vector<T>& v, long long step);
+  // The clamped output of the last Forward as plain NCHW (blocking).
+  std::vector<T> DownloadOutput();
   UNetMemory memory() const;
   // Frees the activation pool (next Forward reallocates), e.g. when the input size changes.
   void ReleaseActivations();

@@ -25,6 +25,9 @@ std::string CheckpointPath(const std::string& dir) {
 std::string BestCheckpointPath(const std::string& dir) {
   return (fs::path(dir) / "best.safetensors").string();
 }
+std::string BestModelPath(const std::string& dir) {
+  return (fs::path(dir) / "best_model.safetensors").string();
+}
 std::string LogPath(const std::string& dir) { return (fs::path(dir) / "log.jsonl").string(); }
 
 bool LoopOptions::Check(std::string* error) const {
@@ -130,6 +133,13 @@ LoopSummary RunTrainingLoop(TrainModel& model,
   auto validate = [&](long long it) {
     ValidationResult r = validator(model);
     Json j = {{"type", "validation"}, {"iteration", it}, {"metric", r.metric}, {"value", r.value}};
+    std::string extras;
+    for (const auto& [key, value] : r.extra) {
+      j[key] = value;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, ", %s %.6g", key.c_str(), value);
+      extras += buf;
+    }
     const bool better = Better(r, state.best_metric);
     if (better) {
       state.best_metric = r.value;
@@ -137,16 +147,18 @@ LoopSummary RunTrainingLoop(TrainModel& model,
       state.iteration = it;
       model.Save(&state);
       WriteCheckpoint(BestCheckpointPath(options.output_dir), state);
+      nn::WriteSafetensors(BestModelPath(options.output_dir), ExtractModel(state));
     }
     j["best"] = better;
     log << j.dump() << "\n" << std::flush;
     if (!options.quiet) {
       std::fprintf(stderr,
-                   "ness train: validation at %lld: %s = %.6g%s\n",
+                   "ness train: validation at %lld: %s = %.6g%s%s\n",
                    it,
                    r.metric.c_str(),
                    r.value,
-                   better ? " (best)" : "");
+                   better ? " (best)" : "",
+                   extras.c_str());
     }
     return r;
   };
@@ -181,6 +193,9 @@ LoopSummary RunTrainingLoop(TrainModel& model,
               {"it_per_s", rate},
               {"elapsed_s", elapsed},
               {"step_s", std::chrono::duration<double>(t1 - t0).count()},
+              {"forward_s", s.forward_seconds},
+              {"targets_s", s.targets_seconds},
+              {"update_s", s.update_seconds},
               {"data_wait_s", st.last_wait_seconds},
               {"data_wait_total_s", st.wait_seconds}};
     log << j.dump() << "\n" << std::flush;

@@ -7,11 +7,13 @@
 // kHomography, i); the model/optimiser state is restored bit for bit from the checkpoint, so an
 // interrupted and resumed run equals an uninterrupted one with the same seed.
 // Files in output_dir: checkpoint.safetensors (latest), best.safetensors (best validation
-// score), log.jsonl (one JSON object per logged step or validation).
+// score), best_model.safetensors (its network only: a model file), log.jsonl (one JSON object per
+// logged step or validation).
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,11 @@ struct StepStats {
   double loss = 0;                 // the batch loss L (spec section 7)
   int images_counted = 0;          // images with at least one masked keypoint
   long long masked_keypoints = 0;  // sum over the batch of mask_i
+  // Where the step's time went (seconds; 0 when a model does not measure it): network forward
+  // and NeSS map download, online targets, loss + backward + optimiser update.
+  double forward_seconds = 0;
+  double targets_seconds = 0;
+  double update_seconds = 0;
 };
 
 // A network plus its optimiser. Implementations: the NeSS U-Net on the device; small host models
@@ -44,6 +51,7 @@ struct ValidationResult {
   std::string metric;  // e.g. "h_maa" or "mean_loss"
   double value = 0;
   bool higher_is_better = true;
+  std::map<std::string, double> extra;  // further numbers for the log (e.g. mean_loss)
 };
 
 // Scores the current model on held-out data; must not change the model's state.
@@ -88,6 +96,8 @@ LoopSummary RunTrainingLoop(TrainModel& model,
 // Output file names inside output_dir.
 std::string CheckpointPath(const std::string& output_dir);
 std::string BestCheckpointPath(const std::string& output_dir);
+// The network part of the best checkpoint as a model file (ness extract / eval --model).
+std::string BestModelPath(const std::string& output_dir);
 std::string LogPath(const std::string& output_dir);
 
 }  // namespace ness::host::training

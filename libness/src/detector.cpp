@@ -7,8 +7,8 @@
 #include "ness/error.hpp"
 
 #include "libness/src/base_detector.hpp"
-#include "libness/src/stability/stability_detector.hpp"
 #include "libness/src/ness_st_detector.hpp"
+#include "libness/src/stability/stability_detector.hpp"
 
 namespace ness {
 namespace {

@@ -1,27 +1,69 @@
 // SPDX-License-Identifier: MIT
 // ness::Train: options and data checks, then the resumable loop of host/training with the
-// device U-Net train step. The step needs the U-Net training engine (host/nn/unet.hpp, issue 7
-// dependency); until it is part of the build, Train stops with a clear error after checking
-// the options and the data lists.
+// device U-Net train step (host/training/unet_trainer) and, when a validation list is given,
+// the homography-mAA validator (libness/src/training/training_validation).
 #include "ness/training.hpp"
+
+#include <algorithm>
+#include <memory>
 
 #include "ness/error.hpp"
 
+#include "host/runtime.hpp"
 #include "host/training/image_list.hpp"
+#include "host/training/training_loop.hpp"
+#include "host/training/unet_trainer.hpp"
+#include "libness/src/training/training_validation.hpp"
 
 namespace ness {
 
 TrainingSummary Train(const TrainingOptions& options, const std::function<bool()>& stop_requested) {
-  (void)stop_requested;
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
   const auto train = host::training::LoadImageList(options.train_list, options.data_root);
-  if (!options.val_list.empty()) {
-    host::training::LoadImageList(options.val_list, options.data_root);
+  std::vector<std::string> val;
+  if (!options.val_list.empty())
+    val = host::training::LoadImageList(options.val_list, options.data_root);
+
+  auto runtime = host::Runtime::Create(options.device);
+  host::training::UNetTrainer<float> trainer(runtime, options);
+
+  host::training::LoopOptions lo;
+  lo.iterations = options.iterations;
+  lo.checkpoint_every = options.checkpoint_every;
+  lo.validate_every = options.validate_every;
+  lo.log_every = options.log_every;
+  lo.output_dir = options.output_dir;
+  lo.resume = options.resume;
+  lo.seed = options.seed;
+  lo.config = options.TrajectoryConfig();
+  lo.scheduler.crop_size = options.crop_size;
+  lo.scheduler.batch_size = options.batch_size;
+  lo.scheduler.num_workers = options.workers;
+  lo.scheduler.queue_capacity = options.queue_capacity;
+  lo.scheduler.skip_bad_images = options.skip_bad_images;
+
+  std::unique_ptr<internal::TrainingValidator> validator;
+  host::training::Validator validate;
+  if (!val.empty() && options.validate_every > 0) {
+    validator = std::make_unique<internal::TrainingValidator>(options, val);
+    validate = [&](host::training::TrainModel&) { return validator->Run(trainer); };
   }
-  throw Error("ness train: " + std::to_string(train.size()) +
-              " training images found, but this build has no U-Net training engine yet "
-              "(host/nn/unet.hpp from the unet branch); nothing was trained");
+  const host::training::LoopSummary s =
+      host::training::RunTrainingLoop(trainer, train, lo, validate, stop_requested);
+
+  TrainingSummary out;
+  out.first_iteration = s.first_iteration;
+  out.iteration = s.iteration;
+  out.interrupted = s.interrupted;
+  out.final_loss = s.losses.empty() ? 0.0 : s.losses.back();
+  out.seconds = s.seconds;
+  out.iterations_per_second = s.seconds > 0 ? (s.iteration - s.first_iteration) / s.seconds : 0.0;
+  out.data_wait_seconds = s.data_wait_seconds;
+  out.best_metric = s.best_metric;
+  out.best_iteration = s.best_iteration;
+  out.checkpoint = s.checkpoint;
+  return out;
 }
 
 }  // namespace ness

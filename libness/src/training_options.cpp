@@ -100,6 +100,15 @@ bool TrainingOptions::Check(std::string* error) const {
   if (log_every < 1) return fail("log_every", s(log_every), "log_every >= 1");
   if (workers < 1) return fail("workers", s(workers), "workers >= 1");
   if (queue_capacity < 1) return fail("queue_capacity", s(queue_capacity), "queue_capacity >= 1");
+  if (val_image_width < 32 || val_image_height < 32) {
+    return fail("val_image_width", s(val_image_width), "val_image_width, val_image_height >= 32");
+  }
+  if (val_num_keypoints < 1) {
+    return fail("val_num_keypoints", s(val_num_keypoints), "val_num_keypoints >= 1");
+  }
+  if (val_crops_per_image < 1) {
+    return fail("val_crops_per_image", s(val_crops_per_image), "val_crops_per_image >= 1");
+  }
   return device.Check(error);
 }
 

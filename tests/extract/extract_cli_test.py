@@ -199,7 +199,8 @@ def test_bad_inputs():
 
 def test_errors_for_unavailable_options():
     p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
-    check("ness-st" in p.stderr and "not built in yet" in p.stderr, p.stderr)
+    # ness-st is built in (unet branch) but needs a model file, which extract does not pass yet.
+    check("ness-st needs a model file" in p.stderr, p.stderr)
     p = run("--detector", "sift", BUILDING, expect=1)
     check("valid detectors" in p.stderr, p.stderr)
     p = run("--format", "colmap", "--descriptor", "none", BUILDING, expect=1)

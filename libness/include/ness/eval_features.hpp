@@ -25,7 +25,7 @@ struct FeatureOptions {
   // Support size given to the descriptor for every keypoint (cv::KeyPoint::size, pixels);
   // orientation is fixed to 0 (upright). > 0.
   float patch_size = 12.0f;
-  std::string model;  // NeSS-ST model file ("" = the shipped model)
+  std::string model;  // NeSS-ST model file (required for ness-st)
   DeviceOptions device;
 
   bool Check(std::string* error) const;

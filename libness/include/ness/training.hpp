@@ -22,8 +22,11 @@ TrainingTarget ParseTrainingTarget(const std::string& name);
 
 struct TrainingOptions {
   // Data. train_list: a data_lists/ text file (paths relative to data_root, or to the list's
-  // folder when data_root is empty) or a folder of images. val_list: held-out validation data,
-  // the same forms (mean loss on fixed crops) or empty for no validation.
+  // folder when data_root is empty) or a folder of images. val_list: held-out validation photos,
+  // the same forms, or empty for no validation. Validation (every validate_every iterations):
+  // homography mAA of NeSS-ST with the current weights on HPatches-format sequences made once
+  // from these photos (MakeHomographyBenchmark, in output_dir/validation/), the metric that
+  // picks best.safetensors, and the mean loss (inference mode) on fixed crops of them.
   std::string train_list;
   std::string val_list;
   std::string data_root;
@@ -64,6 +67,12 @@ struct TrainingOptions {
   int workers = 2;               // decoding threads of the batch scheduler
   int queue_capacity = 2;        // prefetched batches
   bool skip_bad_images = false;  // skip undecodable images instead of stopping
+  // Validation benchmark: image size of the generated sequences, keypoints per image, and the
+  // number of fixed crops per photo for the validation loss. Do not shape the trajectory.
+  int val_image_width = 640;
+  int val_image_height = 480;
+  int val_num_keypoints = 2048;
+  int val_crops_per_image = 2;
   DeviceOptions device;
 
   // ps + floor(4 d) when border < 0, else border.

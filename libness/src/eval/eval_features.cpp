@@ -66,6 +66,7 @@ class ExtractorImpl : public FeatureExtractor {
       d.kind = ParseDetectorKind(options.detector);
       d.num_keypoints = options.num_keypoints;
       d.device = options.device;
+      d.model_path = options.model;  // ness-st only; "" fails DetectorOptions::Check
       detector_ = Detector::Create(d);
     }
   }
