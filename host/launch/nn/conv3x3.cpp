@@ -15,6 +15,13 @@ namespace {
 
 int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }
 
+void RequireDisjoint(const TensorView& in, const TensorView& out, const char* where) {
+  Require(in.buffer() != out.buffer() || in.offset + size_t(in.n) * in.image_stride <= out.offset ||
+              out.offset + size_t(out.n) * out.image_stride <= in.offset,
+          where,
+          "input and output must not share storage");
+}
+
 // The shared fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out).
 void LaunchConv(NnContext& ctx,
                 const TensorView& in,
@@ -23,10 +30,7 @@ void LaunchConv(NnContext& ctx,
                 const TensorView& out,
                 bool accumulate,
                 const char* where) {
-  Require(in.buffer() != out.buffer() || in.offset + size_t(in.n) * in.image_stride <= out.offset ||
-              out.offset + size_t(out.n) * out.image_stride <= in.offset,
-          where,
-          "input and output must not share storage");
+  RequireDisjoint(in, out, where);
   RequireSpan(packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, where, "weights");
   const int owb = ctx.tiles().conv_owb;
   cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, "-DOWB=" + std::to_string(owb));
@@ -54,6 +58,7 @@ void LaunchConv(NnContext& ctx,
 }  // namespace
 
 size_t Conv3x3PackedForwardCount(int c_in, int c_out) {
+  if (c_out == 1) return size_t(Blocks(c_in)) * kChannelBlock * 9;
   return size_t(Blocks(c_out)) * kChannelBlock * c_in * 9;
 }
 size_t Conv3x3PackedBackwardCount(int c_in, int c_out) {
@@ -62,8 +67,10 @@ size_t Conv3x3PackedBackwardCount(int c_in, int c_out) {
 
 void Conv3x3PackForwardWeights(
     NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
+  // OC == 1 uses the lanes-over-input-channels packing of conv3x3_fwd_oc1 (= the backward
+  // layout without the flip).
   internal::PackWeights(
-      ctx, weights, c_in, c_out, 9, true, false, false, packed, "Conv3x3PackForwardWeights");
+      ctx, weights, c_in, c_out, 9, true, c_out == 1, false, packed, "Conv3x3PackForwardWeights");
 }
 
 void Conv3x3PackBackwardWeights(
@@ -81,6 +88,28 @@ void Conv3x3Forward(NnContext& ctx,
   RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
   RequireShape(y, x.n, -1, x.h, x.w, x.real, where, "y");
   RequireSpan(bias, size_t(y.c), x.real, where, "bias");
+  if (y.c == 1) {
+    RequireDisjoint(x, y, where);
+    RequireSpan(packed_forward, Conv3x3PackedForwardCount(x.c, 1), x.real, where, "weights");
+    cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd_oc1", x.real);
+    SetArgs(k,
+            x.buffer,
+            ToInt(x.offset, where),
+            ToInt(x.image_stride, where),
+            x.c,
+            packed_forward.buffer,
+            ToInt(packed_forward.offset, where),
+            bias.buffer,
+            ToInt(bias.offset, where),
+            y.buffer,
+            ToInt(y.offset, where),
+            ToInt(y.image_stride, where),
+            0,
+            x.h,
+            x.w);
+    ctx.Run(k, cl::NDRange((x.w + 7) / 8, x.h, x.n));
+    return;
+  }
   LaunchConv(ctx, x, packed_forward, &bias, y, false, where);
 }
 
@@ -101,16 +130,76 @@ struct BwdWeightsPlan {
   internal::RowSplit split;
   size_t part_count, bpart_count;
 };
+// Bytes of one row of x (all blocks) plus one row of dy (all blocks).
+size_t RowBytes(const TensorView& x, int c_out) {
+  return size_t(x.pitch()) * kChannelBlock * RealBytes(x.real) * (x.blocks() + Blocks(c_out));
+}
 BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   BwdWeightsPlan p;
+  if (c_out == 1) {  // conv3x3_bwd_weights_oc1_partial: one channel block per work-item
+    p.icb = 0;
+    p.groups = x.blocks();
+    p.c_padded = x.blocks() * kChannelBlock;
+    p.ocbs = 1;
+    p.split = internal::ChooseRowSplit(
+        x.n * x.h, p.groups, ctx.tiles(), RowBytes(x, 1), size_t(p.groups) * 9 * kChannelBlock);
+    p.part_count = size_t(p.split.chunks) * p.groups * 9 * kChannelBlock;
+    p.bpart_count = size_t(p.split.chunks);
+    return p;
+  }
   p.icb = ctx.tiles().bwdw_icb;
   p.groups = (x.c + p.icb - 1) / p.icb;
   p.c_padded = p.groups * p.icb;
   p.ocbs = Blocks(c_out);
-  p.split = internal::ChooseRowSplit(x.n * x.h, p.groups * p.ocbs, ctx.tiles().bwdw_min_items);
+  p.split = internal::ChooseRowSplit(x.n * x.h,
+                                     p.groups * p.ocbs,
+                                     ctx.tiles(),
+                                     RowBytes(x, c_out),
+                                     size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
   p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
   p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
   return p;
+}
+}  // namespace
+
+namespace {
+void BackwardWeightsOc1(NnContext& ctx,
+                        const TensorView& x,
+                        const TensorView& dy,
+                        const SpanView& dweights,
+                        const SpanView& dbias,
+                        const SpanView& scratch,
+                        const BwdWeightsPlan& p) {
+  const char* where = "Conv3x3BackwardWeights";
+  cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_bwd_weights_oc1_partial", x.real);
+  SetArgs(k,
+          x.buffer,
+          ToInt(x.offset, where),
+          ToInt(x.image_stride, where),
+          x.c,
+          dy.buffer,
+          ToInt(dy.offset, where),
+          ToInt(dy.image_stride, where),
+          x.n,
+          x.h,
+          x.w,
+          p.split.rows_per_chunk,
+          scratch.buffer,
+          ToInt(scratch.offset, where),
+          ToInt(scratch.offset + p.part_count, where));
+  ctx.Run(k, cl::NDRange(p.groups, p.split.chunks));
+  cl::Kernel& r = ctx.Kernel("conv3x3.cl", "conv3x3_reduce_oc1", x.real);
+  SetArgs(r,
+          scratch.buffer,
+          ToInt(scratch.offset, where),
+          ToInt(scratch.offset + p.part_count, where),
+          p.split.chunks,
+          x.c,
+          dweights.buffer,
+          ToInt(dweights.offset, where),
+          dbias.buffer,
+          ToInt(dbias.offset, where));
+  ctx.Run(r, cl::NDRange(RoundUp(size_t(x.c) * 9 + 1, 64)));
 }
 }  // namespace
 
@@ -132,6 +221,10 @@ void Conv3x3BackwardWeights(NnContext& ctx,
   RequireSpan(dweights, size_t(dy.c) * x.c * 9, x.real, where, "dweights");
   RequireSpan(dbias, size_t(dy.c), x.real, where, "dbias");
   RequireSpan(scratch, p.part_count + p.bpart_count, x.real, where, "scratch");
+  if (dy.c == 1) {
+    BackwardWeightsOc1(ctx, x, dy, dweights, dbias, scratch, p);
+    return;
+  }
   cl::Kernel& k = ctx.Kernel(
       "conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, "-DICB=" + std::to_string(p.icb));
   SetArgs(k,
