@@ -201,7 +201,7 @@ def test_errors_for_unavailable_options():
     p = run("--with-stability", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
     check("--with-stability" in p.stderr and "not available" in p.stderr, p.stderr)
     p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
-    check("ness-st" in p.stderr and "not built in yet" in p.stderr, p.stderr)
+    check("ness-st" in p.stderr and "model" in p.stderr, p.stderr)  # ness-st needs a model file
     p = run("--detector", "sift", BUILDING, expect=1)
     check("valid detectors" in p.stderr, p.stderr)
     p = run("--format", "colmap", "--descriptor", "none", BUILDING, expect=1)
