@@ -60,6 +60,17 @@ TEST(DetectorOptionsCheck, RejectsInvalidValues) {
   EXPECT_THROW(Detector::Create(o), InvalidArgument);
 }
 
+TEST(DetectorCreate, NessStNeedsAModel) {
+  // Every kind is built in now (ss-st / rs-st: tests/stability, ness-st:
+  // tests/libness/ness_model_test.cpp); ness-st without model_path is rejected by Check.
+  DetectorOptions o;
+  o.kind = DetectorKind::kNessSt;
+  std::string error;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("model_path"), std::string::npos) << error;
+  EXPECT_THROW(Detector::Create(o), InvalidArgument);
+}
+
 TEST(Detector, RejectsBadImages) {
   auto det = Detector::Create({});
   EXPECT_THROW(det->Detect(cv::Mat()), InvalidArgument);

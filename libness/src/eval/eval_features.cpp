@@ -73,6 +73,7 @@ class ExtractorImpl : public FeatureExtractor {
       // 1.93 px with kNewton and 3.67 px with kTensor (one RANSAC outcome on ~115 inliers).
       d.subpixel_method = SubpixelMethod::kNewton;
       d.device = options.device;
+      d.model_path = options.model;  // ness-st only; "" fails DetectorOptions::Check
       detector_ = Detector::Create(d);
     }
   }
