@@ -25,3 +25,17 @@ add_subdirectory(eval)
 add_subdirectory(nn)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unet_tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/training_tests.cmake)
+# The consumer is built with the same sanitizers as this tree (an instrumented libness needs them).
+set(NESS_CONSUMER_FLAGS "")
+if(NESS_ENABLE_ASAN)
+  string(APPEND NESS_CONSUMER_FLAGS " -fsanitize=address")
+endif()
+if(NESS_ENABLE_UBSAN)
+  string(APPEND NESS_CONSUMER_FLAGS " -fsanitize=undefined")
+endif()
+add_test(NAME package/find_package_test COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR}
+         "-DFLAGS=${NESS_CONSUMER_FLAGS}"
+         -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer
+         -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/package/find_package_test.cmake)
+set_tests_properties(package/find_package_test PROPERTIES LABELS device TIMEOUT 600)
