@@ -288,11 +288,12 @@ std::vector<uint8_t> SerializeSafetensors(const TensorFile& file) {
   uint8_t* data = out.data() + 8 + text.size();
   for (const auto& [name, t] : file.tensors) {
     (void)name;
+    // memcpy with a null source is undefined even for 0 bytes (empty tensors): skip those.
     if (t.dtype == DType::kF32) {
-      std::memcpy(data, t.f32.data(), t.f32.size() * 4);
+      if (!t.f32.empty()) std::memcpy(data, t.f32.data(), t.f32.size() * 4);
       data += t.f32.size() * 4;
     } else {
-      std::memcpy(data, t.i64.data(), t.i64.size() * 8);
+      if (!t.i64.empty()) std::memcpy(data, t.i64.data(), t.i64.size() * 8);
       data += t.i64.size() * 8;
     }
   }

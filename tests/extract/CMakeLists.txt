@@ -17,3 +17,11 @@ add_test(NAME extract/extract_cli_test
          COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/extract_cli_test.py
                  $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch)
 set_tests_properties(extract/extract_cli_test PROPERTIES LABELS device TIMEOUT 600)
+if(NESS_ENABLE_ASAN)
+  # LeakSanitizer's exit-time scan hits a fatal error ("LeakSanitizer has encountered a fatal
+  # error") in the multi-threaded `ness extract` process on this platform, which turns exit 0 into
+  # 1. Address and UB checks stay on for the binary; leak checks of the same library code run in
+  # extract/extraction_test and the other GoogleTest executables.
+  set_property(TEST extract/extract_cli_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
