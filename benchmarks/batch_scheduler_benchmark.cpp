@@ -5,8 +5,11 @@
 // consumer never waits for anything else, and the consumer's total wait.
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+
+#include "ness/error.hpp"
 
 #include "host/training/batch_scheduler.hpp"
 #include "host/training/image_list.hpp"
@@ -19,13 +22,18 @@ std::vector<std::string> Photos() {
   const std::string list = root + "/data_lists/training/train.txt";
   const std::string data = root + "/data/debian/root";
   if (!std::filesystem::exists(data)) return {};
-  return ness::host::training::LoadImageList(list, data);
+  try {
+    return ness::host::training::LoadImageList(list, data);
+  } catch (const ness::Error& e) {  // e.g. only the opencv-doc part was fetched
+    std::fprintf(stderr, "batch_scheduler_benchmark: %s\n", e.what());
+    return {};
+  }
 }
 
 void BM_BatchScheduler(benchmark::State& state) {
   static const auto photos = Photos();
   if (photos.empty()) {
-    state.SkipWithError("no training photos: run scripts/fetch_photos.sh");
+    state.SkipWithError("training photos missing: run scripts/fetch_photos.sh (all packages)");
     return;
   }
   ness::host::training::BatchSchedulerOptions o;
