@@ -91,6 +91,13 @@ void BM_UNetTrainStep(benchmark::State& state) {
   ness::host::nn::AdamOptions adam;
   engine.TrainStep(x, n, s, s, kp, target, mask, k, adam);  // warm-up
   for (auto _ : state) engine.TrainStep(x, n, s, s, kp, target, mask, k, adam);
+  ness::host::KernelTimer timer;  // per-kernel device times of one step (stderr)
+  engine.context().set_timer(&timer);
+  engine.TrainStep(x, n, s, s, kp, target, mask, k, adam);
+  Rt().Finish();
+  engine.context().set_timer(nullptr);
+  std::fprintf(
+      stderr, "train step %dx%d batch %d per kernel:\n%s", s, s, n, timer.Report().c_str());
   // Forward + backward-data + backward-weights: 3 x the forward's multiply-adds.
   const double flop = 3.0 * 2.0 * ForwardMacs(arch, s, s) * n;
   state.counters["GFLOP/s"] =

@@ -17,6 +17,14 @@ void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
 // subcommands under one group (`ness eval homography` / `ness eval pose`, `ness make-benchmark`).
 CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::string& help);
 
+// The values of a tuned-parameters JSON (`--tune` output): {"lowe_ratio": r, "inlier_threshold_px":
+// t, ...}. Throws IoError naming the file when it is missing, malformed or out of range.
+struct TunedParams {
+  double ratio = 0;
+  double threshold_px = 0;
+};
+TunedParams ReadTunedParams(const std::string& path);
+
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
 void RegisterExtractCommand(CLI::App& app);

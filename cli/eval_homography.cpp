@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -26,26 +25,14 @@ struct Args {
   HomographyEvalOptions eval;
 };
 
-void ApplyParams(const std::string& path, Args* a) {
-  std::ifstream in(path);
-  if (!in) throw IoError(path + ": cannot open tuned parameters");
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const std::exception& e) {
-    throw IoError(path + ": not valid JSON: " + e.what());
-  }
-  if (!j.contains("lowe_ratio") || !j["lowe_ratio"].is_number() ||
-      !j.contains("inlier_threshold_px") || !j["inlier_threshold_px"].is_number())
-    throw IoError(path + ": needs numbers 'lowe_ratio' and 'inlier_threshold_px'");
-  if (a->ratio < 0) a->eval.ratio = j["lowe_ratio"].get<double>();
-  if (a->threshold < 0) a->eval.ransac.threshold = j["inlier_threshold_px"].get<double>();
-}
-
 void Run(Args& a) {
   if (a.ratio >= 0) a.eval.ratio = a.ratio;
   if (a.threshold >= 0) a.eval.ransac.threshold = a.threshold;
-  if (!a.params.empty()) ApplyParams(a.params, &a);
+  if (!a.params.empty()) {
+    const TunedParams p = ReadTunedParams(a.params);
+    if (a.ratio < 0) a.eval.ratio = p.ratio;
+    if (a.threshold < 0) a.eval.ransac.threshold = p.threshold_px;
+  }
   a.eval.progress = !a.quiet;
   const auto pairs =
       a.pairs.empty() ? ScanHPatchesFolder(a.root) : ReadHomographyPairList(a.pairs, a.root);

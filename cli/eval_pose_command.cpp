@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
@@ -18,6 +19,7 @@
 #include "ness/eval_features.hpp"
 #include "ness/eval_result.hpp"
 #include "ness/pose_eval.hpp"
+#include "ness/pose_tune.hpp"
 
 #include "cli/commands.hpp"
 
@@ -28,8 +30,8 @@ namespace fs = std::filesystem;
 
 struct EvalPoseArgs {
   std::string pairs, root, layout = "auto", estimator = "fundamental", output, method, dataset;
-  std::string usac = "magsac", cache;
-  bool quiet = false;
+  std::string usac = "magsac", cache, params;
+  bool quiet = false, tune = false;
   FeatureOptions features;
   double ratio = -1, threshold = -1, pixel_offset = -1;
   int max_iterations = -1, threads = 0, limit = 0;
@@ -73,6 +75,53 @@ void ParallelFor(size_t n, int threads, const char* what, bool progress, Fn&& fn
   if (!first_error.empty()) throw Error(first_error);
 }
 
+// --tune: ratio, then threshold sweeps on these (validation) pairs; writes the chosen values.
+void RunTune(const EvalPoseArgs& a,
+             const std::vector<PosePair>& pairs,
+             const std::map<std::pair<std::string, int>, size_t>& index,
+             const std::vector<Features>& features,
+             const PoseEvalOptions& opt,
+             const std::string& method,
+             const std::string& dataset,
+             int threads) {
+  std::vector<const Features*> f0, f1;
+  for (const auto& p : pairs) {
+    f0.push_back(&features[index.at({p.image0, p.rot0})]);
+    f1.push_back(&features[index.at({p.image1, p.rot1})]);
+  }
+  PoseTuningOptions tuning;
+  tuning.num_threads = threads;
+  tuning.progress = !a.quiet;
+  PoseTuningTrace trace;
+  const PoseEvalOptions tuned = TunePose(pairs, f0, f1, opt, tuning, &trace);
+  nlohmann::json j;
+  j["method"] = method;
+  j["dataset"] = dataset;
+  j["protocol"] = "pose";
+  j["estimator"] = a.estimator;
+  j["objective"] = "r_maa+t_maa";
+  j["num_pairs"] = pairs.size();
+  j["lowe_ratio"] = trace.best_ratio;
+  j["inlier_threshold_px"] = trace.best_threshold;
+  j["best_r_maa"] = trace.best_r_maa;
+  j["best_t_maa"] = trace.best_t_maa;
+  j["ratio_grid"] = trace.ratio_grid;
+  j["ratio_r_maa"] = trace.ratio_r_maa;
+  j["ratio_t_maa"] = trace.ratio_t_maa;
+  j["threshold_grid"] = trace.threshold_grid;
+  j["threshold_r_maa"] = trace.threshold_r_maa;
+  j["threshold_t_maa"] = trace.threshold_t_maa;
+  WriteFileAtomic(a.output, j.dump(2) + "\n");
+  std::printf(
+      "tuned %s: lowe_ratio %.2f, inlier_threshold_px %.2f (R-mAA %.4f, t-mAA %.4f) -> %s\n",
+      method.c_str(),
+      tuned.match.ratio,
+      trace.best_threshold,
+      trace.best_r_maa,
+      trace.best_t_maa,
+      a.output.c_str());
+}
+
 void RunEvalPose(const EvalPoseArgs& a) {
   const double t_start = Now();
   PoseEvalOptions opt;
@@ -82,6 +131,14 @@ void RunEvalPose(const EvalPoseArgs& a) {
   opt.match.ratio = a.ratio > 0 ? a.ratio : (essential ? 0.90 : 0.99);
   opt.fundamental.threshold_px = a.threshold > 0 ? a.threshold : 0.6;
   opt.essential.threshold_px = a.threshold > 0 ? a.threshold : 2.2;
+  if (!a.params.empty()) {  // explicit --ratio / --threshold win over the tuned file
+    const TunedParams p = ReadTunedParams(a.params);
+    if (a.ratio <= 0) opt.match.ratio = p.ratio;
+    if (a.threshold <= 0) {
+      opt.fundamental.threshold_px = p.threshold_px;
+      opt.essential.threshold_px = p.threshold_px;
+    }
+  }
   opt.fundamental.preset = ParseUsacPreset(a.usac);
   if (a.max_iterations > 0) {
     opt.fundamental.max_iterations = a.max_iterations;
@@ -130,6 +187,13 @@ void RunEvalPose(const EvalPoseArgs& a) {
   const PoseFeatureSet fs_set = ExtractPoseFeatures(pose_images, fo);
   const std::vector<Features>& features = fs_set.features;
   const double extract_wall = fs_set.wall_seconds;
+  const std::string method =
+      a.method.empty() ? a.features.detector + "+" + a.features.descriptor : a.method;
+  const std::string dataset = a.dataset.empty() ? fs::path(a.pairs).stem().string() : a.dataset;
+  if (a.tune) {
+    RunTune(a, pairs, index, features, opt, method, dataset, threads);
+    return;
+  }
 
   std::vector<PosePairResult> results(pairs.size());
   struct PairFn {
@@ -151,8 +215,8 @@ void RunEvalPose(const EvalPoseArgs& a) {
   const double pairs_wall = Now() - t_pairs;
 
   EvalResult r;
-  r.method = a.method.empty() ? a.features.detector + "+" + a.features.descriptor : a.method;
-  r.dataset = a.dataset.empty() ? fs::path(a.pairs).stem().string() : a.dataset;
+  r.method = method;
+  r.dataset = dataset;
   SummarizePose(results, pairs, opt.max_threshold_deg, &r);
   r.text_parameters["estimator"] = a.estimator;
   r.text_parameters["layout"] = ToString(layout);
@@ -198,20 +262,11 @@ void RunEvalPose(const EvalPoseArgs& a) {
               r.timing["extract_per_image"]);
 }
 
-CLI::App* SubcommandOf(CLI::App& app, const std::string& name, const std::string& description) {
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
-    if (sub->get_name() == name) return sub;
-  }
-  CLI::App* sub = app.add_subcommand(name, description);
-  sub->require_subcommand(1);
-  return sub;
-}
-
 }  // namespace
 
 void RegisterEvalPoseCommand(CLI::App& app) {
   auto a = std::make_shared<EvalPoseArgs>();
-  CLI::App* eval = SubcommandOf(app, "eval", "Evaluate a detector on a benchmark");
+  CLI::App* eval = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
   CLI::App* c = eval->add_subcommand("pose", "Relative-pose mAA on a pair list with ground truth");
   c->add_option("--pairs", a->pairs, "pairs text file or IMC-PT/MegaDepth/ScanNet CSV list")
       ->required();
@@ -233,11 +288,16 @@ void RegisterEvalPoseCommand(CLI::App& app) {
                 "0.5 for the CSV layouts)");
   c->add_option("--threads", a->threads, "worker threads (default: all cores)");
   c->add_option("--cache", a->cache, "HDF5 feature cache (resumes when present)");
+  c->add_flag("--tune",
+              a->tune,
+              "sweep the Lowe ratio, then the inlier threshold (spec grids), on these (validation) "
+              "pairs, objective R-mAA + t-mAA; --output receives the chosen values");
+  c->add_option("--params", a->params, "tuned parameters JSON written by --tune");
   c->add_flag("--quiet", a->quiet, "no progress on stderr");
   c->add_option("--limit", a->limit, "evaluate only the first N pairs");
   c->add_option("--method", a->method, "method name in the result (default detector+descriptor)");
   c->add_option("--dataset", a->dataset, "dataset name in the result (default: list file stem)");
-  c->add_option("--output", a->output, "result JSON file")->required();
+  c->add_option("--output", a->output, "result JSON (or tuned parameters with --tune)")->required();
   AddDeviceOptions(c, &a->features.device);
   c->callback([a] { RunEvalPose(*a); });
 }

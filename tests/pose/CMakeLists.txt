@@ -2,6 +2,7 @@
 # Tests of the relative-pose evaluation: estimators, metrics, pair lists and dataset layouts.
 ness_add_test(NAME pose/pose_metrics_test SRCS pose_metrics_test.cpp)
 ness_add_test(NAME pose/pose_estimators_test SRCS pose_estimators_test.cpp LIBS opencv_calib3d)
+ness_add_test(NAME pose/pose_tune_test SRCS pose_tune_test.cpp LIBS opencv_calib3d)
 ness_add_test(NAME pose/pose_pairs_test SRCS pose_pairs_test.cpp LIBS hdf5::hdf5 opencv_calib3d)
 add_executable(pose_degensac_compare_tool degensac_compare_tool.cpp)
 ness_target_defaults(pose_degensac_compare_tool)

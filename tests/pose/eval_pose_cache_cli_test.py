@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: MIT
 # `ness eval pose --cache`: a run on the first pairs only (the cache an interrupted run leaves),
 # then a run on all pairs loads those images from the cache, extracts only the others and gives
-# the same result as a run without cache; a third run extracts nothing. OpenCV SIFT (no device).
+# the same result as a run without cache; a third run extracts nothing. `--tune` writes the
+# chosen ratio / threshold with the spec's grids and `--params` feeds them to a run (explicit
+# --ratio wins); a malformed params file is an error naming it. OpenCV SIFT (no device).
 # Usage: python3 eval_pose_cache_cli_test.py NESS_BINARY SCRATCH_DIR
 import json
 import os
@@ -70,5 +72,26 @@ wrong = subprocess.run([ness, 'eval', 'pose', '--pairs', os.path.join(scratch, '
                         '--detector', 'orb', '--cache', cache, '--output',
                         os.path.join(scratch, 'x.json')], capture_output=True, text=True)
 check(wrong.returncode != 0 and 'cache.h5' in wrong.stderr, 'cache of another method refused')
+tuned, err = run('tuned.json', '--cache', cache, '--tune')
+check(tuned.get('objective') == 'r_maa+t_maa', 'tune objective is R-mAA + t-mAA')
+check(tuned.get('ratio_grid') == [0.93, 0.94, 0.95, 0.96, 0.97, 0.98, 0.99, 1.0], 'F ratio grid')
+check(len(tuned.get('threshold_grid', [])) == 13 and tuned['threshold_grid'][0] == 0.5,
+      'F threshold grid 0.5..1.7')
+check(tuned.get('lowe_ratio') in tuned['ratio_grid'], 'chosen ratio from the grid')
+check(tuned.get('inlier_threshold_px') in tuned['threshold_grid'], 'chosen threshold from the grid')
+s_r = [a + b for a, b in zip(tuned['ratio_r_maa'], tuned['ratio_t_maa'])]
+check(tuned['ratio_grid'][s_r.index(max(s_r))] == tuned['lowe_ratio'], 'ratio is the first argmax')
+params = os.path.join(scratch, 'tuned.json')
+used, _ = run('used.json', '--cache', cache, '--params', params)
+check(used['parameters']['ratio'] == tuned['lowe_ratio'], '--params sets the ratio')
+check(used['parameters']['threshold_px'] == tuned['inlier_threshold_px'], '--params sets the threshold')
+over, _ = run('over.json', '--cache', cache, '--params', params, '--ratio', '0.5')
+check(over['parameters']['ratio'] == 0.5, 'explicit --ratio wins over --params')
+with open(os.path.join(scratch, 'bad.json'), 'w') as f:
+    f.write('{"lowe_ratio": "high"}')
+bad = subprocess.run([ness, 'eval', 'pose', '--pairs', os.path.join(scratch, 'pairs.txt'),
+                      '--detector', 'sift', '--params', os.path.join(scratch, 'bad.json'),
+                      '--output', os.path.join(scratch, 'y.json')], capture_output=True, text=True)
+check(bad.returncode != 0 and 'bad.json' in bad.stderr, 'malformed params named: ' + bad.stderr)
 print('eval_pose_cache_cli_test: %d failed checks' % len(failures))
 sys.exit(1 if failures else 0)

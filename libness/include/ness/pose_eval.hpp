@@ -55,6 +55,14 @@ PosePairResult EvaluatePosePair(const Features& features0,
                                 const PosePair& pair,
                                 const PoseEvalOptions& options);
 
+// The same with the matches given (index1 into features0, index2 into features1), e.g. from
+// MatchFromNeighbors while sweeping the ratio; match_seconds stays 0.
+PosePairResult EvaluatePoseFromMatches(const Features& features0,
+                                       const Features& features1,
+                                       const std::vector<Match>& matches,
+                                       const PosePair& pair,
+                                       const PoseEvalOptions& options);
+
 // Fills num_pairs, num_failures, summaries r_maa / t_maa and curves r_acc / t_acc (split "all"
 // plus one split per non-empty PosePair::category, e.g. ScanNet's frame intervals), and
 // summaries "num_inliers" / "num_matches" (means over all pairs). results[i] belongs to pairs[i].

@@ -41,14 +41,33 @@ PosePairResult EvaluatePosePair(const Features& f0,
                                 const PoseEvalOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
-  PosePairResult r;
+  std::vector<Match> matches;
+  double match_seconds = 0;
   try {
-    auto t0 = std::chrono::steady_clock::now();
-    std::vector<Match> matches;
+    const auto t0 = std::chrono::steady_clock::now();
     if (f0.descriptors.rows > 0 && f1.descriptors.rows > 0) {
       matches = MatchDescriptors(f0.descriptors, f1.descriptors, options.match);
     }
-    r.match_seconds = Since(t0);
+    match_seconds = Since(t0);
+  } catch (const std::exception& e) {  // a pair that throws is a failure, never dropped
+    PosePairResult r;
+    r.failure = std::string("threw: ") + e.what();
+    return r;
+  }
+  PosePairResult r = EvaluatePoseFromMatches(f0, f1, matches, pair, options);
+  r.match_seconds = match_seconds;
+  return r;
+}
+
+PosePairResult EvaluatePoseFromMatches(const Features& f0,
+                                       const Features& f1,
+                                       const std::vector<Match>& matches,
+                                       const PosePair& pair,
+                                       const PoseEvalOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  PosePairResult r;
+  try {
     r.num_matches = static_cast<int>(matches.size());
     std::vector<cv::Point2d> p0, p1;
     const double o = options.pixel_offset;
@@ -57,7 +76,7 @@ PosePairResult EvaluatePosePair(const Features& f0,
       p0.emplace_back(a.x + o, a.y + o);
       p1.emplace_back(b.x + o, b.y + o);
     }
-    t0 = std::chrono::steady_clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     const PoseEstimate est =
         options.estimator == PoseEstimator::kFundamental
             ? EstimatePoseFundamental(p0, p1, pair.K0, pair.K1, options.fundamental)
@@ -69,6 +88,7 @@ PosePairResult EvaluatePosePair(const Features& f0,
     r.error = ComputePoseError(est, pair.T_0to1);
   } catch (const std::exception& e) {  // a pair that throws is a failure, never dropped
     r = PosePairResult{};
+    r.num_matches = static_cast<int>(matches.size());
     r.failure = std::string("threw: ") + e.what();
   }
   return r;
