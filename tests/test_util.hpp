@@ -40,12 +40,17 @@ inline std::vector<float> RandomFloats(size_t n,
   return v;
 }
 
-// A fresh empty directory under the system temp dir, unique per test.
+// The scratch directory of the running test (not created).
+inline std::filesystem::path ScratchDirPath(const ::testing::TestInfo& info) {
+  return std::filesystem::temp_directory_path() /
+         ("ness_test_" + std::string(info.test_suite_name()) + "_" + info.name() + "_" +
+          std::to_string(::getpid()));
+}
+
+// A fresh empty directory under the system temp dir, unique per test. tests/test_main.cpp
+// removes it when the test passes and keeps it (for inspection) when it fails.
 inline std::filesystem::path ScratchDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = std::filesystem::temp_directory_path() /
-             ("ness_test_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-              std::to_string(::getpid()));
+  const auto dir = ScratchDirPath(*::testing::UnitTest::GetInstance()->current_test_info());
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

@@ -168,9 +168,9 @@ std::vector<double> PooledMedians(const cv::Mat& hi, int f, size_t* matched) {
 // px; building.jpg / graf1.png; f = 2, 3, 4):
 //   no lens blur:      spec newton 0.23-0.25 / 0.20-0.25, tensor 0.086-0.130 / 0.108-0.135
 //   lens sigma 0.5 px: spec newton 0.26-0.35 / 0.21-0.35, tensor 0.064-0.074 / 0.073-0.085
-// The default (tensor) meets 0.1 px with a lens blur of 0.5 px (asserted); on perfectly sharp
-// block-averaged content it reaches 0.09-0.13 only (asserted < 0.15); the spec's Newton step
-// (any det bound, any outlier policy) stays at 0.19-0.35 on both.
+// The tensor step (SubpixelMethod::kTensor) meets 0.1 px with a lens blur of 0.5 px (asserted); on
+// perfectly sharp block-averaged content it reaches 0.09-0.13 only (asserted < 0.15); the spec's
+// Newton step (any det bound, any outlier policy) stays at 0.19-0.35 on both.
 TEST(Subpixel, EquivariantToExactSubpixelShiftsOfRealContent) {
   const std::string od =
       test::SourceDir() + "/data/debian/root/usr/share/doc/opencv-doc/examples/data/";
