@@ -3,6 +3,7 @@
 // multiple of 16 and cropping back, on the U-Net engine.
 #include "ness/ness_model.hpp"
 
+#include <iterator>
 #include <opencv2/imgproc.hpp>
 
 #include "ness/error.hpp"
@@ -40,6 +41,10 @@ class NessModelImpl : public NessModel {
   NessModelImpl(const std::string& path, std::shared_ptr<host::Runtime> rt)
       : path_(path), rt_(std::move(rt)) {
     host::nn::TensorFile file = host::nn::ReadSafetensors(path);
+    // A `ness train` checkpoint also holds the optimiser and loop state under "train.": skip it,
+    // so that a checkpoint serves as a model as it stands.
+    for (auto it = file.tensors.begin(); it != file.tensors.end();)
+      it = it->first.rfind("train.", 0) == 0 ? file.tensors.erase(it) : std::next(it);
     const host::nn::UNetArch arch = host::nn::InferArch(&file, path);
     engine_ = std::make_unique<host::nn::UNetEngine<float>>(*rt_, arch);
     engine_->SetWeights(file, path);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -114,6 +115,23 @@ TEST(NessModelTest, InputFormatsAgree) {
   EXPECT_THROW(model->ComputeMap(cv::Mat()), InvalidArgument);
   EXPECT_THROW(model->ComputeMap(cv::Mat(4, 4, CV_8UC2)), InvalidArgument);
   EXPECT_THROW(model->ComputeMap(cv::Mat(4, 4, CV_64FC1)), InvalidArgument);
+}
+
+TEST(NessModelTest, TrainingCheckpointLoadsAsTheSameModel) {
+  const std::string path = SaveModel("m.safetensors");
+  host::nn::TensorFile f = host::nn::ReadSafetensors(path);
+  f.tensors["train.adam.m.unet.down_layers.0.0.0.bias"] = host::nn::HostTensor::F32({4});
+  f.tensors["train.iteration"] = host::nn::HostTensor::I64({}, {7});
+  const std::string ckpt = (std::filesystem::path(path).parent_path() / "c.safetensors").string();
+  host::nn::WriteSafetensors(ckpt, f);
+  const cv::Mat bgr = RandomBgr(32, 48, test::TestSeed());
+  const cv::Mat want = NessModel::Load(path)->ComputeMap(bgr);
+  const cv::Mat got = NessModel::Load(ckpt)->ComputeMap(bgr);
+  EXPECT_EQ(cv::norm(got, want, cv::NORM_INF), 0.0);
+  // Other stray tensors are still refused.
+  f.tensors["extra.weight"] = host::nn::HostTensor::F32({4});
+  host::nn::WriteSafetensors(ckpt, f);
+  EXPECT_THROW(NessModel::Load(ckpt), IoError);
 }
 
 TEST(NessModelTest, LoadErrorsNameTheFile) {
