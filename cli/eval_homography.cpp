@@ -112,6 +112,9 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
                 a->eval.features.patch_size,
                 "descriptor support size in px (cv::KeyPoint::size, default 12)");
   c->add_option("--model", a->eval.features.model, "NeSS-ST model file (required for ness-st)");
+  c->add_option("--score-threshold",
+                a->eval.features.score_threshold,
+                "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");
   c->add_option("--ratio", a->ratio, "Lowe ratio for the homography (default 0.99)");
   c->add_option("--threshold", a->threshold, "RANSAC inlier threshold, px (default 5.4)");
   c->add_option("--params", a->params, "tuned parameters JSON written by --tune");

@@ -224,6 +224,7 @@ void RunEvalPose(const EvalPoseArgs& a) {
   r.text_parameters["descriptor"] = a.features.descriptor;
   r.numeric_parameters["num_keypoints"] = a.features.num_keypoints;
   r.numeric_parameters["patch_size"] = a.features.patch_size;
+  r.numeric_parameters["score_threshold"] = a.features.score_threshold;
   r.numeric_parameters["ratio"] = opt.match.ratio;
   r.numeric_parameters["threshold_px"] =
       essential ? opt.essential.threshold_px : opt.fundamental.threshold_px;
@@ -277,6 +278,9 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--num-keypoints", a->features.num_keypoints, "top-k keypoints (default 2048)");
   c->add_option("--descriptor", a->features.descriptor, "descriptor (default rootsift)");
   c->add_option("--model", a->features.model, "NeSS-ST model file");
+  c->add_option("--score-threshold",
+                a->features.score_threshold,
+                "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");
   c->add_option("--ratio", a->ratio, "Lowe ratio (default 0.99 fundamental, 0.90 essential)");
   c->add_option("--threshold", a->threshold, "inlier threshold px (default 0.6 F, 2.2 E)");
   c->add_option("--usac", a->usac, "USAC preset for F: default, accurate, magsac (default magsac)");

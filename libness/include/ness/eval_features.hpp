@@ -26,6 +26,9 @@ struct FeatureOptions {
   // orientation is fixed to 0 (upright). > 0.
   float patch_size = 12.0f;
   std::string model;  // NeSS-ST model file (required for ness-st)
+  // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's
+  // test-time value is 0; SS-ST / RS-ST always use at least their t_Shi). Finite, >= 0.
+  float score_threshold = 0.0f;
   DeviceOptions device;
 
   bool Check(std::string* error) const;

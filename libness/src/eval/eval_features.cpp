@@ -5,6 +5,7 @@
 #include "ness/eval_features.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -66,6 +67,7 @@ class ExtractorImpl : public FeatureExtractor {
       DetectorOptions d;
       d.kind = ParseDetectorKind(options.detector);
       d.num_keypoints = options.num_keypoints;
+      d.score_threshold = options.score_threshold;
       // The paper's protocol: the authors' sub-pixel step (spec section 4, the library's
       // default), not kTensor. Measured on graf1 -> graf3 (2048 Shi-Tomasi, RootSIFT at 12 px,
       // mutual NN, matches within 3 px of the true homography): median residual kNewton 0.715 px,
@@ -148,6 +150,9 @@ bool FeatureOptions::Check(std::string* error) const {
   } else if (!(patch_size > 0)) {
     msg << "Invalid FeatureOptions::patch_size = " << patch_size
         << ". Violated constraint: patch_size > 0";
+  } else if (!(score_threshold >= 0) || !std::isfinite(score_threshold)) {
+    msg << "Invalid FeatureOptions::score_threshold = " << score_threshold
+        << ". Violated constraint: finite and >= 0";
   } else {
     std::string device_error;
     if (!device.Check(&device_error)) msg << device_error;

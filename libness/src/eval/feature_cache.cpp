@@ -97,6 +97,7 @@ std::string FeatureSignature(const FeatureOptions& f) {
   std::ostringstream s;
   s << "detector=" << f.detector << ";k=" << f.num_keypoints << ";descriptor=" << f.descriptor
     << ";patch=" << f.patch_size << ";model=" << f.model;
+  if (f.score_threshold != 0.0f) s << ";score_threshold=" << f.score_threshold;
   return s.str();
 }
 

@@ -339,6 +339,7 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   r.text_parameters["estimator"] = "cv::findHomography RANSAC";
   r.numeric_parameters["num_keypoints"] = opt.features.num_keypoints;
   r.numeric_parameters["patch_size"] = opt.features.patch_size;
+  r.numeric_parameters["score_threshold"] = opt.features.score_threshold;
   r.numeric_parameters["lowe_ratio"] = opt.ratio;
   r.numeric_parameters["classical_lowe_ratio"] = opt.classical_ratio;
   r.numeric_parameters["inlier_threshold_px"] = opt.ransac.threshold;
