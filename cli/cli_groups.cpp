@@ -1,5 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Subcommand groups shared by several files (`ness eval ...`, `ness make-benchmark ...`).
+// Helpers shared by several commands: subcommand groups (`ness eval ...`, `ness make-benchmark
+// ...`) and the default NeSS-ST model.
+#include "ness/ness_model.hpp"
+
 #include "cli/commands.hpp"
 
 namespace ness::cli {
@@ -11,6 +14,10 @@ CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::st
   CLI::App* group = parent.add_subcommand(name, help);
   group->require_subcommand(1);
   return group;
+}
+
+void DefaultModelFor(const std::string& detector, std::string* model) {
+  if (detector == "ness-st" && model->empty()) *model = DefaultModelPath();
 }
 
 }  // namespace ness::cli

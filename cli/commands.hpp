@@ -17,6 +17,10 @@ void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
 // subcommands under one group (`ness eval homography` / `ness eval pose`, `ness make-benchmark`).
 CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::string& help);
 
+// ness-st without --model: *model = ness::DefaultModelPath() (the shipped model). Other
+// detectors, or a model already given: unchanged.
+void DefaultModelFor(const std::string& detector, std::string* model);
+
 // The values of a tuned-parameters JSON (`--tune` output): {"lowe_ratio": r, "inlier_threshold_px":
 // t, ...}. Throws IoError naming the file when it is missing, malformed or out of range.
 struct TunedParams {

@@ -34,6 +34,7 @@ void Run(Args& a) {
     if (a.threshold < 0) a.eval.ransac.threshold = p.threshold_px;
   }
   a.eval.progress = !a.quiet;
+  DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
   const auto pairs =
       a.pairs.empty() ? ScanHPatchesFolder(a.root) : ReadHomographyPairList(a.pairs, a.root);
   a.eval.dataset = a.dataset;
@@ -111,7 +112,8 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
   c->add_option("--patch-size",
                 a->eval.features.patch_size,
                 "descriptor support size in px (cv::KeyPoint::size, default 12)");
-  c->add_option("--model", a->eval.features.model, "NeSS-ST model file (required for ness-st)");
+  c->add_option(
+      "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
   c->add_option("--score-threshold",
                 a->eval.features.score_threshold,
                 "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");

@@ -149,8 +149,10 @@ void RunEvalPose(const EvalPoseArgs& a) {
   opt.pixel_offset =
       a.pixel_offset >= 0 ? a.pixel_offset : (layout == PoseLayout::kPairsText ? 0.0 : 0.5);
   opt.match.num_threads = 1;  // pairs are parallel already
+  FeatureOptions feature_options = a.features;
+  DefaultModelFor(feature_options.detector, &feature_options.model);
   std::string error;
-  if (!opt.Check(&error) || !a.features.Check(&error)) throw InvalidArgument(error);
+  if (!opt.Check(&error) || !feature_options.Check(&error)) throw InvalidArgument(error);
 
   std::vector<PosePair> pairs = LoadPosePairs(a.pairs, a.root, layout);
   if (a.limit > 0 && static_cast<int>(pairs.size()) > a.limit) pairs.resize(a.limit);
@@ -179,7 +181,7 @@ void RunEvalPose(const EvalPoseArgs& a) {
   std::vector<PoseImage> pose_images;
   for (const auto& [path, rot] : images) pose_images.push_back({path, rot});
   PoseFeatureOptions fo;
-  fo.features = a.features;
+  fo.features = feature_options;
   fo.root = root;
   fo.cache_path = a.cache;
   fo.num_threads = threads;
@@ -277,7 +279,7 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--detector", a->features.detector, "detector name")->required();
   c->add_option("--num-keypoints", a->features.num_keypoints, "top-k keypoints (default 2048)");
   c->add_option("--descriptor", a->features.descriptor, "descriptor (default rootsift)");
-  c->add_option("--model", a->features.model, "NeSS-ST model file");
+  c->add_option("--model", a->features.model, "NeSS-ST model file (default the shipped model)");
   c->add_option("--score-threshold",
                 a->features.score_threshold,
                 "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");

@@ -99,7 +99,9 @@ void RunExtract(const ExtractArgs& args) {
   detector_options.subpixel_method =
       args.subpixel_method == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
   detector_options.device = args.device;
-  detector_options.model_path = args.model;
+  std::string model = args.model;
+  DefaultModelFor(args.detector, &model);
+  detector_options.model_path = model;
   std::string error;
   if (!detector_options.Check(&error)) throw InvalidArgument(error);
   DescriptorOptions descriptor_options;
@@ -266,7 +268,9 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--root",
                 args->root,
                 "image names are paths relative to DIR; list files are read relative to it");
-  c->add_option("--model", args->model, "ness-st: the NeSS U-Net weights (safetensors)");
+  c->add_option("--model",
+                args->model,
+                "ness-st: the NeSS U-Net weights (safetensors; default the shipped model)");
   c->add_option("--save-maps", args->save_maps, "write score maps as DIR/<name>.npy (float32 HxW)");
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");

@@ -6,6 +6,11 @@ add_library(Ness::ness ALIAS ness)
 ness_target_defaults(ness)
 set_target_properties(ness PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_compile_features(ness PUBLIC cxx_std_17)
+# The default NeSS-ST model (ness::DefaultModelPath): the source tree's, then the installed copy.
+include(GNUInstallDirs)
+target_compile_definitions(ness PRIVATE
+  NESS_SOURCE_MODEL="${PROJECT_SOURCE_DIR}/models/ness-st.safetensors"
+  NESS_INSTALLED_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/ness/ness-st.safetensors")
 target_include_directories(ness PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -12,3 +12,4 @@ ness_add_test(NAME host/nn/unet_torch_test SRCS host/nn/unet_torch_test.cpp LABE
 set_tests_properties(host/nn/unet_torch_test PROPERTIES ENVIRONMENT
   "NESS_SOURCE_DIR=${PROJECT_SOURCE_DIR};NESS_TORCH_PYTHON=${NESS_TORCH_PYTHON}")
 ness_add_test(NAME libness/ness_model_test SRCS libness/ness_model_test.cpp ${UNET_REF} LABELS device)
+ness_add_test(NAME libness/shipped_model_test SRCS libness/shipped_model_test.cpp LABELS device)

@@ -3,6 +3,8 @@
 // multiple of 16 and cropping back, on the U-Net engine.
 #include "ness/ness_model.hpp"
 
+#include <cstdlib>
+#include <filesystem>
 #include <iterator>
 #include <opencv2/imgproc.hpp>
 
@@ -88,6 +90,19 @@ std::unique_ptr<NessModel> LoadNessModel(const std::string& path,
 }
 
 }  // namespace internal
+
+std::string DefaultModelPath() {
+  if (const char* env = std::getenv("NESS_MODEL"); env != nullptr && *env != '\0') {
+    if (!std::filesystem::exists(env))
+      throw IoError(std::string("$NESS_MODEL '") + env + "': no such file");
+    return env;
+  }
+  for (const char* path : {NESS_SOURCE_MODEL, NESS_INSTALLED_MODEL})
+    if (std::filesystem::exists(path)) return path;
+  throw IoError(
+      std::string("no default NeSS-ST model: pass --model FILE or set $NESS_MODEL (tried ") +
+      NESS_SOURCE_MODEL + " and " + NESS_INSTALLED_MODEL + ")");
+}
 
 std::unique_ptr<NessModel> NessModel::Load(const std::string& path, const DeviceOptions& device) {
   std::string error;

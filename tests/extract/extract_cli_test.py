@@ -19,6 +19,8 @@ import numpy as np
 NESS, SRC, SCRATCH = sys.argv[1], sys.argv[2], sys.argv[3]
 BUILDING = os.path.join(SRC, "data", "images", "building.jpg")
 FAILURES = []
+shutil.rmtree(SCRATCH, ignore_errors=True)  # no files of an earlier run
+os.makedirs(SCRATCH)
 
 
 def check(cond, what):
@@ -198,9 +200,14 @@ def test_bad_inputs():
 
 
 def test_errors_for_unavailable_options():
-    p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
-    check("ness-st needs a model file" in p.stderr, p.stderr)
+    # Without --model, ness-st uses the shipped model unless $NESS_MODEL names another file.
     missing = os.path.join(SCRATCH, "missing.safetensors")
+    os.environ["NESS_MODEL"] = missing
+    try:
+        p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
+    finally:
+        del os.environ["NESS_MODEL"]
+    check(missing in p.stderr and "NESS_MODEL" in p.stderr, p.stderr)
     p = run("--detector", "ness-st", "--model", missing, BUILDING, "-o",
             os.path.join(SCRATCH, "x.h5"), expect=1)
     check(missing in p.stderr, p.stderr)

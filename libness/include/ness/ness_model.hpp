@@ -20,6 +20,12 @@
 
 namespace ness {
 
+// The model `ness-st` uses when no model file is given: $NESS_MODEL when set, else the shipped
+// models/ness-st.safetensors of the source tree this library was built from, else the installed
+// copy (<prefix>/share/ness/ness-st.safetensors); the first that exists. Throws IoError naming
+// the places tried when none does (and when $NESS_MODEL names a missing file).
+std::string DefaultModelPath();
+
 class NessModel {
  public:
   // Throws IoError (file missing or malformed, tensors that do not form a NeSS U-Net: the
