@@ -15,6 +15,7 @@ scripts/install_deps.sh
 [[ -f data/debian/root/usr/share/doc/opencv-doc/examples/data/graf1.png ]] ||
   scripts/fetch_photos.sh --opencv-doc-only
 jobs=$(nproc)
+retry=()
 if [[ $mode == release ]]; then
   build=build
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON
@@ -24,8 +25,13 @@ else
     -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+  # LeakSanitizer's stop-the-world tracer can crash on a process whose PoCL threads are being torn
+  # down ("Tracer caught signal 11"). tests/test_main.cpp scans before exit to avoid that, and a
+  # test that still fails is run once more; a real failure (the tests are deterministic) fails
+  # both runs, and ctest's output shows both.
+  retry=(--repeat until-pass:2)
 fi
 cmake --build "$build" -j"$jobs"
 # Tests never depend on a program cache left by an earlier run.
 export NESS_CL_CACHE_DIR=off
-cd "$build" && ctest --output-on-failure -j"$jobs" "$@"
+cd "$build" && ctest --output-on-failure -j"$jobs" "${retry[@]}" "$@"
