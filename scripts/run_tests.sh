@@ -25,10 +25,11 @@ else
     -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-  # LeakSanitizer's stop-the-world tracer can crash on a process whose PoCL threads are being torn
-  # down ("Tracer caught signal 11"). tests/test_main.cpp scans before exit to avoid that, and a
-  # test that still fails is run once more; a real failure (the tests are deterministic) fails
-  # both runs, and ctest's output shows both.
+  # LeakSanitizer's tracer sometimes crashes at the exit-time scan of a process that ran PoCL
+  # kernels ("Tracer caught signal 11" on a bogus dynamic-TLS entry), after all its tests passed:
+  # a test that fails is run once more. The tests are deterministic, so a real failure fails
+  # both runs, and ctest's output shows both. (nn/elementwise_test, which hits it 9 times in 10,
+  # runs without leak checks: tests/nn/CMakeLists.txt.)
   retry=(--repeat until-pass:2)
 fi
 cmake --build "$build" -j"$jobs"

@@ -6,11 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/lsan_interface.h>
-#endif
 
 #include "ness/device.hpp"
 #include "ness/error.hpp"
@@ -49,14 +45,5 @@ int main(int argc, char** argv) {
   } catch (const ness::Error& e) {
     std::printf("[ ness     ] no device selected: %s\n", e.what());
   }
-  int status = RUN_ALL_TESTS();
-#if defined(__SANITIZE_ADDRESS__)
-  // LeakSanitizer's exit-time scan can race with the PoCL worker threads being torn down
-  // ("Tracer caught signal 11 ... LeakSanitizer has encountered a fatal error"). Scan now,
-  // while those threads are idle, and leave without the exit-time scan.
-  if (__lsan_do_recoverable_leak_check() != 0) status = 1;
-  std::fflush(nullptr);
-  std::_Exit(status);
-#endif
-  return status;
+  return RUN_ALL_TESTS();
 }

@@ -9,3 +9,11 @@ add_test(NAME cli/tune_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ne
          -DDIR=${CMAKE_CURRENT_BINARY_DIR}/tune_cli_test
          -P ${CMAKE_CURRENT_SOURCE_DIR}/../cli/tune_cli_test.cmake)
 set_tests_properties(cli/tune_cli_test PROPERTIES LABELS device)
+if(NESS_ENABLE_ASAN)
+  # LeakSanitizer's tracer crashes in this process ("Tracer caught signal 11" on a bogus dynamic
+  # TLS entry of the main thread, "DTLS 18 at 0x23e7-..."), 9 of 10 runs, after every test has
+  # passed. Address and UB checks stay on; the same kernels' host code is leak-checked by the
+  # other nn tests.
+  set_property(TEST nn/elementwise_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
