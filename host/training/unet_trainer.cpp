@@ -79,16 +79,15 @@ BatchTargets UNetTrainer<T>::ForwardAndTargets(const TrainingBatch& batch,
 }
 
 template <typename T>
-StepStats UNetTrainer<T>::ComputeGradients(const TrainingBatch& batch,
-                                           uint64_t homography_seed,
-                                           BatchTargets* targets_out) {
-  BatchTargets t = ForwardAndTargets(batch, homography_seed, true);
+StepStats UNetTrainer<T>::Backward(const BatchTargets& t, bool adam_update) {
   const auto t0 = Clock::now();
   const std::vector<T> kp(t.keypoints.begin(), t.keypoints.end());
   const std::vector<T> target(t.targets.begin(), t.targets.end());
   const std::vector<T> mask(t.mask.begin(), t.mask.end());
   const nn::SpanView loss = engine_->LossAndBackward(kp, target, mask, t.keypoints_per_image);
+  if (adam_update) engine_->AdamUpdate(adam_);
   T result[2];
+  // The step's last synchronisation: the loss (after Adam when it runs).
   NESS_CL_CHECK(engine_->context().queue().enqueueReadBuffer(
                     loss.buffer, CL_TRUE, loss.offset * sizeof(T), sizeof result, result),
                 "clEnqueueReadBuffer",
@@ -98,30 +97,23 @@ StepStats UNetTrainer<T>::ComputeGradients(const TrainingBatch& batch,
   s.loss = static_cast<double>(result[0]);
   s.images_counted = static_cast<int>(result[1]);
   s.masked_keypoints = t.masked;
+  return s;
+}
+
+template <typename T>
+StepStats UNetTrainer<T>::ComputeGradients(const TrainingBatch& batch,
+                                           uint64_t homography_seed,
+                                           BatchTargets* targets_out) {
+  BatchTargets t = ForwardAndTargets(batch, homography_seed, true);
+  const StepStats s = Backward(t, false);
   if (targets_out) *targets_out = std::move(t);
   return s;
 }
 
 template <typename T>
 StepStats UNetTrainer<T>::Step(const TrainingBatch& batch, uint64_t homography_seed) {
-  BatchTargets t = ForwardAndTargets(batch, homography_seed, true);
-  const auto t0 = Clock::now();
-  const std::vector<T> kp(t.keypoints.begin(), t.keypoints.end());
-  const std::vector<T> target(t.targets.begin(), t.targets.end());
-  const std::vector<T> mask(t.mask.begin(), t.mask.end());
-  const nn::SpanView loss = engine_->LossAndBackward(kp, target, mask, t.keypoints_per_image);
-  engine_->AdamUpdate(adam_);
-  T result[2];
-  // The step's last synchronisation: the loss, after Adam.
-  NESS_CL_CHECK(engine_->context().queue().enqueueReadBuffer(
-                    loss.buffer, CL_TRUE, loss.offset * sizeof(T), sizeof result, result),
-                "clEnqueueReadBuffer",
-                "UNetTrainer loss");
-  timings_.backward = Since(t0);
-  StepStats s;
-  s.loss = static_cast<double>(result[0]);
-  s.images_counted = static_cast<int>(result[1]);
-  s.masked_keypoints = t.masked;
+  const BatchTargets t = ForwardAndTargets(batch, homography_seed, true);
+  StepStats s = Backward(t, true);
   s.forward_seconds = timings_.forward;
   s.targets_seconds = timings_.targets;
   s.update_seconds = timings_.backward;

@@ -60,6 +60,8 @@ class UNetTrainer : public TrainModel {
   std::vector<T> Input(const TrainingBatch& batch) const;
   // Forward, NeSS map download and targets.
   BatchTargets ForwardAndTargets(const TrainingBatch& batch, uint64_t seed, bool training);
+  // Masked loss, backward through the samples and (adam_update) the Adam step; reads the loss.
+  StepStats Backward(const BatchTargets& t, bool adam_update);
 
   TrainingOptions options_;
   std::shared_ptr<Runtime> runtime_;
