@@ -84,13 +84,9 @@ enum Pass { kForward = 0, kBackwardData = 1, kBackwardWeights = 2 };
 
 // args: C, OC, H, W, pass, profile (0 = as chosen for the device / $NESS_NN_PROFILE, 1 = cpu,
 // 2 = gpu).
-void BM_Conv3x3(benchmark::State& state) {
-  auto& rt = Rt();
-  NnContext ctx(rt);
-  if (state.range(5) > 0) {
-    ctx.set_tiles(NnTiles::ForProfile(state.range(5) == 2 ? ness::host::nn::NnProfile::kGpu
-                                                          : ness::host::nn::NnProfile::kCpu));
-  }
+// One conv pass of state.range(0..4) = C, OC, H, W, pass with the context's tiles.
+void RunConv3x3(benchmark::State& state, NnContext& ctx) {
+  auto& rt = ctx.rt();
   const int c = state.range(0), oc = state.range(1), h = state.range(2), w = state.range(3);
   const Pass pass = static_cast<Pass>(state.range(4));
   Tensor<float> x(rt.context(), rt.queue(), 1, c, h, w);
@@ -130,6 +126,27 @@ void BM_Conv3x3(benchmark::State& state) {
                  ness::host::nn::NnProfileName(ctx.tiles().profile));
 }
 
+void BM_Conv3x3(benchmark::State& state) {
+  NnContext ctx(Rt());
+  if (state.range(5) > 0) {
+    ctx.set_tiles(NnTiles::ForProfile(state.range(5) == 2 ? ness::host::nn::NnProfile::kGpu
+                                                          : ness::host::nn::NnProfile::kCpu));
+  }
+  RunConv3x3(state, ctx);
+}
+
+// Direct against Winograd F(2x2, 3x3) in the CPU profile, fwd / bwd-data: args C, OC, H, W,
+// pass, tiles per work-item (0 = the direct kernel).
+void BM_Conv3x3Winograd(benchmark::State& state) {
+  NnContext ctx(Rt());
+  NnTiles tiles = NnTiles::ForProfile(ness::host::nn::NnProfile::kCpu);
+  tiles.wino_min_channels = state.range(5) > 0 ? 1 : 0;
+  if (state.range(5) > 0) tiles.wino_tiles = int(state.range(5));
+  ctx.set_tiles(tiles);
+  RunConv3x3(state, ctx);
+  state.SetLabel(state.range(5) > 0 ? "winograd" : "direct");
+}
+
 // The distinct 3x3 conv shapes of the U-Net at 640 x 480.
 void ConvShapes(benchmark::internal::Benchmark* b) {
   const int shapes[][4] = {{3, 16, 480, 640},
@@ -152,6 +169,13 @@ void ConvShapes(benchmark::internal::Benchmark* b) {
     for (const auto& s : shapes) b->Args({s[0], s[1], s[2], s[3], pass, 0});
 }
 BENCHMARK(BM_Conv3x3)->Apply(ConvShapes)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_Conv3x3Winograd)
+    ->ArgsProduct({{80}, {80}, {480}, {640}, {0}, {0, 4, 8, 12}})
+    ->ArgsProduct({{96}, {96}, {240}, {320}, {0, 1}, {0, 8}})
+    ->ArgsProduct({{16, 32, 64, 128}, {64}, {120}, {160}, {0}, {0, 8}})
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Both kernel profiles of one source on the same device in the same run (on PoCL the GPU
 // profile's __local tiles and barriers are expected to be far slower: engine.md 1.2).

@@ -755,7 +755,7 @@ UNetMemory UNetEngine<T>::memory() const {
        m.mask.size() + m.values.size() + m.dvalues.size() + m.loss.size()) *
       sizeof(T);
   mem.activations = m.pool.bytes() + m.input.elements() * sizeof(T);
-  mem.scratch = (m.scratch.size() + m.saved.size()) * sizeof(T);
+  mem.scratch = (m.scratch.size() + m.saved.size()) * sizeof(T) + ctx_.scratch_bytes();
   for (const auto& a : m.argmax) mem.scratch += a.size();
   mem.peak = std::max(m.peak, mem.total());
   return mem;

@@ -26,7 +26,8 @@ struct UNetMemory {
   size_t parameters = 0;   // params, running statistics, packed weights
   size_t training = 0;     // gradients, Adam moments, keypoint/loss buffers
   size_t activations = 0;  // the tensor pool (activations and activation gradients)
-  size_t scratch = 0;      // reduction partials, saved BN statistics, max-pool argmax
+  size_t scratch = 0;      // reduction partials, saved BN statistics, max-pool argmax,
+                           // the launchers' shared scratch (Winograd weights)
   size_t peak = 0;         // the largest total seen so far
   size_t total() const { return parameters + training + activations + scratch; }
 };

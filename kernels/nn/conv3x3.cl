@@ -8,7 +8,8 @@
 // -DUSE_LOCAL=1 selects the GPU profile of conv3x3_fwd and conv3x3_bwd_weights_partial (same
 // arguments, same layouts, same partials): work-group tiles staged in __local memory with
 // barriers (engine.md 5.3), tile sizes as -D parameters below. The OC == 1 kernels have one
-// (register-tiled) body for both profiles.
+// (register-tiled) body for both profiles. Layers with many channels use conv3x3_winograd.cl
+// instead in the CPU profile (same layouts and partials).
 #include "nn/real.clh"
 
 #ifndef USE_LOCAL

@@ -34,7 +34,8 @@ const Shape kShapes[] = {{1, 1, 1, 1, 1},
                          {1, 33, 15, 3, 33},
                          {1, 16, 1, 6, 20},
                          {3, 1, 3, 2, 1},
-                         {3, 20, 1, 5, 11}};
+                         {3, 20, 1, 5, 11},
+                         {2, 48, 32, 4, 34}};
 
 // Everything one layer needs, on the device, in type T.
 template <typename T>
@@ -59,10 +60,12 @@ struct Layer {
 };
 
 // Tile variants of both kernel profiles (the GPU profile is forced: it runs on PoCL too).
-// cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails.
-enum Variant { kCpu0, kCpu1, kCpu2, kGpu0, kGpu1, kGpu2 };
+// cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails. cpu1 is
+// the direct fwd / bwd-data kernel everywhere, wino3 / wino16 Winograd F(2x2, 3x3) everywhere
+// (3 and 16 tiles per work-item); cpu0 and cpu2 use Winograd from 16 input channels on.
+enum Variant { kCpu0, kCpu1, kCpu2, kWino3, kWino16, kGpu0, kGpu1, kGpu2 };
 std::string VariantName(int v) {
-  static const char* kNames[] = {"cpu0", "cpu1", "cpu2", "gpu0", "gpu1", "gpu2"};
+  static const char* kNames[] = {"cpu0", "cpu1", "cpu2", "wino3", "wino16", "gpu0", "gpu1", "gpu2"};
   return kNames[v];
 }
 NnTiles VariantTiles(int variant) {
@@ -70,6 +73,7 @@ NnTiles VariantTiles(int variant) {
       NnTiles::ForProfile(variant >= kGpu0 ? host::nn::NnProfile::kGpu : host::nn::NnProfile::kCpu);
   switch (variant) {
     case kCpu1:
+      tiles.wino_min_channels = 0;
       tiles.conv_owb = 5;
       tiles.bwdw_icb = 1;
       tiles.bwdw_min_items = 1;
@@ -77,6 +81,18 @@ NnTiles VariantTiles(int variant) {
     case kCpu2:
       tiles.conv_owb = 8;
       tiles.bwdw_icb = 4;
+      tiles.bwdw_min_items = 1000;
+      break;
+    case kWino3:
+      tiles.wino_min_channels = 1;
+      tiles.wino_tiles = 3;
+      tiles.wino_bwdw_tiles = 3;
+      tiles.bwdw_min_items = 1;
+      break;
+    case kWino16:
+      tiles.wino_min_channels = 1;
+      tiles.wino_tiles = 16;
+      tiles.wino_bwdw_tiles = 16;
       tiles.bwdw_min_items = 1000;
       break;
     case kGpu1:  // odd tiles, 8-wide channel vectors, one channel per stage / per group
@@ -203,8 +219,9 @@ TEST_P(Conv3x3, AdjointIdentity) {
 INSTANTIATE_TEST_SUITE_P(
     Shapes,
     Conv3x3,
-    ::testing::Combine(::testing::ValuesIn(kShapes),
-                       ::testing::Values(kCpu0, kCpu1, kCpu2, kGpu0, kGpu1, kGpu2)),
+    ::testing::Combine(
+        ::testing::ValuesIn(kShapes),
+        ::testing::Values(kCpu0, kCpu1, kCpu2, kWino3, kWino16, kGpu0, kGpu1, kGpu2)),
     [](const auto& info) {
       return Name(std::get<0>(info.param)) + "_" + VariantName(std::get<1>(info.param));
     });
@@ -268,12 +285,13 @@ TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
   EXPECT_LT(asym / count, test::kFiniteDifference);
 }
 
-// OC = 17: the general kernels; OC = 1: the last-layer kernels (lanes over input channels).
+// OC = 17: the general kernels; OC = 1: the last-layer kernels (lanes over input channels);
+// cpu0 computes the bwd-data of OC = 17 by Winograd (17 >= 16 channels of dy).
 INSTANTIATE_TEST_SUITE_P(Shapes,
                          Conv3x3Gradient,
                          ::testing::Combine(::testing::Values(Shape{2, 5, 17, 4, 6},
                                                               Shape{2, 18, 1, 3, 5}),
-                                            ::testing::Values(kCpu0, kGpu0)),
+                                            ::testing::Values(kCpu0, kCpu1, kWino3, kGpu0)),
                          [](const auto& info) {
                            return Name(std::get<0>(info.param)) + "_" +
                                   VariantName(std::get<1>(info.param));

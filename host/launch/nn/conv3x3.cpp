@@ -22,6 +22,59 @@ void RequireDisjoint(const TensorView& in, const TensorView& out, const char* wh
           "input and output must not share storage");
 }
 
+// Winograd F(2x2, 3x3) for this layer? (CPU profile; kernels/nn/conv3x3_winograd.cl)
+bool UseWinograd(const NnTiles& tiles, int c_in) {
+  return tiles.profile == NnProfile::kCpu && tiles.wino_min_channels > 0 &&
+         c_in >= tiles.wino_min_channels;
+}
+
+// The Winograd path of LaunchConv: transform the packed weights into the context's scratch,
+// then the tiled convolution.
+void LaunchWinograd(NnContext& ctx,
+                    const TensorView& in,
+                    const SpanView& packed,
+                    const SpanView* bias,
+                    const TensorView& out,
+                    bool accumulate,
+                    const char* where) {
+  const NnTiles& tiles = ctx.tiles();
+  const int ocbs = out.blocks();
+  const int cp = in.blocks() * kChannelBlock;
+  const size_t u_count = size_t(ocbs) * cp * 16 * kChannelBlock;
+  const cl::Buffer& u = ctx.Scratch(u_count * RealBytes(in.real));
+  cl::Kernel& pack = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_pack", in.real);
+  const size_t items = size_t(ocbs) * cp * kChannelBlock;
+  SetArgs(pack, packed.buffer, ToInt(packed.offset, where), in.c, cp, ToInt(items, where), u, 0);
+  ctx.Run(pack, cl::NDRange(RoundUp(items, 64)));
+  const std::string options = "-DWR=" + std::to_string(tiles.wino_tiles);
+  cl::Kernel& k = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_fwd", in.real, options);
+  SetArgs(k,
+          in.buffer,
+          ToInt(in.offset, where),
+          ToInt(in.image_stride, where),
+          in.c,
+          u,
+          0,
+          bias ? bias->buffer : packed.buffer,
+          bias ? ToInt(bias->offset, where) : 0,
+          bias ? out.c : 0,
+          out.buffer,
+          ToInt(out.offset, where),
+          ToInt(out.image_stride, where),
+          ocbs,
+          int(accumulate),
+          in.h,
+          in.w);
+  const size_t tiles_x = (size_t(in.w) + 1) / 2, tiles_y = (size_t(in.h) + 1) / 2;
+  const size_t wr = size_t(tiles.wino_tiles);
+  // One work-item per work-group: PoCL otherwise lays out the private tile arrays of every
+  // work-item of its chosen group on the stack (tens of MiB), and a work-item is long enough.
+  ctx.Run(k,
+          cl::NDRange((tiles_x + wr - 1) / wr, tiles_y, size_t(in.n) * ocbs),
+          cl::NDRange(1, 1, 1),
+          where);
+}
+
 // The shared fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out).
 void LaunchConv(NnContext& ctx,
                 const TensorView& in,
@@ -33,6 +86,10 @@ void LaunchConv(NnContext& ctx,
   RequireDisjoint(in, out, where);
   RequireSpan(packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, where, "weights");
   const NnTiles& tiles = ctx.tiles();
+  if (UseWinograd(tiles, in.c)) {
+    LaunchWinograd(ctx, in, packed, bias, out, accumulate, where);
+    return;
+  }
   cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, tiles.ConvOptions());
   const int ocbs = out.blocks();
   SetArgs(k,
@@ -137,6 +194,7 @@ void Conv3x3BackwardData(NnContext& ctx,
 
 namespace {
 struct BwdWeightsPlan {
+  bool winograd = false;  // conv3x3_wino_bwd_weights_partial: rows are tile rows (2 rows each)
   int icb, groups, c_padded, ocbs;
   internal::RowSplit split;
   size_t part_count, bpart_count;
@@ -156,6 +214,21 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
         x.n * x.h, p.groups, ctx.tiles(), RowBytes(x, 1), size_t(p.groups) * 9 * kChannelBlock);
     p.part_count = size_t(p.split.chunks) * p.groups * 9 * kChannelBlock;
     p.bpart_count = size_t(p.split.chunks);
+    return p;
+  }
+  if (UseWinograd(ctx.tiles(), x.c)) {  // a work-item per (input block, output block)
+    p.winograd = true;
+    p.icb = kChannelBlock;
+    p.groups = x.blocks();
+    p.c_padded = p.groups * kChannelBlock;
+    p.ocbs = Blocks(c_out);
+    p.split = internal::ChooseRowSplit(x.n * ((x.h + 1) / 2),
+                                       p.groups * p.ocbs,
+                                       ctx.tiles(),
+                                       2 * RowBytes(x, c_out),
+                                       size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
+    p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
+    p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
     return p;
   }
   // CPU profile: a work-item per (ICB channels, output block); GPU profile: a work-group per
@@ -241,7 +314,13 @@ void Conv3x3BackwardWeights(NnContext& ctx,
   }
   const NnTiles& tiles = ctx.tiles();
   cl::Kernel& k =
-      ctx.Kernel("conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, tiles.BwdWeightsOptions());
+      p.winograd
+          ? ctx.Kernel("conv3x3_winograd.cl",
+                       "conv3x3_wino_bwd_weights_partial",
+                       x.real,
+                       "-DWRW=" + std::to_string(tiles.wino_bwdw_tiles))
+          : ctx.Kernel(
+                "conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, tiles.BwdWeightsOptions());
   SetArgs(k,
           x.buffer,
           ToInt(x.offset, where),
@@ -258,7 +337,9 @@ void Conv3x3BackwardWeights(NnContext& ctx,
           scratch.buffer,
           ToInt(scratch.offset, where),
           ToInt(scratch.offset + p.part_count, where));
-  if (tiles.profile == NnProfile::kGpu) {
+  if (p.winograd) {  // one work-item per group: see LaunchWinograd
+    ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks), cl::NDRange(1, 1), where);
+  } else if (tiles.profile == NnProfile::kGpu) {
     const size_t pxg = tiles.gpu_bwdw_pxg, lq = kChannelBlock / tiles.gpu_woc;
     const size_t kc = tiles.gpu_bwdw_kc;
     ctx.Run(k,

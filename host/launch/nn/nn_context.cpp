@@ -72,6 +72,10 @@ bool NnTiles::Check(std::string* error) const {
   if (bwdw_min_items < 1) return fail("bwdw_min_items must be >= 1");
   if (bwdw_chunk_bytes < 0) return fail("bwdw_chunk_bytes must be >= 0");
   if (bwdw_max_partials < 1) return fail("bwdw_max_partials must be >= 1");
+  if (wino_min_channels < 0) return fail("wino_min_channels must be >= 0");
+  if (wino_tiles < 1 || wino_tiles > 16) return fail("wino_tiles must be in [1, 16]");
+  if (wino_bwdw_tiles < 1 || wino_bwdw_tiles > 16)
+    return fail("wino_bwdw_tiles must be in [1, 16]");
   if (convt_owb < 1 || convt_owb > 8) return fail("convt_owb must be in [1, 8]");
   if (convt_bwd_owb < 1 || convt_bwd_owb > 16) return fail("convt_bwd_owb must be in [1, 16]");
   if (gpu_wpx < 1 || gpu_wpx > 16) return fail("gpu_wpx must be in [1, 16]");
@@ -104,6 +108,16 @@ void NnContext::set_tiles(const NnTiles& tiles) {
   std::string error;
   if (!tiles.Check(&error)) throw InvalidArgument(error);
   tiles_ = tiles;
+}
+
+const cl::Buffer& NnContext::Scratch(size_t bytes) {
+  if (bytes <= scratch_bytes_) return scratch_;
+  if (scratch_bytes_ > 0) NESS_CL_CHECK(rt_.queue().finish(), "clFinish", "NnContext::Scratch");
+  cl_int status = CL_SUCCESS;
+  scratch_ = cl::Buffer(rt_.context(), CL_MEM_READ_WRITE, bytes, nullptr, &status);
+  NESS_CL_CHECK(status, "clCreateBuffer", "NnContext::Scratch");
+  scratch_bytes_ = bytes;
+  return scratch_;
 }
 
 cl::Kernel& NnContext::Kernel(const std::string& file,

@@ -30,7 +30,14 @@ bool ParseNnProfile(const std::string& text, NnProfile* profile);
 struct NnTiles {
   NnProfile profile = NnProfile::kCpu;
   int conv_owb = 16;  // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
-  int bwdw_icb = 2;   // conv3x3 bwd-weights: input channels per work-item (1, 2 or 4)
+  // conv3x3 fwd/bwd-data by Winograd F(2x2, 3x3) (CPU profile only) when the layer has at least
+  // this many input channels, and bwd-weights likewise (also CPU only); 0: never.
+  // wino_tiles: 2x2 output tiles per fwd work-item; wino_bwdw_tiles: tiles per bwd-weights
+  // segment (both 1..16).
+  int wino_min_channels = 16;
+  int wino_tiles = 8;
+  int wino_bwdw_tiles = 4;
+  int bwdw_icb = 2;  // conv3x3 bwd-weights: input channels per work-item (1, 2 or 4)
   // conv3x3 / convT bwd-weights: minimum work-items (row split); in the GPU profile, minimum
   // work-groups of the conv3x3 bwd-weights kernel.
   int bwdw_min_items = 96;
@@ -90,6 +97,12 @@ class NnContext {
                      const std::string& name,
                      Real real,
                      const std::string& options = "");
+  // A device buffer of at least `bytes` for transient data of one launch sequence (the
+  // Winograd weights), owned by the context and shared by all launchers: the queue is in order,
+  // so one user's kernels finish before the next user's start. Growing waits for the queue.
+  const cl::Buffer& Scratch(size_t bytes);
+  size_t scratch_bytes() const { return scratch_bytes_; }
+
   // Enqueues (no synchronisation) and records the launch in the timer if one is set.
   void Run(cl::Kernel& kernel, const cl::NDRange& global);
   // The same with an explicit local size (the GPU profile's work-groups); throws
@@ -103,6 +116,8 @@ class NnContext {
   Runtime& rt_;
   KernelTimer* timer_;
   NnTiles tiles_;
+  cl::Buffer scratch_;
+  size_t scratch_bytes_ = 0;
   std::map<std::tuple<std::string, std::string, int, std::string>, cl::Kernel> kernels_;
 };
 

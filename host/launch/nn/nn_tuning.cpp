@@ -30,6 +30,9 @@ struct Field {
   int NnTiles::*member;
 };
 const Field kFields[] = {{"conv_owb", &NnTiles::conv_owb},
+                         {"wino_min_channels", &NnTiles::wino_min_channels},
+                         {"wino_tiles", &NnTiles::wino_tiles},
+                         {"wino_bwdw_tiles", &NnTiles::wino_bwdw_tiles},
                          {"bwdw_icb", &NnTiles::bwdw_icb},
                          {"bwdw_min_items", &NnTiles::bwdw_min_items},
                          {"bwdw_chunk_bytes", &NnTiles::bwdw_chunk_bytes},
