@@ -135,13 +135,13 @@ void BM_Conv3x3(benchmark::State& state) {
   RunConv3x3(state, ctx);
 }
 
-// Direct against Winograd F(2x2, 3x3) in the CPU profile, fwd / bwd-data: args C, OC, H, W,
-// pass, tiles per work-item (0 = the direct kernel).
+// Direct against Winograd in the CPU profile: args C, OC, H, W, pass, tiles per work-item
+// (fwd / bwd-data) or per segment (bwd-weights); 0 = the direct kernel.
 void BM_Conv3x3Winograd(benchmark::State& state) {
   NnContext ctx(Rt());
   NnTiles tiles = NnTiles::ForProfile(ness::host::nn::NnProfile::kCpu);
   tiles.wino_min_channels = state.range(5) > 0 ? 1 : 0;
-  if (state.range(5) > 0) tiles.wino_tiles = int(state.range(5));
+  if (state.range(5) > 0) tiles.wino_tiles = tiles.wino_bwdw_tiles = int(state.range(5));
   ctx.set_tiles(tiles);
   RunConv3x3(state, ctx);
   state.SetLabel(state.range(5) > 0 ? "winograd" : "direct");
@@ -171,9 +171,10 @@ void ConvShapes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Conv3x3)->Apply(ConvShapes)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_Conv3x3Winograd)
-    ->ArgsProduct({{80}, {80}, {480}, {640}, {0}, {0, 4, 8, 12}})
-    ->ArgsProduct({{96}, {96}, {240}, {320}, {0, 1}, {0, 8}})
-    ->ArgsProduct({{16, 32, 64, 128}, {64}, {120}, {160}, {0}, {0, 8}})
+    ->ArgsProduct({{80}, {80}, {480}, {640}, {0, 2}, {0, 3, 4, 5, 6, 8}})
+    ->ArgsProduct({{96}, {96}, {240}, {320}, {0, 1, 2}, {0, 2, 4, 8}})
+    ->ArgsProduct({{16, 32, 64, 128}, {64}, {120}, {160}, {0, 2}, {0, 4, 8}})
+    ->ArgsProduct({{16}, {16, 32}, {480}, {640}, {0, 1, 2}, {0, 4}})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 
@@ -185,14 +186,16 @@ BENCHMARK(BM_Conv3x3)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 
-// Tile sweep of the weight gradient: args C, OC, H, W, ICB, minimum work-items, chunk bytes.
+// Tile sweep of the weight gradient: args C, OC, H, W, ICB (0: Winograd), minimum work-items,
+// chunk bytes.
 void BM_Conv3x3BwdWeightsTiles(benchmark::State& state) {
   auto& rt = Rt();
   NnContext ctx(rt);
   auto tiles = ctx.tiles();
-  tiles.bwdw_icb = state.range(4);
+  tiles.wino_min_channels = state.range(4) == 0 ? 1 : 0;
+  if (state.range(4) > 0) tiles.bwdw_icb = state.range(4);
   tiles.bwdw_min_items = state.range(5);
-  tiles.bwdw_chunk_bytes = state.range(6);
+  tiles.bwdw_chunk_bytes = tiles.wino_bwdw_chunk_bytes = state.range(6);
   ctx.set_tiles(tiles);
   const int c = state.range(0), oc = state.range(1), h = state.range(2), w = state.range(3);
   Tensor<float> x(rt.context(), rt.queue(), 1, c, h, w);
@@ -210,6 +213,8 @@ BENCHMARK(BM_Conv3x3BwdWeightsTiles)
     ->ArgsProduct({{16}, {16}, {480}, {640}, {1, 2, 4}, {32, 96, 384}, {0, 1 << 20}})
     ->ArgsProduct({{64}, {64}, {120}, {160}, {1, 2, 4}, {32, 96, 384}, {0, 1 << 20}})
     ->ArgsProduct({{80}, {80}, {480}, {640}, {2}, {96}, {0, 1 << 19, 1 << 20, 1 << 21}})
+    ->ArgsProduct({{16, 80}, {16, 80}, {480}, {640}, {0}, {8, 32, 96}, {0, 1 << 21, 1 << 23}})
+    ->ArgsProduct({{96}, {96}, {240}, {320}, {0}, {8, 32, 96}, {0, 1 << 21, 1 << 23}})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 

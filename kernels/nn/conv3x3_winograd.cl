@@ -17,6 +17,14 @@
 #if WR < 1 || WR > 16
 #error "WR must be in [1, 16]"
 #endif
+// Output blocks per work-item of conv3x3_wino_fwd (1 or 2): 2 shares each broadcast input
+// value between two weight vectors (fewer loads per FMA).
+#ifndef WOB
+#define WOB 1
+#endif
+#if WOB != 1 && WOB != 2
+#error "WOB must be 1 or 2"
+#endif
 
 // Transformed weights: u[((blk*C + c)*16 + p)*16 + l] = (G g G^T)[p / 4][p % 4] for the 3x3
 // kernel g[ky][kx] = packed[((blk*C + c)*9 + ky*3 + kx)*16 + l], for c < C; zero for
@@ -57,8 +65,9 @@ __kernel void conv3x3_wino_pack(__global const REAL* packed_gm,
   }
 }
 
-// out(n, ocb, y, x) (+)= bias + conv. Same arguments as conv3x3_fwd, with `u` from
-// conv3x3_wino_pack. global: (ceil(ceil(W/2) / WR), ceil(H/2), N*ocbs), local NULL.
+// out(n, ocb, y, x) (+)= bias + conv for the output blocks ocb = ocb_first + g*WOB + o
+// (g < groups, o < WOB). Same arguments as conv3x3_fwd otherwise, with `u` from
+// conv3x3_wino_pack. global: (ceil(ceil(W/2) / WR), ceil(H/2), N*groups), local (1, 1, 1).
 __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
                                const int in_off,
                                const int in_img,
@@ -71,14 +80,15 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
                                __global REAL* out_gm,
                                const int out_off,
                                const int out_img,
-                               const int ocbs,
+                               const int ocb_first,
+                               const int groups,
                                const int accumulate,
                                const int H,
                                const int W) {
   const int tx0 = get_global_id(0) * WR;
   const int ty = get_global_id(1);
-  const int n = get_global_id(2) / ocbs;
-  const int ocb = get_global_id(2) % ocbs;
+  const int n = get_global_id(2) / groups;
+  const int ocb = ocb_first + (get_global_id(2) % groups) * WOB;
   const int tiles_x = (W + 1) / 2;
   if (tx0 >= tiles_x || 2 * ty >= H) return;
   const int pitch = PITCH(W);
@@ -95,8 +105,8 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
 #pragma unroll
   for (int j = 0; j < 2 * WR + 2; ++j) col_off[j] = min(2 * tx0 + j, W + 1) * CB;
 
-  REAL16 acc_pm[16 * WR];  // [p][r]
-  for (int e = 0; e < 16 * WR; ++e) acc_pm[e] = (REAL16)(0);
+  REAL16 acc_pm[16 * WOB * WR];  // [p][o][r]
+  for (int e = 0; e < 16 * WOB * WR; ++e) acc_pm[e] = (REAL16)(0);
   REAL v_pm[WR * 16 * CB];  // [r][p][input lane]
 
   __global const REAL* ib = in_gm + in_off + n * in_img;
@@ -129,55 +139,66 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
         vstore16(select((REAL16)(0), e_pm[i][1] - e_pm[i][3], keep), i * 4 + 3, vr);
       }
     }
-    // M[p] += V[p] U[p]: per position, 16 channels x WR tiles of float16 FMAs.
+    // M[p] += V[p] U[p]: per position, 16 channels x WOB blocks x WR tiles of float16 FMAs.
     __global const REAL* uc = ub + (cb * CB) * 16 * CB;
     for (int p = 0; p < 16; ++p) {
-      REAL16 a_pm[WR];
+      REAL16 a_pm[WOB * WR];
 #pragma unroll
-      for (int r = 0; r < WR; ++r) a_pm[r] = acc_pm[p * WR + r];
+      for (int e = 0; e < WOB * WR; ++e) a_pm[e] = acc_pm[p * WOB * WR + e];
 #pragma unroll
       for (int cc = 0; cc < CB; ++cc) {
-        const REAL16 u = vload16(cc * 16 + p, uc);
+        const REAL16 u0 = vload16(cc * 16 + p, uc);
+#if WOB == 2
+        const REAL16 u1 = vload16(cc * 16 + p, uc + cp * 16 * CB);
+#endif
 #pragma unroll
-        for (int r = 0; r < WR; ++r)
-          a_pm[r] = fma((REAL16)(v_pm[(r * 16 + p) * CB + cc]), u, a_pm[r]);
+        for (int r = 0; r < WR; ++r) {
+          const REAL16 v = (REAL16)(v_pm[(r * 16 + p) * CB + cc]);
+          a_pm[r] = fma(v, u0, a_pm[r]);
+#if WOB == 2
+          a_pm[WR + r] = fma(v, u1, a_pm[WR + r]);
+#endif
+        }
       }
 #pragma unroll
-      for (int r = 0; r < WR; ++r) acc_pm[p * WR + r] = a_pm[r];
+      for (int e = 0; e < WOB * WR; ++e) acc_pm[p * WOB * WR + e] = a_pm[e];
     }
   }
 
-  REAL bias_pm[CB];
-  for (int l = 0; l < CB; ++l) {
-    const int oc = ocb * CB + l;
-    bias_pm[l] = oc < bias_count ? bias_gm[bias_off + oc] : (REAL)0;
-  }
-  const REAL16 b = vload16(0, bias_pm);
-  __global REAL* ob = out_gm + out_off + n * out_img + ocb * plane;
-  for (int r = 0; r < WR; ++r) {
-    const int x = 2 * (tx0 + r);
-    if (x >= W) break;
-    // Y = A^T M A: columns first (s[i][j], i = output row), then rows.
-    REAL16 s_pm[2][4];
-#pragma unroll
-    for (int j = 0; j < 4; ++j) {
-      const REAL16 m0 = acc_pm[(0 + j) * WR + r], m1 = acc_pm[(4 + j) * WR + r];
-      const REAL16 m2 = acc_pm[(8 + j) * WR + r], m3 = acc_pm[(12 + j) * WR + r];
-      s_pm[0][j] = m0 + m1 + m2;
-      s_pm[1][j] = m1 - m2 - m3;
+  for (int o = 0; o < WOB; ++o) {
+    REAL bias_pm[CB];
+    for (int l = 0; l < CB; ++l) {
+      const int oc = (ocb + o) * CB + l;
+      bias_pm[l] = oc < bias_count ? bias_gm[bias_off + oc] : (REAL)0;
     }
+    const REAL16 b = vload16(0, bias_pm);
+    __global REAL* ob = out_gm + out_off + n * out_img + (ocb + o) * plane;
+    for (int r = 0; r < WR; ++r) {
+      const int x = 2 * (tx0 + r);
+      if (x >= W) break;
+      // Y = A^T M A: columns first (s[i][j], i = output row), then rows.
+      REAL16 s_pm[2][4];
 #pragma unroll
-    for (int i = 0; i < 2; ++i) {
-      const int y = 2 * ty + i;
-      if (y >= H) break;
-      __global REAL* op = ob + ((y + 1) * pitch + x + 1) * CB;
-      REAL16 y0 = b + (s_pm[i][0] + s_pm[i][1] + s_pm[i][2]);
-      if (accumulate) y0 += vload16(0, op);
-      vstore16(y0, 0, op);
-      if (x + 1 < W) {
-        REAL16 y1 = b + (s_pm[i][1] - s_pm[i][2] - s_pm[i][3]);
-        if (accumulate) y1 += vload16(1, op);
-        vstore16(y1, 1, op);
+      for (int j = 0; j < 4; ++j) {
+        const int e = o * WR + r;
+        const REAL16 m0 = acc_pm[(0 + j) * WOB * WR + e], m1 = acc_pm[(4 + j) * WOB * WR + e];
+        const REAL16 m2 = acc_pm[(8 + j) * WOB * WR + e], m3 = acc_pm[(12 + j) * WOB * WR + e];
+        s_pm[0][j] = m0 + m1 + m2;
+        s_pm[1][j] = m1 - m2 - m3;
+      }
+#pragma unroll
+      for (int i = 0; i < 2; ++i) {
+        const int y = 2 * ty + i;
+        if (y >= H) break;
+        __global REAL* op = ob + ((y + 1) * pitch + x + 1) * CB;
+        REAL16 y0 = b + (s_pm[i][0] + s_pm[i][1] + s_pm[i][2]);
+        if (accumulate) y0 += vload16(0, op);
+        vstore16(y0, 0, op);
+        if (x + 1 < W) {
+          REAL16 y1 = b + (s_pm[i][1] - s_pm[i][2] - s_pm[i][3]);
+          if (accumulate) y1 += vload16(1, op);
+          vstore16(y1, 1, op);
+        }
       }
     }
   }

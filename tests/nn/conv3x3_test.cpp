@@ -62,7 +62,8 @@ struct Layer {
 // Tile variants of both kernel profiles (the GPU profile is forced: it runs on PoCL too).
 // cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails. cpu1 is
 // the direct fwd / bwd-data kernel everywhere, wino3 / wino16 Winograd F(2x2, 3x3) everywhere
-// (3 and 16 tiles per work-item); cpu0 and cpu2 use Winograd from 16 input channels on.
+// (3 and 16 tiles per work-item, one and two output blocks per fwd work-item); cpu0 and cpu2
+// use Winograd from 16 input channels on.
 enum Variant { kCpu0, kCpu1, kCpu2, kWino3, kWino16, kGpu0, kGpu1, kGpu2 };
 std::string VariantName(int v) {
   static const char* kNames[] = {"cpu0", "cpu1", "cpu2", "wino3", "wino16", "gpu0", "gpu1", "gpu2"};
@@ -86,6 +87,7 @@ NnTiles VariantTiles(int variant) {
     case kWino3:
       tiles.wino_min_channels = 1;
       tiles.wino_tiles = 3;
+      tiles.wino_pairs = 0;
       tiles.wino_bwdw_tiles = 3;
       tiles.bwdw_min_items = 1;
       break;

@@ -2,6 +2,8 @@
 // Launchers of kernels/nn/conv3x3.cl: validate shapes, choose tiles, set arguments, launch.
 #include "host/launch/nn/conv3x3.hpp"
 
+#include <array>
+
 #include "host/launch/nn/nn_internal.hpp"
 
 namespace ness::host::nn {
@@ -46,33 +48,42 @@ void LaunchWinograd(NnContext& ctx,
   const size_t items = size_t(ocbs) * cp * kChannelBlock;
   SetArgs(pack, packed.buffer, ToInt(packed.offset, where), in.c, cp, ToInt(items, where), u, 0);
   ctx.Run(pack, cl::NDRange(RoundUp(items, 64)));
-  const std::string options = "-DWR=" + std::to_string(tiles.wino_tiles);
-  cl::Kernel& k = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_fwd", in.real, options);
-  SetArgs(k,
-          in.buffer,
-          ToInt(in.offset, where),
-          ToInt(in.image_stride, where),
-          in.c,
-          u,
-          0,
-          bias ? bias->buffer : packed.buffer,
-          bias ? ToInt(bias->offset, where) : 0,
-          bias ? out.c : 0,
-          out.buffer,
-          ToInt(out.offset, where),
-          ToInt(out.image_stride, where),
-          ocbs,
-          int(accumulate),
-          in.h,
-          in.w);
+  // Pairs of output blocks (WOB = 2) where wino_pairs is on, then an odd last block alone.
+  const int pairs = tiles.wino_pairs ? ocbs / 2 : 0;
+  const int singles = ocbs - 2 * pairs;
   const size_t tiles_x = (size_t(in.w) + 1) / 2, tiles_y = (size_t(in.h) + 1) / 2;
   const size_t wr = size_t(tiles.wino_tiles);
-  // One work-item per work-group: PoCL otherwise lays out the private tile arrays of every
-  // work-item of its chosen group on the stack (tens of MiB), and a work-item is long enough.
-  ctx.Run(k,
-          cl::NDRange((tiles_x + wr - 1) / wr, tiles_y, size_t(in.n) * ocbs),
-          cl::NDRange(1, 1, 1),
-          where);
+  for (const auto& [wob, first, groups] :
+       {std::array<int, 3>{2, 0, pairs}, std::array<int, 3>{1, 2 * pairs, singles}}) {
+    if (groups == 0) continue;
+    const std::string options =
+        "-DWR=" + std::to_string(tiles.wino_tiles) + " -DWOB=" + std::to_string(wob);
+    cl::Kernel& k = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_fwd", in.real, options);
+    SetArgs(k,
+            in.buffer,
+            ToInt(in.offset, where),
+            ToInt(in.image_stride, where),
+            in.c,
+            u,
+            0,
+            bias ? bias->buffer : packed.buffer,
+            bias ? ToInt(bias->offset, where) : 0,
+            bias ? out.c : 0,
+            out.buffer,
+            ToInt(out.offset, where),
+            ToInt(out.image_stride, where),
+            first,
+            groups,
+            int(accumulate),
+            in.h,
+            in.w);
+    // One work-item per work-group: PoCL otherwise lays out the private tile arrays of every
+    // work-item of its chosen group on the stack (tens of MiB), and a work-item is long.
+    ctx.Run(k,
+            cl::NDRange((tiles_x + wr - 1) / wr, tiles_y, size_t(in.n) * groups),
+            cl::NDRange(1, 1, 1),
+            where);
+  }
 }
 
 // The shared fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out).
@@ -222,9 +233,11 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
     p.groups = x.blocks();
     p.c_padded = p.groups * kChannelBlock;
     p.ocbs = Blocks(c_out);
+    NnTiles rule = ctx.tiles();
+    rule.bwdw_chunk_bytes = rule.wino_bwdw_chunk_bytes;
     p.split = internal::ChooseRowSplit(x.n * ((x.h + 1) / 2),
                                        p.groups * p.ocbs,
-                                       ctx.tiles(),
+                                       rule,
                                        2 * RowBytes(x, c_out),
                                        size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
     p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;

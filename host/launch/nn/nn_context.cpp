@@ -76,6 +76,8 @@ bool NnTiles::Check(std::string* error) const {
   if (wino_tiles < 1 || wino_tiles > 16) return fail("wino_tiles must be in [1, 16]");
   if (wino_bwdw_tiles < 1 || wino_bwdw_tiles > 16)
     return fail("wino_bwdw_tiles must be in [1, 16]");
+  if (wino_pairs != 0 && wino_pairs != 1) return fail("wino_pairs must be 0 or 1");
+  if (wino_bwdw_chunk_bytes < 0) return fail("wino_bwdw_chunk_bytes must be >= 0");
   if (convt_owb < 1 || convt_owb > 8) return fail("convt_owb must be in [1, 8]");
   if (convt_bwd_owb < 1 || convt_bwd_owb > 16) return fail("convt_bwd_owb must be in [1, 16]");
   if (gpu_wpx < 1 || gpu_wpx > 16) return fail("gpu_wpx must be in [1, 16]");

@@ -33,10 +33,13 @@ struct NnTiles {
   // conv3x3 fwd/bwd-data by Winograd F(2x2, 3x3) (CPU profile only) when the layer has at least
   // this many input channels, and bwd-weights likewise (also CPU only); 0: never.
   // wino_tiles: 2x2 output tiles per fwd work-item; wino_bwdw_tiles: tiles per bwd-weights
-  // segment (both 1..16).
+  // segment (both 1..16); wino_bwdw_chunk_bytes: bwdw_chunk_bytes for the Winograd
+  // bwd-weights (fewer, larger chunks: its work-items keep their sums in private memory).
   int wino_min_channels = 16;
-  int wino_tiles = 8;
-  int wino_bwdw_tiles = 4;
+  int wino_tiles = 6;
+  int wino_pairs = 1;  // 1: a fwd work-item computes two output blocks (0: one)
+  int wino_bwdw_tiles = 8;
+  int wino_bwdw_chunk_bytes = 1 << 23;
   int bwdw_icb = 2;  // conv3x3 bwd-weights: input channels per work-item (1, 2 or 4)
   // conv3x3 / convT bwd-weights: minimum work-items (row split); in the GPU profile, minimum
   // work-groups of the conv3x3 bwd-weights kernel.
