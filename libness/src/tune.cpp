@@ -72,7 +72,12 @@ TuneReport RunTune(const TuneOptions& options,
     report.winners = {"conv_owb=" + std::to_string(t.conv_owb),
                       "bwdw_icb=" + std::to_string(t.bwdw_icb),
                       "bwdw_min_items=" + std::to_string(t.bwdw_min_items),
-                      "bwdw_chunk_bytes=" + std::to_string(t.bwdw_chunk_bytes)};
+                      "bwdw_chunk_bytes=" + std::to_string(t.bwdw_chunk_bytes),
+                      "wino_min_channels=" + std::to_string(t.wino_min_channels),
+                      "wino_tiles=" + std::to_string(t.wino_tiles),
+                      "wino_pairs=" + std::to_string(t.wino_pairs),
+                      "wino_bwdw_tiles=" + std::to_string(t.wino_bwdw_tiles),
+                      "wino_bwdw_chunk_bytes=" + std::to_string(t.wino_bwdw_chunk_bytes)};
   } else {
     report.winners = {"gpu_tile_w=" + std::to_string(t.gpu_tile_w),
                       "gpu_tile_h=" + std::to_string(t.gpu_tile_h),

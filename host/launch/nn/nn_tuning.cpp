@@ -245,10 +245,12 @@ std::string Describe(const NnTiles& t, Stage stage) {
   std::ostringstream s;
   if (t.profile == NnProfile::kCpu) {
     if (stage == kConv) {
-      s << "conv_owb=" << t.conv_owb;
+      s << "conv_owb=" << t.conv_owb << " wino_min_channels=" << t.wino_min_channels
+        << " wino_tiles=" << t.wino_tiles << " wino_pairs=" << t.wino_pairs;
     } else {
       s << "bwdw_icb=" << t.bwdw_icb << " bwdw_min_items=" << t.bwdw_min_items
-        << " bwdw_chunk_bytes=" << t.bwdw_chunk_bytes;
+        << " bwdw_chunk_bytes=" << t.bwdw_chunk_bytes << " wino_bwdw_tiles=" << t.wino_bwdw_tiles
+        << " wino_bwdw_chunk_bytes=" << t.wino_bwdw_chunk_bytes;
     }
   } else if (stage == kConv) {
     s << "gpu_tile=" << t.gpu_tile_w << "x" << t.gpu_tile_h << " gpu_wpx=" << t.gpu_wpx
@@ -264,22 +266,41 @@ std::string Describe(const NnTiles& t, Stage stage) {
 std::vector<NnTiles> Candidates(const NnTiles& base, Stage stage) {
   std::vector<NnTiles> out;
   if (base.profile == NnProfile::kCpu) {
+    // The direct kernels (layers below wino_min_channels), then Winograd's tiles, then
+    // Winograd off. The bwd-weights stage keeps the wino_min_channels the conv stage chose.
     if (stage == kConv) {
-      for (int owb : {4, 6, 8, 12, 16}) {
+      for (int owb : {4, 8, 12, 16}) {
         NnTiles t = base;
         t.conv_owb = owb;
         out.push_back(t);
       }
+      for (int wr : {4, 6, 8})
+        for (int pairs : {0, 1}) {
+          NnTiles t = base;
+          t.wino_tiles = wr;
+          t.wino_pairs = pairs;
+          out.push_back(t);
+        }
+      for (int min_channels : {0, 32}) {
+        NnTiles t = base;
+        t.wino_min_channels = min_channels;
+        out.push_back(t);
+      }
     } else {
       for (int icb : {1, 2, 4})
-        for (int items : {48, 96, 192})
-          for (int bytes : {1 << 20, 1 << 21}) {
-            NnTiles t = base;
-            t.bwdw_icb = icb;
-            t.bwdw_min_items = items;
-            t.bwdw_chunk_bytes = bytes;
-            out.push_back(t);
-          }
+        for (int items : {48, 96, 192}) {
+          NnTiles t = base;
+          t.bwdw_icb = icb;
+          t.bwdw_min_items = items;
+          out.push_back(t);
+        }
+      for (int wrw : {4, 8})
+        for (int bytes : {1 << 21, 1 << 23}) {
+          NnTiles t = base;
+          t.wino_bwdw_tiles = wrw;
+          t.wino_bwdw_chunk_bytes = bytes;
+          out.push_back(t);
+        }
     }
     return out;
   }
