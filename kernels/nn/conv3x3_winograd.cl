@@ -26,6 +26,33 @@
 #error "WOB must be 1 or 2"
 #endif
 
+// V = B^T d B of one 4x4 input tile over the 16 channel lanes of a block: d[i][j] at
+// ip[row_off[i] + col_off[j]]; lanes where `keep` is 0 become 0. Writes the 16 positions
+// p = 4i + j as float16 at v[p*16].
+inline void wino_input_tile(
+    __global const REAL* ip, const int* row_off, const int* col_off, const RINT16 keep, REAL* v) {
+  REAL16 e_pm[4][4];  // B^T d (rows transformed)
+#pragma unroll
+  for (int j = 0; j < 4; ++j) {
+    const REAL16 d0 = vload16(0, ip + row_off[0] + col_off[j]);
+    const REAL16 d1 = vload16(0, ip + row_off[1] + col_off[j]);
+    const REAL16 d2 = vload16(0, ip + row_off[2] + col_off[j]);
+    const REAL16 d3 = vload16(0, ip + row_off[3] + col_off[j]);
+    e_pm[0][j] = d0 - d2;
+    e_pm[1][j] = d1 + d2;
+    e_pm[2][j] = d2 - d1;
+    e_pm[3][j] = d1 - d3;
+  }
+  const REAL16 zero = (REAL16)(0);
+#pragma unroll
+  for (int i = 0; i < 4; ++i) {
+    vstore16(select(zero, e_pm[i][0] - e_pm[i][2], keep), i * 4 + 0, v);
+    vstore16(select(zero, e_pm[i][1] + e_pm[i][2], keep), i * 4 + 1, v);
+    vstore16(select(zero, e_pm[i][2] - e_pm[i][1], keep), i * 4 + 2, v);
+    vstore16(select(zero, e_pm[i][1] - e_pm[i][3], keep), i * 4 + 3, v);
+  }
+}
+
 // Transformed weights: u[((blk*C + c)*16 + p)*16 + l] = (G g G^T)[p / 4][p % 4] for the 3x3
 // kernel g[ky][kx] = packed[((blk*C + c)*9 + ky*3 + kx)*16 + l], for c < C; zero for
 // C <= c < Cp (Cp = 16 * ceil(C/16)). `packed` is either conv3x3 packing (forward or the
@@ -116,29 +143,8 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
     const RINT16 keep = (RINT16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15) <
                         (RINT16)((RINT)(C - cb * CB));
     // V = B^T d B per tile, over the 16 input channels of this block (lanes >= C zeroed).
-    for (int r = 0; r < WR; ++r) {
-      REAL16 e_pm[4][4];  // B^T d (rows transformed)
-#pragma unroll
-      for (int j = 0; j < 4; ++j) {
-        const int co = col_off[2 * r + j];
-        const REAL16 d0 = vload16(0, ip + row_off[0] + co);
-        const REAL16 d1 = vload16(0, ip + row_off[1] + co);
-        const REAL16 d2 = vload16(0, ip + row_off[2] + co);
-        const REAL16 d3 = vload16(0, ip + row_off[3] + co);
-        e_pm[0][j] = d0 - d2;
-        e_pm[1][j] = d1 + d2;
-        e_pm[2][j] = d2 - d1;
-        e_pm[3][j] = d1 - d3;
-      }
-      REAL* vr = v_pm + r * 16 * CB;
-#pragma unroll
-      for (int i = 0; i < 4; ++i) {
-        vstore16(select((REAL16)(0), e_pm[i][0] - e_pm[i][2], keep), i * 4 + 0, vr);
-        vstore16(select((REAL16)(0), e_pm[i][1] + e_pm[i][2], keep), i * 4 + 1, vr);
-        vstore16(select((REAL16)(0), e_pm[i][2] - e_pm[i][1], keep), i * 4 + 2, vr);
-        vstore16(select((REAL16)(0), e_pm[i][1] - e_pm[i][3], keep), i * 4 + 3, vr);
-      }
-    }
+    for (int r = 0; r < WR; ++r)
+      wino_input_tile(ip, row_off, col_off + 2 * r, keep, v_pm + r * 16 * CB);
     // M[p] += V[p] U[p]: per position, 16 channels x WOB blocks x WR tiles of float16 FMAs.
     __global const REAL* uc = ub + (cb * CB) * 16 * CB;
     for (int p = 0; p < 16; ++p) {
@@ -214,8 +220,9 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
 // Weight gradient by Winograd F(3x3, 2x2): per 2x2 tile f of dy (at output (2ty, 2tx)) and the
 // 4x4 input tile d at padded (2ty, 2tx), the 3x3 correlation dW += corr(d, f) is
 // A^T [(G f G^T) . (B^T d B)] A with
-//   B^T = [1 0 -1 0; 0 1 1 0; 0 -1 1 0; 0 -1 0 1], G = [1 0; .5 .5; .5 -.5; 0 1],
-//   A^T = [1 1 1 0; 0 1 -1 0; 0 1 1 1],
+//   B^T = [1 0 -1 0; 0 1 1 0; 0 -1 1 0; 0 1 0 -1] (the forward's, so the input transform is
+//   shared; the usual F(3, 2) has the last row negated, and G here with it),
+//   G = [1 0; .5 .5; .5 -.5; 0 -1], A^T = [1 1 1 0; 0 1 -1 0; 0 1 1 1],
 // and the 4x4 products are summed over tiles before the A transform. A work-item owns one
 // 16-channel input block x one 16-channel output block over a chunk of tile rows (tile rows
 // tr = n*ceil(H/2) + ty in [chunk*rows_per_chunk, ...)), walked in segments of WRW tiles, and
@@ -254,6 +261,7 @@ __kernel void conv3x3_wino_bwd_weights_partial(__global const REAL* x_gm,
   REAL16 bacc = (REAL16)(0);
   REAL v_pm[WRW * 16 * CB];  // [t][p][input lane]
   REAL16 f_pm[WRW * 16];     // [t][p]
+  const RINT16 all_lanes = (RINT16)(-1);
 
   for (int tr = r0; tr < r1; ++tr) {
     const int n = tr / th;
@@ -289,37 +297,20 @@ __kernel void conv3x3_wino_bwd_weights_partial(__global const REAL* x_gm,
         gf[1][1] = (REAL)0.5 * (f01 + f11);
         gf[2][0] = (REAL)0.5 * (f00 - f10);
         gf[2][1] = (REAL)0.5 * (f01 - f11);
-        gf[3][0] = f10;
-        gf[3][1] = f11;
+        gf[3][0] = -f10;
+        gf[3][1] = -f11;
 #pragma unroll
         for (int i = 0; i < 4; ++i) {
           f_pm[t * 16 + i * 4 + 0] = gf[i][0];
           f_pm[t * 16 + i * 4 + 1] = (REAL)0.5 * (gf[i][0] + gf[i][1]);
           f_pm[t * 16 + i * 4 + 2] = (REAL)0.5 * (gf[i][0] - gf[i][1]);
-          f_pm[t * 16 + i * 4 + 3] = gf[i][1];
+          f_pm[t * 16 + i * 4 + 3] = -gf[i][1];
         }
         // Input tile B^T d B over the input lanes (columns past the right halo read the halo).
-        REAL16 e_pm[4][4];
+        int col_off[4];
 #pragma unroll
-        for (int j = 0; j < 4; ++j) {
-          const int co = min(x + j, W + 1) * CB;
-          const REAL16 d0 = vload16(0, xb + row_off[0] + co);
-          const REAL16 d1 = vload16(0, xb + row_off[1] + co);
-          const REAL16 d2 = vload16(0, xb + row_off[2] + co);
-          const REAL16 d3 = vload16(0, xb + row_off[3] + co);
-          e_pm[0][j] = d0 - d2;
-          e_pm[1][j] = d1 + d2;
-          e_pm[2][j] = d2 - d1;
-          e_pm[3][j] = d3 - d1;
-        }
-        REAL* vt = v_pm + t * 16 * CB;
-#pragma unroll
-        for (int i = 0; i < 4; ++i) {
-          vstore16(e_pm[i][0] - e_pm[i][2], i * 4 + 0, vt);
-          vstore16(e_pm[i][1] + e_pm[i][2], i * 4 + 1, vt);
-          vstore16(e_pm[i][2] - e_pm[i][1], i * 4 + 2, vt);
-          vstore16(e_pm[i][3] - e_pm[i][1], i * 4 + 3, vt);
-        }
+        for (int j = 0; j < 4; ++j) col_off[j] = min(x + j, W + 1) * CB;
+        wino_input_tile(xb, row_off, col_off, all_lanes, v_pm + t * 16 * CB);
       }
       // M[p][c] += V[p][c] F[p] over the segment's tiles.
       for (int p = 0; p < 16; ++p) {
