@@ -25,6 +25,7 @@ else
     -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+  export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan_suppressions.txt}
   # LeakSanitizer's tracer sometimes crashes at the exit-time scan of a process that ran PoCL
   # kernels ("Tracer caught signal 11" on a bogus dynamic-TLS entry), after all its tests passed:
   # a test that fails is run once more. The tests are deterministic, so a real failure fails
