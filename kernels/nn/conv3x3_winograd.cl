@@ -5,10 +5,12 @@
 // U = G g G^T (weights) and V = B^T d B (4x4 input tile d at padded (2ty, 2tx)):
 //   B^T = [1 0 -1 0; 0 1 1 0; 0 -1 1 0; 0 1 0 -1], G = [1 0 0; .5 .5 .5; .5 -.5 .5; 0 0 1],
 //   A^T = [1 1 1 0; 0 1 -1 -1].
-// A work-item owns WR tiles of one tile row (2 output rows x 2*WR columns) x 16 output
-// channels: per 16-channel input block it transforms its input tiles with float16 arithmetic
-// over the channel lanes into private memory, then accumulates the 16 positions as
+// A work-item owns WR tiles of one tile row (2 output rows x 2*WR columns) x WOB blocks of 16
+// output channels: per 16-channel input block it transforms its input tiles with float16
+// arithmetic over the channel lanes into private memory, then accumulates the 16 positions as
 // broadcast-scalar x float16 weight FMAs. No __local, no barriers; a fixed summation order.
+// The weight gradient by F(3x3, 2x2) is the last kernel of this file. The host
+// (host/launch/nn/conv3x3.cpp) always passes WR, WOB and WRW from NnTiles.
 #include "nn/real.clh"
 
 #ifndef WR
