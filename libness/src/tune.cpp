@@ -67,28 +67,7 @@ TuneReport RunTune(const TuneOptions& options,
   report.candidates = result.candidates;
   report.rejected = result.rejected;
   report.log = result.log;
-  const auto& t = result.best;
-  if (t.profile == host::nn::NnProfile::kCpu) {
-    report.winners = {"conv_owb=" + std::to_string(t.conv_owb),
-                      "bwdw_icb=" + std::to_string(t.bwdw_icb),
-                      "bwdw_min_items=" + std::to_string(t.bwdw_min_items),
-                      "bwdw_chunk_bytes=" + std::to_string(t.bwdw_chunk_bytes),
-                      "wino_min_channels=" + std::to_string(t.wino_min_channels),
-                      "wino_tiles=" + std::to_string(t.wino_tiles),
-                      "wino_pairs=" + std::to_string(t.wino_pairs),
-                      "wino_bwdw_tiles=" + std::to_string(t.wino_bwdw_tiles),
-                      "wino_bwdw_chunk_bytes=" + std::to_string(t.wino_bwdw_chunk_bytes)};
-  } else {
-    report.winners = {"gpu_tile_w=" + std::to_string(t.gpu_tile_w),
-                      "gpu_tile_h=" + std::to_string(t.gpu_tile_h),
-                      "gpu_wpx=" + std::to_string(t.gpu_wpx),
-                      "gpu_woc=" + std::to_string(t.gpu_woc),
-                      "gpu_kc=" + std::to_string(t.gpu_kc),
-                      "gpu_bwdw_pxg=" + std::to_string(t.gpu_bwdw_pxg),
-                      "gpu_bwdw_spx=" + std::to_string(t.gpu_bwdw_spx),
-                      "gpu_bwdw_kc=" + std::to_string(t.gpu_bwdw_kc),
-                      "bwdw_min_items=" + std::to_string(t.bwdw_min_items)};
-  }
+  report.winners = host::nn::SearchedTileValues(result.best);
   if (options.save) {
     report.saved_path = host::nn::TunedTilesPath(cache_dir);
     host::nn::StoreTunedTiles(report.saved_path, rt->info(), result.best);

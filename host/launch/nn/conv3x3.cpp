@@ -24,7 +24,8 @@ void RequireDisjoint(const TensorView& in, const TensorView& out, const char* wh
           "input and output must not share storage");
 }
 
-// Winograd F(2x2, 3x3) for this layer? (CPU profile; kernels/nn/conv3x3_winograd.cl)
+// Winograd for this layer's fwd / bwd-data (F(2x2, 3x3)) and bwd-weights (F(3x3, 2x2))? CPU
+// profile only; kernels/nn/conv3x3_winograd.cl.
 bool UseWinograd(const NnTiles& tiles, int c_in) {
   return tiles.profile == NnProfile::kCpu && tiles.wino_min_channels > 0 &&
          c_in >= tiles.wino_min_channels;
@@ -221,8 +222,12 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
     p.groups = x.blocks();
     p.c_padded = x.blocks() * kChannelBlock;
     p.ocbs = 1;
-    p.split = internal::ChooseRowSplit(
-        x.n * x.h, p.groups, ctx.tiles(), RowBytes(x, 1), size_t(p.groups) * 9 * kChannelBlock);
+    p.split = internal::ChooseRowSplit(x.n * x.h,
+                                       p.groups,
+                                       ctx.tiles(),
+                                       ctx.tiles().bwdw_chunk_bytes,
+                                       RowBytes(x, 1),
+                                       size_t(p.groups) * 9 * kChannelBlock);
     p.part_count = size_t(p.split.chunks) * p.groups * 9 * kChannelBlock;
     p.bpart_count = size_t(p.split.chunks);
     return p;
@@ -233,11 +238,10 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
     p.groups = x.blocks();
     p.c_padded = p.groups * kChannelBlock;
     p.ocbs = Blocks(c_out);
-    NnTiles rule = ctx.tiles();
-    rule.bwdw_chunk_bytes = rule.wino_bwdw_chunk_bytes;
     p.split = internal::ChooseRowSplit(x.n * ((x.h + 1) / 2),
                                        p.groups * p.ocbs,
-                                       rule,
+                                       ctx.tiles(),
+                                       ctx.tiles().wino_bwdw_chunk_bytes,
                                        2 * RowBytes(x, c_out),
                                        size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
     p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
@@ -254,6 +258,7 @@ BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   p.split = internal::ChooseRowSplit(x.n * x.h,
                                      p.groups * p.ocbs,
                                      ctx.tiles(),
+                                     ctx.tiles().bwdw_chunk_bytes,
                                      RowBytes(x, c_out),
                                      size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
   p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;

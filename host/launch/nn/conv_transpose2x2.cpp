@@ -140,6 +140,7 @@ Plan MakePlan(NnContext& ctx, const TensorView& x, int c_out) {
   p.split = internal::ChooseRowSplit(x.n * x.h,
                                      p.groups * p.ocbs,
                                      ctx.tiles(),
+                                     ctx.tiles().bwdw_chunk_bytes,
                                      row_bytes,
                                      size_t(p.ocbs) * p.c_padded * 4 * kChannelBlock);
   p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 4 * kChannelBlock;

@@ -81,13 +81,17 @@ void PackWeights(NnContext& ctx,
   ctx.Run(k, cl::NDRange(RoundUp(count, 64)));
 }
 
-RowSplit ChooseRowSplit(
-    int rows, int groups, const NnTiles& tiles, size_t row_bytes, size_t partials_per_chunk) {
+RowSplit ChooseRowSplit(int rows,
+                        int groups,
+                        const NnTiles& tiles,
+                        int chunk_bytes,
+                        size_t row_bytes,
+                        size_t partials_per_chunk) {
   rows = std::max(rows, 1);
   long long chunks = (tiles.bwdw_min_items + groups - 1) / std::max(groups, 1);
-  if (tiles.bwdw_chunk_bytes > 0) {
+  if (chunk_bytes > 0) {
     const long long rows_fit = std::max<long long>(
-        1, static_cast<long long>(tiles.bwdw_chunk_bytes / std::max<size_t>(row_bytes, 1)));
+        1, static_cast<long long>(size_t(chunk_bytes) / std::max<size_t>(row_bytes, 1)));
     const long long by_cache = (rows + rows_fit - 1) / rows_fit;
     const long long by_memory = std::max<long long>(
         1,

@@ -62,10 +62,15 @@ struct RowSplit {
   int chunks = 1;
   int rows_per_chunk = 1;
 };
-// Also keeps a chunk's data (row_bytes per row) within tiles.bwdw_chunk_bytes, unless that
-// would need more than tiles.bwdw_max_partials partial elements (partials_per_chunk each).
-RowSplit ChooseRowSplit(
-    int rows, int groups, const NnTiles& tiles, size_t row_bytes, size_t partials_per_chunk);
+// Also keeps a chunk's data (row_bytes per row) within chunk_bytes (0: no limit; the kernel's
+// tile, e.g. tiles.bwdw_chunk_bytes), unless that would need more than tiles.bwdw_max_partials
+// partial elements (partials_per_chunk each).
+RowSplit ChooseRowSplit(int rows,
+                        int groups,
+                        const NnTiles& tiles,
+                        int chunk_bytes,
+                        size_t row_bytes,
+                        size_t partials_per_chunk);
 
 // Sums the partials in scratch [part: chunks*ocbs*Cp*T*16][bpart: chunks*ocbs*16] into the
 // canonical dweights and dbias.

@@ -339,6 +339,15 @@ std::vector<NnTiles> Candidates(const NnTiles& base, Stage stage) {
 
 }  // namespace
 
+std::vector<std::string> SearchedTileValues(const NnTiles& tiles) {
+  std::vector<std::string> out;
+  for (Stage stage : {kConv, kBwdWeights}) {
+    std::istringstream words(Describe(tiles, stage));
+    for (std::string w; words >> w;) out.push_back(w);
+  }
+  return out;
+}
+
 TuneSearchResult TuneConvTiles(Runtime& rt,
                                const TuneSearchOptions& options,
                                const std::function<void(const std::string&)>& progress) {

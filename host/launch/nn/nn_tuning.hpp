@@ -29,6 +29,10 @@ bool LoadTunedTiles(const std::string& path, const DeviceInfo& device, NnTiles* 
 // Adds or replaces the entry of `device`, keeping the others. Throws IoError naming the path.
 void StoreTunedTiles(const std::string& path, const DeviceInfo& device, const NnTiles& tiles);
 
+// "name=value" of every tile size the search varies for tiles.profile, fwd/bwd-data stage
+// first (what `ness tune` reports as the winners).
+std::vector<std::string> SearchedTileValues(const NnTiles& tiles);
+
 struct TuneSearchOptions {
   NnProfile profile = NnProfile::kCpu;
   int width = 320;  // full-resolution layer size; the second layer runs at width/4 x height/4

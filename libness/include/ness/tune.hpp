@@ -30,7 +30,7 @@ struct TuneReport {
   double best_ms = 0;     // the winners, same work
   int candidates = 0;
   int rejected = 0;
-  std::vector<std::string> winners;  // "name=value" of every tile parameter
+  std::vector<std::string> winners;  // "name=value" of every tile size the search varies
   std::vector<std::string> log;      // one line per candidate
   std::string saved_path;            // "" when not saved
 
