@@ -21,6 +21,7 @@
 #include "ness/error.hpp"
 
 #include "feature_cache.hpp"
+#include "libness/src/parallel_for.hpp"
 
 namespace ness {
 namespace {
@@ -31,27 +32,8 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-int ThreadCount(int requested) {
-  const int hw = static_cast<int>(std::thread::hardware_concurrency());
-  return requested > 0 ? requested : std::max(1, hw);
-}
-
-// Calls fn(i) for i in [0, n) on `threads` threads; fn must not throw.
-template <typename Fn>
-void ParallelFor(int n, int threads, Fn fn) {
-  std::atomic<int> next{0};
-  auto worker = [&] {
-    for (int i = next++; i < n; i = next++) fn(i);
-  };
-  threads = std::max(1, std::min(threads, n));
-  if (threads == 1) {
-    worker();
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
-}
+using internal::ParallelFor;
+using internal::ResolveThreadCount;
 
 class Progress {
  public:
@@ -94,7 +76,7 @@ std::vector<PairSearch> SearchPairs(const std::vector<HomographyPair>& pairs,
                                     bool progress) {
   std::vector<PairSearch> out(pairs.size());
   Progress prog(progress, "matching", static_cast<int>(pairs.size()));
-  ParallelFor(static_cast<int>(pairs.size()), threads, [&](int i) {
+  ParallelFor(pairs.size(), threads, [&](size_t i) {
     try {
       const Features& a = fs.Get(pairs[i].image1);
       const Features& b = fs.Get(pairs[i].image2);
@@ -160,7 +142,7 @@ std::vector<PairScore> ScoreAll(const std::vector<HomographyPair>& pairs,
                                 bool progress) {
   std::vector<PairScore> scores(pairs.size());
   Progress prog(progress, "estimation", static_cast<int>(pairs.size()));
-  ParallelFor(static_cast<int>(pairs.size()), ThreadCount(opt.num_threads), [&](int i) {
+  ParallelFor(pairs.size(), ResolveThreadCount(opt.num_threads), [&](size_t i) {
     scores[i] = ScorePair(pairs[i],
                           hs[i],
                           fs.Get(pairs[i].image1),
@@ -237,7 +219,8 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
   const bool ours =
       !(options.features.detector == "sift" || options.features.detector == "orb" ||
         options.features.detector == "akaze" || options.features.detector == "cv-shi-tomasi");
-  const int threads = ours ? 1 : std::min<int>(ThreadCount(options.num_threads), todo.size());
+  const int threads =
+      ours ? 1 : std::min<int>(ResolveThreadCount(options.num_threads), todo.size());
   std::vector<std::unique_ptr<FeatureExtractor>> extractors;
   for (int t = 0; t < std::max(1, threads); ++t)
     extractors.push_back(FeatureExtractor::Create(options.features));
@@ -282,7 +265,7 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   const auto hs = ReadHomographies(pairs);
   FeatureSet fs = ExtractFeatures(pairs, opt);
   const auto t1 = Clock::now();
-  const auto searches = SearchPairs(pairs, fs, ThreadCount(opt.num_threads), opt.progress);
+  const auto searches = SearchPairs(pairs, fs, ResolveThreadCount(opt.num_threads), opt.progress);
   const auto t2 = Clock::now();
   const auto scores = ScoreAll(pairs, hs, fs, searches, opt, true, opt.progress);
   const auto t3 = Clock::now();
@@ -396,7 +379,8 @@ HomographyEvalOptions TuneHomography(const std::vector<HomographyPair>& pairs,
     throw InvalidArgument("TuneHomography: empty grid");
   const auto hs = ReadHomographies(pairs);
   const FeatureSet fs = ExtractFeatures(pairs, options);
-  const auto searches = SearchPairs(pairs, fs, ThreadCount(options.num_threads), options.progress);
+  const auto searches =
+      SearchPairs(pairs, fs, ResolveThreadCount(options.num_threads), options.progress);
   TuningTrace t;
   HomographyEvalOptions cur = options;
   auto sweep = [&](const std::vector<double>& grid, bool is_ratio, std::vector<double>* maa) {

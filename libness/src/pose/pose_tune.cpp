@@ -3,13 +3,12 @@
 #include "ness/pose_tune.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <mutex>
-#include <thread>
 
 #include "ness/error.hpp"
+
+#include "libness/src/parallel_for.hpp"
 
 namespace ness {
 namespace {
@@ -22,29 +21,7 @@ std::vector<double> Range(double first, double last, double step) {
   return v;
 }
 
-// Runs fn(i) for i in [0, n) on `threads` workers; rethrows the first exception.
-template <typename Fn>
-void ParallelFor(size_t n, int threads, Fn&& fn) {
-  std::atomic<size_t> next{0};
-  std::mutex mutex;
-  std::exception_ptr first;
-  auto worker = [&] {
-    for (size_t i; (i = next++) < n;) {
-      try {
-        fn(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!first) first = std::current_exception();
-        next = n;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (first) std::rethrow_exception(first);
-}
+using internal::ParallelFor;
 
 double& ThresholdOf(PoseEvalOptions& o) {
   return o.estimator == PoseEstimator::kFundamental ? o.fundamental.threshold_px
@@ -86,9 +63,7 @@ PoseEvalOptions TunePose(const std::vector<PosePair>& pairs,
   for (double v : t.threshold_grid)
     if (!(v > 0 && std::isfinite(v)))
       throw InvalidArgument("TunePose: threshold grid values must be > 0");
-  const int threads = tuning.num_threads > 0
-                          ? tuning.num_threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = internal::ResolveThreadCount(tuning.num_threads);
 
   // The two-nearest-neighbour searches of every pair, once.
   struct Search {
