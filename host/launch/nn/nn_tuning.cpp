@@ -343,7 +343,8 @@ std::vector<std::string> SearchedTileValues(const NnTiles& tiles) {
   std::vector<std::string> out;
   for (Stage stage : {kConv, kBwdWeights}) {
     std::istringstream words(Describe(tiles, stage));
-    for (std::string w; words >> w;) out.push_back(w);
+    for (std::string w; words >> w;)  // gpu_woc belongs to both GPU stages: listed once
+      if (std::find(out.begin(), out.end(), w) == out.end()) out.push_back(w);
   }
   return out;
 }
