@@ -42,6 +42,10 @@ void RegisterReportCommand(CLI::App& app);
 void RegisterEvalPoseCommand(CLI::App& app);
 // `ness make-benchmark pose` (adds the `make-benchmark` group when absent).
 void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
+// `ness eval sfm` and `ness make-benchmark sfm` (cli/eval_sfm_command.cpp,
+// cli/make_benchmark_sfm_command.cpp).
+void RegisterEvalSfmCommand(CLI::App& app);
+void RegisterMakeBenchmarkSfmCommand(CLI::App& app);
 // `ness tune` (cli/tune_command.cpp).
 void RegisterTuneCommand(CLI::App& app);
 void RegisterMakeListsCommand(CLI::App& app);

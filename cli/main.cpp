@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   ness::cli::RegisterReportCommand(app);
   ness::cli::RegisterEvalPoseCommand(app);
   ness::cli::RegisterMakeBenchmarkPoseCommand(app);
+  ness::cli::RegisterEvalSfmCommand(app);
+  ness::cli::RegisterMakeBenchmarkSfmCommand(app);
   ness::cli::RegisterTuneCommand(app);
   ness::cli::RegisterMakeListsCommand(app);
   try {

@@ -1,0 +1,95 @@
+// SPDX-License-Identifier: MIT
+// `ness eval sfm`: COLMAP reconstructions from one detector's features (or COLMAP's own SIFT,
+// `--detector colmap-sift`) on one scene or a folder of scenes, scored against reference poses.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "ness/eval/sfm_eval.hpp"
+
+#include "cli/commands.hpp"
+
+namespace ness::cli {
+namespace {
+
+struct Args {
+  std::string root, output;
+  bool quiet = false;
+  SfmEvalOptions eval;
+};
+
+void Run(Args& a) {
+  DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
+  if (a.eval.work_dir.empty()) a.eval.work_dir = a.output + ".work";
+  if (!a.quiet) {
+    a.eval.progress = [](const std::string& line) {
+      std::fprintf(stderr, "[ness eval sfm] %s\n", line.c_str());
+    };
+  }
+  const EvalResult r = EvaluateSfm(a.root, a.eval);
+  WriteEvalResult(a.output, r);
+  auto get = [&](const char* key) {
+    auto it = r.summaries.find(key);
+    if (it == r.summaries.end() || !it->second.count("all")) return std::nan("");
+    return it->second.at("all");
+  };
+  std::printf(
+      "%s on %s: %d scenes, %d without a model, registered %.3f, %.0f points, track %.2f, "
+      "reprojection error median %.3f px (mean %.3f), rotation error median %.3f deg, centre "
+      "error median %.4f of the path (max %.4f) -> %s\n",
+      r.method.c_str(),
+      r.dataset.c_str(),
+      r.num_pairs,
+      r.num_failures,
+      get("registered_fraction"),
+      get("points3d"),
+      get("mean_track_length"),
+      get("reprojection_error_median"),
+      get("reprojection_error_mean"),
+      get("rotation_error_median"),
+      get("centre_error_rel_median"),
+      get("centre_error_rel_max"),
+      a.output.c_str());
+}
+
+}  // namespace
+
+void RegisterEvalSfmCommand(CLI::App& app) {
+  CLI::App* group = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
+  auto a = std::make_shared<Args>();
+  CLI::App* c = group->add_subcommand(
+      "sfm", "COLMAP reconstruction (import, exhaustive matching, mapping) scored against poses");
+  c->add_option(
+       "--root", a->root, "a scene (images/ + COLMAP text model in sparse/) or a folder of scenes")
+      ->required();
+  c->add_option(
+       "--detector", a->eval.features.detector, "detector name, or colmap-sift (COLMAP's own SIFT)")
+      ->required();
+  c->add_option("--num-keypoints", a->eval.features.num_keypoints, "top-k keypoints (2048)");
+  c->add_option(
+      "--descriptor", a->eval.features.descriptor, "shared descriptor: rootsift (default) or sift");
+  c->add_option(
+      "--patch-size", a->eval.features.patch_size, "descriptor support size in px (default 12)");
+  c->add_option(
+      "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
+  c->add_option("--score-threshold",
+                a->eval.features.score_threshold,
+                "ours: minimum base score S of a candidate (exclusive; default 0)");
+  c->add_option("--colmap", a->eval.colmap, "the COLMAP program (default colmap, from PATH)");
+  c->add_option("--work-dir",
+                a->eval.work_dir,
+                "databases, feature files, logs and models (default <output>.work)");
+  c->add_option("--threads", a->eval.num_threads, "COLMAP threads (0 = all cores)");
+  c->add_option("--max-ratio", a->eval.max_ratio, "COLMAP matcher Lowe ratio (default 0.8)");
+  c->add_option(
+      "--max-distance", a->eval.max_distance, "COLMAP matcher descriptor distance (default 0.7)");
+  c->add_option("--seed", a->eval.random_seed, "COLMAP random seed (default 0)");
+  c->add_option("--dataset", a->eval.dataset, "dataset name for the result (default: the root)");
+  c->add_flag("--quiet", a->quiet, "no progress on stderr");
+  c->add_option("--output", a->output, "result JSON")->required();
+  AddDeviceOptions(c, &a->eval.features.device);
+  c->callback([a] { Run(*a); });
+}
+
+}  // namespace ness::cli
