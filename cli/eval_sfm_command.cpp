@@ -76,6 +76,9 @@ void RegisterEvalSfmCommand(CLI::App& app) {
   c->add_option("--score-threshold",
                 a->eval.features.score_threshold,
                 "ours: minimum base score S of a candidate (exclusive; default 0)");
+  c->add_option("--subpixel",
+                a->eval.features.subpixel,
+                "ours: sub-pixel step newton (default), tensor or none");
   c->add_option("--colmap", a->eval.colmap, "the COLMAP program (default colmap, from PATH)");
   c->add_option("--work-dir",
                 a->eval.work_dir,

@@ -269,7 +269,8 @@ void ShiTomasiPipeline::EnqueueNms(int border, float threshold, KernelTimer* tim
           candidates_,
           count_,
           capacity,
-          config_.subpixel_min_det);
+          config_.subpixel_min_det,
+          config_.subpixel_min_rel_det);
   Launch(queue,
          nms_kernel_,
          cl::NDRange(RoundUp(width(), kCols) / kCols,

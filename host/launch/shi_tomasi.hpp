@@ -68,8 +68,10 @@ struct ShiTomasiConfig {
   DetectorKind kind = DetectorKind::kShiTomasi;  // kShiTomasi, kHarris, kDoH or kLoG
   int nms_size = 5;                              // odd, 1..31
   float harris_k = 0.04f;
-  // The Newton step is taken only where det H > subpixel_min_det (spec section 4: 1e-3).
-  float subpixel_min_det = 1e-3f;
+  // The Newton step is taken only at a maximum of the quadratic model with
+  // det H > subpixel_min_det and det H > subpixel_min_rel_det * S^2 (DetectorOptions).
+  float subpixel_min_det = 0.0f;
+  float subpixel_min_rel_det = 1e-3f;
   int score_rows = 32;  // rows per work-item of score.cl / nms.cl (tuning)
   // > 0: an extra limit (bytes) on the largest buffer and on their total (see CheckMemory).
   long long memory_limit_bytes = 0;

@@ -7,7 +7,10 @@
 // score: [(y + NMS_RADIUS) * score_pitch + (x + NMS_RADIUS)] (detector/score.cl).
 // out:   cand_gm[i] = (as_uint(S), y * width + x, as_uint(dx), as_uint(dy)) for i < *count_gm, in
 //        an order that depends on scheduling (the host sorts). dx, dy: the unbounded Newton offset
-//        -H^-1 g on S (S = 0 outside the image), or 0 when det H <= min_det (spec: 1e-3).
+//        -H^-1 g on S (S = 0 outside the image), taken only at a maximum of the quadratic model
+//        (dxx < 0, det H > 0) with det H > min_det (absolute; the authors use 1e-3) and
+//        det H > min_rel_det * S(p)^2 (scale-free: H scales with S); else 0 (docs/algorithm.md,
+//        "Sub-pixel localisation").
 // A work-item covers 16 columns x ROWS rows and reserves output slots with one atomic per
 // STAGE candidates.
 #include "detector/detector_layout.clh"
@@ -34,9 +37,15 @@ inline float ScoreOrZero(__global const float* s, int pitch, int x, int y, int w
   return (x >= 0 && x < width && y >= 0 && y < height) ? s[y * pitch + x] : 0.0f;
 }
 
-// The Newton offset of spec section 4 at (x, y); (0, 0) when the Hessian test fails.
-inline float2 SubpixelOffset(
-    __global const float* s, int pitch, int x, int y, int width, int height, float min_det) {
+// The Newton offset at (x, y); (0, 0) when the Hessian test fails.
+inline float2 SubpixelOffset(__global const float* s,
+                             int pitch,
+                             int x,
+                             int y,
+                             int width,
+                             int height,
+                             float min_det,
+                             float min_rel_det) {
   float v[3][3];
   for (int j = 0; j < 3; ++j)
     for (int i = 0; i < 3; ++i)
@@ -46,8 +55,10 @@ inline float2 SubpixelOffset(
   const float dxx = v[1][2] - 2.0f * v[1][1] + v[1][0];
   const float dyy = v[2][1] - 2.0f * v[1][1] + v[0][1];
   const float dxy = 0.25f * (v[0][0] - v[0][2] - v[2][0] + v[2][2]);
-  const float det = fmax(dxx * dyy - dxy * dxy, 1e-8f);
-  if (!(det > min_det)) return (float2)(0.0f, 0.0f);
+  const float det = dxx * dyy - dxy * dxy;
+  const float centre = v[1][1];
+  if (!(dxx < 0.0f && det > 0.0f && det > min_det && det > min_rel_det * centre * centre))
+    return (float2)(0.0f, 0.0f);
   return (float2)(-(dyy * gx - dxy * gy) / det, -(dxx * gy - dxy * gx) / det);
 }
 
@@ -68,7 +79,8 @@ __kernel void detector_nms(__global const float* score_gm,
                            __global uint4* cand_gm,
                            __global uint* count_gm,
                            const uint capacity,
-                           const float min_det) {
+                           const float min_det,
+                           const float min_rel_det) {
   const int x0 = get_global_id(0) * DETECTOR_COLS;
   const int y0 = max((int)get_global_id(1) * ROWS, border);
   const int y1 = min((int)get_global_id(1) * ROWS + ROWS, height - border);
@@ -106,7 +118,8 @@ __kernel void detector_nms(__global const float* score_gm,
       for (int l = 0; l < DETECTOR_COLS; ++l) {
         if (!k[l]) continue;
         const int x = x0 + l;
-        const float2 off = SubpixelOffset(s0, score_pitch, x, y, width, height, min_det);
+        const float2 off =
+            SubpixelOffset(s0, score_pitch, x, y, width, height, min_det, min_rel_det);
         stage[n++] = (uint4)(as_uint(v[l]), (uint)(y * width + x), as_uint(off.x), as_uint(off.y));
         if (n == STAGE) {
           Flush(stage, n, cand_gm, count_gm, capacity);

@@ -29,6 +29,7 @@ class BaseDetector : public Detector {
     config_.nms_size = options.nms_size;
     config_.harris_k = options.harris_k;
     config_.subpixel_min_det = options.subpixel_min_det;
+    config_.subpixel_min_rel_det = options.subpixel_min_rel_det;
     config_.memory_limit_bytes = options.device_memory_limit_bytes;
     pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config_);
   }

@@ -66,6 +66,9 @@ bool DetectorOptions::Check(std::string* error) const {
     return Fail(error, "score_threshold", std::to_string(score_threshold), "finite");
   if (!(std::isfinite(subpixel_min_det) && subpixel_min_det >= 0))
     return Fail(error, "subpixel_min_det", std::to_string(subpixel_min_det), "finite and >= 0");
+  if (!(std::isfinite(subpixel_min_rel_det) && subpixel_min_rel_det >= 0))
+    return Fail(
+        error, "subpixel_min_rel_det", std::to_string(subpixel_min_rel_det), "finite and >= 0");
   if (device_memory_limit_bytes < 0)
     return Fail(error,
                 "device_memory_limit_bytes",

@@ -24,6 +24,7 @@ class NessStDetector : public Detector {
     config.kind = DetectorKind::kShiTomasi;
     config.nms_size = options.nms_size;
     config.subpixel_min_det = options.subpixel_min_det;
+    config.subpixel_min_rel_det = options.subpixel_min_rel_det;
     pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
     model_ = LoadNessModel(options.model_path, runtime_);
   }

@@ -105,23 +105,48 @@ struct Method {
   SubpixelMethod method;
   SubpixelOutlier outlier;
   float min_det;
+  float min_rel_det;
 };
 constexpr Method kMethods[] = {
-    {"newton (spec: det > 1e-3, clamp)",
+    {"newton (authors: det > 1e-3, clamp)",
      true,
      SubpixelMethod::kNewton,
      SubpixelOutlier::kClamp,
+     1e-3f,
+     0.0f},
+    {"newton det > 1e-3, keep", true, SubpixelMethod::kNewton, SubpixelOutlier::kKeep, 1e-3f, 0.0f},
+    {"newton det > 1e-3, discard",
+     true,
+     SubpixelMethod::kNewton,
+     SubpixelOutlier::kDiscard,
+     1e-3f,
+     0.0f},
+    {"newton det > 1e-5, clamp",
+     true,
+     SubpixelMethod::kNewton,
+     SubpixelOutlier::kClamp,
+     1e-5f,
+     0.0f},
+    {"newton any maximum, clamp",
+     true,
+     SubpixelMethod::kNewton,
+     SubpixelOutlier::kClamp,
+     0.0f,
+     0.0f},
+    {"tensor", true, SubpixelMethod::kTensor, SubpixelOutlier::kClamp, 0.0f, 1e-3f},
+    {"integer positions", false, SubpixelMethod::kNewton, SubpixelOutlier::kClamp, 0.0f, 1e-3f},
+    {"newton det > 1e-3 S^2 (default)",
+     true,
+     SubpixelMethod::kNewton,
+     SubpixelOutlier::kClamp,
+     0.0f,
      1e-3f},
-    {"newton det > 1e-3, keep", true, SubpixelMethod::kNewton, SubpixelOutlier::kKeep, 1e-3f},
-    {"newton det > 1e-3, discard", true, SubpixelMethod::kNewton, SubpixelOutlier::kDiscard, 1e-3f},
-    {"newton det > 1e-5, clamp", true, SubpixelMethod::kNewton, SubpixelOutlier::kClamp, 1e-5f},
-    {"newton det > 0, clamp", true, SubpixelMethod::kNewton, SubpixelOutlier::kClamp, 0.0f},
-    {"tensor", true, SubpixelMethod::kTensor, SubpixelOutlier::kClamp, 1e-3f},
-    {"integer positions", false, SubpixelMethod::kNewton, SubpixelOutlier::kClamp, 1e-3f},
 };
 constexpr int kNumMethods = sizeof(kMethods) / sizeof(kMethods[0]);
 constexpr int kTensorIndex = 5;
 constexpr int kSpecIndex = 0;
+constexpr int kIntegerIndex = 6;
+constexpr int kDefaultIndex = 7;
 
 // Pooled median, over every offset (ox, oy) != (0, 0) in [0, f)^2, of |kb - (ka + t)| for the
 // keypoints kb of B whose nearest ka + t is within 1 px. Returns one median per method.
@@ -145,6 +170,7 @@ std::vector<double> PooledMedians(const cv::Mat& hi, int f, size_t* matched) {
     o.subpixel_method = m.method;
     o.subpixel_outlier = m.outlier;
     o.subpixel_min_det = m.min_det;
+    o.subpixel_min_rel_det = m.min_rel_det;
     auto det = Detector::Create(o);
     const auto ka = det->Detect(a).keypoints;
     std::vector<double> err;
@@ -196,7 +222,9 @@ TEST(Subpixel, EquivariantToExactSubpixelShiftsOfRealContent) {
         EXPECT_GT(matched, 200u * (f * f - 1));
         EXPECT_LT(med[kTensorIndex], lens_sigma > 0 ? 0.1 : 0.15);
         EXPECT_LT(med[kTensorIndex], 0.7 * med[kSpecIndex]);
-        EXPECT_LT(med[kSpecIndex], med[kNumMethods - 1]);  // the spec step still helps
+        EXPECT_LT(med[kSpecIndex], med[kIntegerIndex]);  // the authors' step still helps
+        EXPECT_LT(med[kDefaultIndex], med[kIntegerIndex]);
+        EXPECT_LE(med[kDefaultIndex], med[kSpecIndex] + 0.01);
       }
     }
   }
@@ -236,6 +264,7 @@ TEST(Subpixel, EquivariantToSubpixelShiftsOfSyntheticContent) {
     o.num_keypoints = 300;
     o.border = 8;
     o.subpixel_min_det = static_cast<float>(md);
+    o.subpixel_min_rel_det = 0;
     o.subpixel_method = SubpixelMethod::kNewton;
     o.subpixel_outlier = SubpixelOutlier::kKeep;
     auto det = Detector::Create(o);

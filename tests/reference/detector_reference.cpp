@@ -149,7 +149,7 @@ std::vector<RefCandidate> TopK(std::vector<RefCandidate> c, int k) {
   return c;
 }
 
-cv::Point2d SubpixelOffset(const Map& s, int x, int y) {
+cv::Point2d SubpixelOffset(const Map& s, int x, int y, double min_det, double min_rel_det) {
   const double gx = 0.5 * (s.at0(x + 1, y) - s.at0(x - 1, y));
   const double gy = 0.5 * (s.at0(x, y + 1) - s.at0(x, y - 1));
   const double dxx = s.at0(x + 1, y) - 2 * s.at0(x, y) + s.at0(x - 1, y);
@@ -157,8 +157,9 @@ cv::Point2d SubpixelOffset(const Map& s, int x, int y) {
   // 0.25 [[1, 0, -1], [0, 0, 0], [-1, 0, 1]] as a cross-correlation.
   const double dxy = 0.25 * (s.at0(x - 1, y - 1) - s.at0(x + 1, y - 1) - s.at0(x - 1, y + 1) +
                              s.at0(x + 1, y + 1));
-  const double det = std::max(dxx * dyy - dxy * dxy, 1e-8);
-  if (!(det > 1e-3)) return {0, 0};
+  const double det = dxx * dyy - dxy * dxy;
+  const double c = s.at0(x, y);
+  if (!(dxx < 0 && det > 0 && det > min_det && det > min_rel_det * c * c)) return {0, 0};
   // -H^-1 g with H = [[dxx, dxy], [dxy, dyy]].
   return {-(dyy * gx - dxy * gy) / det, -(dxx * gy - dxy * gx) / det};
 }

@@ -38,9 +38,11 @@ struct RefCandidate {
 std::vector<RefCandidate> Nms(const Map& score, int radius, int border, double threshold);
 // Sorted by score descending, ties by raster order, truncated to k (k < 0: all).
 std::vector<RefCandidate> TopK(std::vector<RefCandidate> candidates, int k);
-// Spec section 4 at integer pixel (x, y) of `score` (0 outside): the raw Newton offset, or
-// (0, 0) when det <= 1e-3.
-cv::Point2d SubpixelOffset(const Map& score, int x, int y);
+// The Newton step at integer pixel (x, y) of `score` (0 outside): the raw offset -H^-1 g where H
+// is negative definite (dxx < 0, det > 0), det > min_det and det > min_rel_det * S(x, y)^2
+// (DetectorOptions' defaults: 0 and 1e-3); else (0, 0).
+cv::Point2d SubpixelOffset(
+    const Map& score, int x, int y, double min_det = 0.0, double min_rel_det = 1e-3);
 
 // SubpixelMethod::kTensor by brute force: A, B, C at any (possibly fractional) position p are
 // the spec's windowed sums (products 0 outside the image) at the 6 x 6 integer positions around

@@ -75,11 +75,17 @@ struct DetectorOptions {
   // subpixel_test): keep and clamp agree within 0.002 px, discard is 0.01-0.02 px worse; clamp
   // is kept (bounded).
   SubpixelOutlier subpixel_outlier = SubpixelOutlier::kClamp;
-  // kNewton only: the step is taken only where det H > subpixel_min_det (H: the Hessian of S by
-  // central differences). Spec section 4 / authors: 1e-3 for S of [0, 1] images. That bound is
-  // absolute: on smooth content S is small and almost nothing is refined; 0 refines every
-  // maximum with det H > 1e-8 (see tests/detector/subpixel_test.cpp for measurements).
-  float subpixel_min_det = 1e-3f;
+  // kNewton only: the step is taken at a maximum of the quadratic model (H negative definite, H
+  // the Hessian of S by central differences) where det H > subpixel_min_det and
+  // det H > subpixel_min_rel_det * S^2. The authors gate with the absolute det H > 1e-3 (set
+  // subpixel_min_det = 1e-3, subpixel_min_rel_det = 0 for their step). That bound ignores the
+  // scale of S: on a 640 x 480 render with 2048 Shi-Tomasi keypoints it refined 3.8 % of them
+  // (15 % of the best 512), so the step gained nothing (COLMAP median reprojection error 0.40 px
+  // against 0.42 px at integer pixels, 512 keypoints). H scales with S, so the relative bound is
+  // scale-free; 1e-3 only refuses maxima flatter than a Gaussian peak of sigma ~5.6 px, and
+  // gave 0.28 px in the same reconstruction (docs/evaluation.md, "Localisation").
+  float subpixel_min_det = 0.0f;
+  float subpixel_min_rel_det = 1e-3f;
   // Measured on real content shifted exactly by k/f pixels (building.jpg and graf1.png area-
   // averaged over f x f blocks with offset grids, f = 2, 3, 4, top 300; tests/detector/
   // subpixel_test.cpp), pooled median error: kNewton as specified 0.20-0.25 px (det > 0:

@@ -29,6 +29,9 @@ struct FeatureOptions {
   // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's
   // test-time value is 0; SS-ST / RS-ST always use at least their t_Shi). Finite, >= 0.
   float score_threshold = 0.0f;
+  // Ours only: the sub-pixel step, "newton" (DetectorOptions' default), "tensor" (kTensor) or
+  // "none" (keypoints at pixel centres).
+  std::string subpixel = "newton";
   DeviceOptions device;
 
   bool Check(std::string* error) const;

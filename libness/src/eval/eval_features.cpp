@@ -73,7 +73,9 @@ class ExtractorImpl : public FeatureExtractor {
       // mutual NN, matches within 3 px of the true homography): median residual kNewton 0.715 px,
       // kTensor 0.678 px, integer 0.830 px; the RANSAC corner error of tests/eval/graf_test is
       // 1.93 px with kNewton and 3.67 px with kTensor (one RANSAC outcome on ~115 inliers).
-      d.subpixel_method = SubpixelMethod::kNewton;
+      d.subpixel_method =
+          options.subpixel == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
+      d.subpixel = options.subpixel != "none";
       d.device = options.device;
       d.model_path = options.model;  // ness-st only; "" fails DetectorOptions::Check
       detector_ = Detector::Create(d);
@@ -150,6 +152,8 @@ bool FeatureOptions::Check(std::string* error) const {
   } else if (!(patch_size > 0)) {
     msg << "Invalid FeatureOptions::patch_size = " << patch_size
         << ". Violated constraint: patch_size > 0";
+  } else if (subpixel != "newton" && subpixel != "tensor" && subpixel != "none") {
+    msg << "Invalid FeatureOptions::subpixel = '" << subpixel << "'. Valid: newton, tensor, none";
   } else if (!(score_threshold >= 0) || !std::isfinite(score_threshold)) {
     msg << "Invalid FeatureOptions::score_threshold = " << score_threshold
         << ". Violated constraint: finite and >= 0";

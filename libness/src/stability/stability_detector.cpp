@@ -34,6 +34,8 @@ class StabilityDetector : public Detector {
     host::ShiTomasiConfig config;
     config.kind = DetectorKind::kShiTomasi;
     config.nms_size = options.nms_size;
+    config.subpixel_min_det = options.subpixel_min_det;
+    config.subpixel_min_rel_det = options.subpixel_min_rel_det;
     pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
     homographies_ = HomographySampler(options.stability).Sample();
     tables_ =

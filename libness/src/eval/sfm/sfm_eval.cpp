@@ -75,13 +75,18 @@ struct SceneScore {
 class ColmapRunner {
  public:
   ColmapRunner(const SfmEvalOptions& o, std::string log) : o_(o), log_(std::move(log)) {}
-  void Run(const std::string& step, std::vector<std::string> args) const {
+  // Runs `colmap step args...`. A non-zero exit throws IoError quoting the log, unless the log's
+  // tail holds `tolerated` (an expected outcome such as "no model"): then returns false.
+  bool Run(const std::string& step,
+           std::vector<std::string> args,
+           const std::string& tolerated = "") const {
     args.insert(args.begin(), {o_.colmap, step});
     const int rc = sfm::RunProcess(args, log_);
-    if (rc != 0) {
-      throw IoError("colmap " + step + " failed (exit status " + std::to_string(rc) + "; log '" +
-                    log_ + "'):\n" + sfm::TailOfFile(log_, 12));
-    }
+    if (rc == 0) return true;
+    const std::string tail = sfm::TailOfFile(log_, 12);
+    if (!tolerated.empty() && tail.find(tolerated) != std::string::npos) return false;
+    throw IoError("colmap " + step + " failed (exit status " + std::to_string(rc) + "; log '" +
+                  log_ + "'):\n" + tail);
   }
   std::string Threads() const { return std::to_string(o_.num_threads > 0 ? o_.num_threads : -1); }
 
@@ -203,24 +208,26 @@ SceneScore EvaluateScene(const fs::path& scene,
   say("mapping");
   const fs::path sparse = work / "sparse";
   fs::create_directories(sparse);
-  colmap.Run("mapper",
-             {"--database_path",
-              db,
-              "--image_path",
-              images.string(),
-              "--output_path",
-              sparse.string(),
-              "--random_seed",
-              std::to_string(o.random_seed),
-              "--Mapper.num_threads",
-              colmap.Threads(),
-              "--Mapper.ba_refine_focal_length",
-              "0",
-              "--Mapper.ba_refine_principal_point",
-              "0",
-              "--Mapper.ba_refine_extra_params",
-              "0"});
+  const bool mapped = colmap.Run("mapper",
+                                 {"--database_path",
+                                  db,
+                                  "--image_path",
+                                  images.string(),
+                                  "--output_path",
+                                  sparse.string(),
+                                  "--random_seed",
+                                  std::to_string(o.random_seed),
+                                  "--Mapper.num_threads",
+                                  colmap.Threads(),
+                                  "--Mapper.ba_refine_focal_length",
+                                  "0",
+                                  "--Mapper.ba_refine_principal_point",
+                                  "0",
+                                  "--Mapper.ba_refine_extra_params",
+                                  "0"},
+                                 "failed to create sparse model");
   score.map_s = Seconds(t0);
+  if (!mapped) say("COLMAP found no initial image pair");
 
   // The largest model (most registered images; then most points).
   sfm::TextModel best;

@@ -201,7 +201,22 @@ SfmScene RenderSfmScene(const std::vector<cv::Mat>& photos,
                       const cv::Vec3d& V,
                       const cv::Vec3d& ref,
                       bool outward) {
-    const cv::Mat& photo = photos[order[next_photo++ % order.size()]];
+    // A photo used again is turned, mirrored and its channels permuted, so that no two faces
+    // carry the same texture (repeated textures would make matching ambiguous).
+    const size_t use = next_photo / order.size();
+    const cv::Mat& source = photos[order[next_photo++ % order.size()]];
+    cv::Mat photo;  // never an alias of `source`: the operations below write their output
+    if (use == 0) {
+      photo = source;
+    } else {
+      cv::rotate(source, photo, static_cast<int>(use % 3));  // 90 cw, 180, 90 ccw
+      if (use % 2) cv::flip(photo, photo, 1);
+      const int perms[3][3] = {{2, 0, 1}, {1, 2, 0}, {0, 2, 1}};
+      std::vector<cv::Mat> ch(3), mixed(3);
+      cv::split(photo, ch);
+      for (int c = 0; c < 3; ++c) mixed[c] = ch[perms[(use - 1) % 3][c]];
+      cv::merge(mixed, photo);
+    }
     const double lu = cv::norm(U), lv = cv::norm(V);
     scene.textures.push_back(BuildMips(Crop(photo, lu / lv, lu * kTexelsPerMetre, rng)));
     Face f{O, U, V, static_cast<int>(scene.textures.size()) - 1, 1.0};
