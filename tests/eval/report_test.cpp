@@ -126,5 +126,32 @@ TEST(Report, TablesBestThreeRankingAndCurves) {
   EXPECT_TRUE(std::filesystem::exists(dir / "report.md"));
 }
 
+TEST(Report, SfmTableRanksReprojectionErrorLowestFirst) {
+  std::vector<EvalResult> rs;
+  for (const auto& [method, err] :
+       std::vector<std::pair<std::string, double>>{{"a", 0.9}, {"b", 0.2}, {"c", 0.5}}) {
+    EvalResult r;
+    r.method = method;
+    r.dataset = "rooms";
+    r.protocol = "sfm";
+    r.num_pairs = 3;
+    r.summaries["registered_fraction"]["all"] = 1.0;
+    r.summaries["points3d"]["all"] = 1500;
+    r.summaries["reprojection_error_median"]["all"] = err;
+    r.summaries["reprojection_error_median"]["scene_000"] = err;
+    rs.push_back(r);
+  }
+  const Report rep = MakeReport(rs, "T");
+  EXPECT_NE(rep.markdown.find("## rooms (sfm, 3 scenes)"), std::string::npos) << rep.markdown;
+  EXPECT_NE(rep.markdown.find("reproj. px median"), std::string::npos);
+  // Lower is better: b first, c second, a third.
+  EXPECT_NE(rep.html.find("<td class=\"r0\">0.200</td>"), std::string::npos) << rep.html;
+  EXPECT_NE(rep.html.find("<td class=\"r2\">0.900</td>"), std::string::npos);
+  // The JSON of an sfm result round-trips with its per-scene splits.
+  const EvalResult back = ParseEvalResult(ToJson(rs[1]), "x.json");
+  EXPECT_EQ(back.protocol, "sfm");
+  EXPECT_DOUBLE_EQ(back.summaries.at("reprojection_error_median").at("scene_000"), 0.2);
+}
+
 }  // namespace
 }  // namespace ness

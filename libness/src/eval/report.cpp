@@ -88,6 +88,20 @@ std::vector<Column> ColumnsFor(const std::string& protocol) {
     cols.push_back({"MMA@3px", true, [](const EvalResult& r) { return CurveAt(r, "mma", 3); }});
     cols.push_back(
         {"Rep@3px", true, [](const EvalResult& r) { return CurveAt(r, "repeatability", 3); }});
+  } else if (protocol == "sfm") {
+    auto all = [](const char* key) {
+      return [key](const EvalResult& r) { return Summary(r, key, "all"); };
+    };
+    cols.push_back({"registered", true, all("registered_fraction")});
+    cols.push_back({"3D points", true, all("points3d")});
+    cols.push_back({"track length", true, all("mean_track_length")});
+    cols.push_back({"reproj. px median", false, all("reprojection_error_median")});
+    cols.push_back({"reproj. px mean", false, all("reprojection_error_mean")});
+    cols.push_back({"rot. deg median", false, all("rotation_error_median")});
+    cols.push_back({"centre err. max (path)", false, all("centre_error_rel_max")});
+    cols.push_back({"failures", false, [](const EvalResult& r) {
+                      return static_cast<double>(r.num_failures);
+                    }});
   } else {
     cols.push_back({"R-mAA", true, [](const EvalResult& r) { return Summary(r, "r_maa", "all"); }});
     cols.push_back({"t-mAA", true, [](const EvalResult& r) { return Summary(r, "t_maa", "all"); }});
@@ -102,6 +116,7 @@ std::vector<Column> ColumnsFor(const std::string& protocol) {
 // The primary metric ranking methods within a dataset.
 double Primary(const EvalResult& r) {
   if (r.protocol == "homography") return Summary(r, "h_maa", "all");
+  if (r.protocol == "sfm") return -Summary(r, "reprojection_error_median", "all");
   return (Summary(r, "r_maa", "all") + Summary(r, "t_maa", "all")) / 2;
 }
 
@@ -219,9 +234,10 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
     const auto& rs = by_dataset[ds];
     const std::string protocol = rs[0]->protocol;
     const auto cols = ColumnsFor(protocol);
-    h << "<h2>" << Esc(ds) << " (" << Esc(protocol) << ", " << rs[0]->num_pairs
-      << " pairs)</h2>\n<table><tr><th>method</th>";
-    md << "## " << ds << " (" << protocol << ", " << rs[0]->num_pairs << " pairs)\n\n| method |";
+    const char* unit = protocol == "sfm" ? " scenes" : " pairs";
+    h << "<h2>" << Esc(ds) << " (" << Esc(protocol) << ", " << rs[0]->num_pairs << unit
+      << ")</h2>\n<table><tr><th>method</th>";
+    md << "## " << ds << " (" << protocol << ", " << rs[0]->num_pairs << unit << ")\n\n| method |";
     for (const auto& c : cols) {
       h << "<th>" << Esc(c.title) << "</th>";
       md << " " << c.title << " |";
@@ -243,7 +259,10 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
         const double v = cols[c].get(*rs[m]);
         const int rk = ranks[c][m];
         const bool top = rk >= 0 && rk < 3 && rs.size() > 1;
-        const int digits = cols[c].title == "failures" ? 0 : (cols[c].title == "time s" ? 1 : 3);
+        const int digits =
+            cols[c].title == "failures" || cols[c].title == "3D points"
+                ? 0
+                : (cols[c].title == "time s" || cols[c].title == "track length" ? 1 : 3);
         h << "<td" << (top ? " class=\"r" + std::to_string(rk) + "\"" : "") << ">" << Fmt(v, digits)
           << "</td>";
         md << " "

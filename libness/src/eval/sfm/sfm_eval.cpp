@@ -402,6 +402,7 @@ EvalResult EvaluateSfm(const std::string& root, const SfmEvalOptions& options) {
     r.summaries[key]["all"] = std::accumulate(values.begin(), values.end(), 0.0) / values.size();
   }
   r.summaries["registered_fraction"]["all"] = registered_sum / scenes.size();
+  r.timing["total_s"] = r.timing["extract"] + r.timing["match"] + r.timing["map"];
   return r;
 }
 
