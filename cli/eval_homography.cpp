@@ -77,7 +77,7 @@ void Run(Args& a) {
   auto get = [&](const char* k) { return m.count(k) ? m.at(k) : std::nan(""); };
   std::printf(
       "%s on %s: %d pairs, %d failures, H-mAA all %.4f illumination %.4f viewpoint "
-      "%.4f, MMA@3 %.4f, rep@3 %.4f, %.1f s -> %s\n",
+      "%.4f, MMA@3 %.4f, rep@3 %.4f, LE %.3f px, %.1f s -> %s\n",
       r.method.c_str(),
       r.dataset.c_str(),
       r.num_pairs,
@@ -87,6 +87,7 @@ void Run(Args& a) {
       get("viewpoint"),
       r.curves.at("mma").values.at("all")[2],
       r.curves.at("repeatability").values.at("all")[2],
+      r.summaries.at("localization_error").at("all"),
       r.timing.at("total_s"),
       a.output.c_str());
 }
@@ -97,7 +98,8 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
   CLI::App* group = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
   auto a = std::make_shared<Args>();
   CLI::App* c = group->add_subcommand(
-      "homography", "HPatches protocol: MMA, repeatability, homography accuracy and mAA");
+      "homography",
+      "HPatches protocol: MMA, repeatability, localisation error, homography accuracy and mAA");
   c->add_option("--root", a->root, "dataset root (HPatches layout, or the base of --pairs paths)")
       ->required();
   c->add_option("--pairs",
@@ -119,6 +121,10 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
                 "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");
   c->add_option("--ratio", a->ratio, "Lowe ratio for the homography (default 0.99)");
   c->add_option("--threshold", a->threshold, "RANSAC inlier threshold, px (default 5.4)");
+  c->add_option("--le-threshold",
+                a->eval.localization_threshold,
+                "localisation error: a keypoint is re-detected when its nearest image-2 keypoint "
+                "is within this many px of its true warp (default 3)");
   c->add_option("--params", a->params, "tuned parameters JSON written by --tune");
   c->add_flag("--tune",
               a->tune,

@@ -146,6 +146,12 @@ TEST(EvaluateHomography, EndToEndOnASyntheticBenchmarkWithCacheResume) {
   EXPECT_GT(r.summaries.at("h_maa").at("all"), 0.5);
   EXPECT_GT(r.curves.at("mma").values.at("all")[2], 0.5);
   EXPECT_GT(r.curves.at("repeatability").values.at("all")[2], 0.3);
+  // Localisation error: a mean over correctly re-detected points (<= 3 px), finite on textured
+  // pairs, every pair contributing.
+  EXPECT_GT(r.summaries.at("localization_error").at("all"), 0.0);
+  EXPECT_LT(r.summaries.at("localization_error").at("all"), 3.0);
+  EXPECT_EQ(r.summaries.at("localization_error_excluded").at("all"), 0);
+  EXPECT_EQ(r.numeric_parameters.at("localization_threshold_px"), 3.0);
   EXPECT_EQ(r.curves.at("mma").thresholds.size(), 10u);
   EXPECT_EQ(r.curves.at("h_acc").thresholds.size(), 5u);
   EXPECT_EQ(r.numeric_parameters.at("feature_cache_hits"), 0);
@@ -180,6 +186,9 @@ TEST(EvaluateHomography, UnreadablePairCountsAsFailureNotDropped) {
   EXPECT_EQ(r.num_pairs, 5);
   EXPECT_GE(r.num_failures, 1);
   EXPECT_LE(r.curves.at("h_acc").values.at("all")[4], 0.8 + 1e-12);
+  // The flat pair has no correctly re-detected keypoint: out of the LE mean, and counted.
+  EXPECT_EQ(r.summaries.at("localization_error_excluded").at("all"), 1);
+  EXPECT_TRUE(std::isfinite(r.summaries.at("localization_error").at("all")));
   // A missing image is an input error naming the file, not a silent failure.
   fs::remove(pairs[0].image1);
   try {

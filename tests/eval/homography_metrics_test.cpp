@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Hand-computed cases for the HPatches metrics: exact correspondences under a known homography
 // (MMA 1, repeatability 1, corner error 0), partial cases with known fractions, visibility,
-// failures (+inf), accuracy curves and mAA.
+// failures (+inf), accuracy curves and mAA, and the localisation error of points displaced by
+// known offsets.
 #include "ness/homography_metrics.hpp"
 
 #include <gtest/gtest.h>
@@ -76,6 +77,72 @@ TEST(HomographyMetrics, KnownFractions) {
   EXPECT_DOUBLE_EQ(Repeatability({{150, 10}}, q2, id, 100, 100, {1})[0], 0.0);
   EXPECT_DOUBLE_EQ(Repeatability(q1, {}, id, 100, 100, {1})[0], 0.0);
   EXPECT_DOUBLE_EQ(MatchingAccuracy(q1, q2, {}, id, 100, 100, {1})[0], 0.0);
+}
+
+// Image-2 points are the true warps of image-1 grid points under kH moved by known offsets:
+// group A by (0.3, -0.4) (0.5 px), group B by (-0.6, 0.8) (1.0 px), group C by (-1.5, 2.0)
+// (2.5 px), group D by (3.0, 2.0) (3.6 px: beyond 3 px, excluded). Points of image 1 warping
+// outside image 2 have an image-2 point 0.1 px from their warp but are not visible: excluded.
+TEST(HomographyMetrics, LocalizationErrorOfKnownOffsets) {
+  const int w = 320, h = 240, w2 = 260, h2 = 200;  // image 2 smaller: some warps leave it
+  const cv::Point2d offsets[4] = {{0.3, -0.4}, {-0.6, 0.8}, {-1.5, 2.0}, {3.0, 2.0}};
+  const double distances[4] = {0.5, 1.0, 2.5, std::sqrt(13.0)};
+  std::vector<cv::Point2f> p1, p2;
+  int count[4] = {0, 0, 0, 0};
+  int visible = 0;
+  const auto grid = Grid(w, h, 20);
+  for (size_t i = 0; i < grid.size(); ++i) {
+    const cv::Point2f p = grid[i];
+    const cv::Point2d q = WarpPoint(kH, p);
+    p1.push_back(p);
+    if (!IsVisible(q, w2, h2)) {
+      p2.emplace_back(static_cast<float>(q.x + 0.1), static_cast<float>(q.y));
+      continue;
+    }
+    ++visible;
+    const int g = static_cast<int>(i % 4);
+    ++count[g];
+    p2.emplace_back(static_cast<float>(q.x + offsets[g].x), static_cast<float>(q.y + offsets[g].y));
+  }
+  // An image-1 point warping far outside image 2, and an image-2 point far from every warp,
+  // change nothing.
+  p1.push_back({-200, -200});
+  p2.push_back({5, 5});
+  ASSERT_GT(count[3], 10);
+  ASSERT_LT(visible, static_cast<int>(p1.size()) - 1);  // some grid points leave image 2
+  const LocalizationError le = MeasureLocalizationError(p1, p2, kH, w2, h2);
+  EXPECT_EQ(le.num_visible, visible);
+  EXPECT_EQ(le.num_correct, count[0] + count[1] + count[2]);
+  const double want =
+      (count[0] * distances[0] + count[1] * distances[1] + count[2] * distances[2]) /
+      (count[0] + count[1] + count[2]);
+  EXPECT_NEAR(le.mean_px, want, 1e-4);
+  // A tighter threshold keeps group A alone; 4 px takes every visible point.
+  const LocalizationError tight = MeasureLocalizationError(p1, p2, kH, w2, h2, 0.75);
+  EXPECT_EQ(tight.num_correct, count[0]);
+  EXPECT_NEAR(tight.mean_px, 0.5, 1e-4);
+  const LocalizationError loose = MeasureLocalizationError(p1, p2, kH, w2, h2, 4.0);
+  EXPECT_EQ(loose.num_correct, visible);
+  double all = 0;
+  for (int g = 0; g < 4; ++g) all += count[g] * distances[g];
+  EXPECT_NEAR(loose.mean_px, all / visible, 1e-4);
+}
+
+TEST(HomographyMetrics, LocalizationErrorThresholdIsInclusiveAndEmptyIsNaN) {
+  const cv::Matx33d id = cv::Matx33d::eye();
+  // Exactly 3 px (integers, identity): correct. 3.01 px: not.
+  const LocalizationError a = MeasureLocalizationError({{10, 10}}, {{13, 10}}, id, 100, 100);
+  EXPECT_EQ(a.num_correct, 1);
+  EXPECT_DOUBLE_EQ(a.mean_px, 3.0);
+  const LocalizationError b = MeasureLocalizationError({{10, 10}}, {{13.01f, 10}}, id, 100, 100);
+  EXPECT_EQ(b.num_visible, 1);
+  EXPECT_EQ(b.num_correct, 0);
+  EXPECT_TRUE(std::isnan(b.mean_px));
+  // No image-2 points, or nothing visible: no correct point, NaN.
+  EXPECT_TRUE(std::isnan(MeasureLocalizationError({{10, 10}}, {}, id, 100, 100).mean_px));
+  const LocalizationError c = MeasureLocalizationError({{150, 10}}, {{150, 10}}, id, 100, 100);
+  EXPECT_EQ(c.num_visible, 0);
+  EXPECT_TRUE(std::isnan(c.mean_px));
 }
 
 TEST(HomographyMetrics, VisibilityIsInclusive) {

@@ -24,6 +24,7 @@ EvalResult Homography(const std::string& method, double maa) {
   r.num_pairs = 40;
   r.num_failures = 1;
   r.summaries["h_maa"] = {{"all", maa}, {"illumination", maa - 0.1}, {"viewpoint", maa + 0.1}};
+  r.summaries["localization_error"] = {{"all", 1.0 + maa}};  // px: lower is better
   r.curves["h_acc"].thresholds = {1, 2, 3, 4, 5};
   r.curves["h_acc"].values["all"] = {maa / 2, maa, maa, maa, 1};
   r.curves["mma"].thresholds = {1, 2, 3};
@@ -108,6 +109,14 @@ TEST(Report, TablesBestThreeRankingAndCurves) {
   EXPECT_NE(rep.html.find("<td class=\"r1\">0.550</td>"), std::string::npos);
   EXPECT_NE(rep.html.find("<td class=\"r2\">0.400</td>"), std::string::npos);
   EXPECT_NE(rep.html.find("<td>0.100</td>"), std::string::npos);
+  // Localisation error: lower is better, so m4 (1.100 px) first, then m1, m3; m2 unmarked.
+  EXPECT_NE(rep.html.find("<th>LE px</th>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td class=\"r0\">1.100</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td class=\"r1\">1.400</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td class=\"r2\">1.550</td>"), std::string::npos);
+  EXPECT_NE(rep.html.find("<td>1.700</td>"), std::string::npos);
+  EXPECT_NE(rep.markdown.find(" LE px |"), std::string::npos) << rep.markdown;
+  EXPECT_NE(rep.markdown.find(" **1.100** (1) |"), std::string::npos) << rep.markdown;
   EXPECT_NE(rep.html.find("<svg"), std::string::npos);
   EXPECT_NE(rep.html.find("Rotation accuracy"), std::string::npos);
   EXPECT_EQ(rep.html.find("<script"), std::string::npos);  // self-contained, static

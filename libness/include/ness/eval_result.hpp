@@ -3,7 +3,8 @@
 // `ness report` reads it. JSON layout (issue 6 contract; every key at top level):
 //   method, dataset, protocol ("homography" | "pose"), num_pairs, num_failures,
 //   parameters {name: number|string}, timing {name: seconds}, versions {name: string},
-//   summaries, e.g. h_maa {all, illumination, viewpoint} / r_maa {all, ...} / t_maa {...},
+//   summaries, e.g. h_maa {all, illumination, viewpoint} / r_maa {all, ...} / t_maa {...} /
+//     localization_error {all, ...} (px),
 //   curves, e.g. mma / repeatability / h_acc / r_acc / t_acc:
 //     {"thresholds": [...], "all": [...], "illumination": [...], ...}.
 // Readers also accept a bare number for a summary ({"all": x}) and a bare array for a curve
@@ -31,7 +32,8 @@ struct EvalResult {
   std::map<std::string, std::string> text_parameters;
   std::map<std::string, double> timing;  // seconds
   std::map<std::string, std::string> versions;
-  // Summary metrics: key ("h_maa", "r_maa", "t_maa") -> split ("all", ...) -> value in [0, 1].
+  // Summary metrics: key ("h_maa", "r_maa", "t_maa": in [0, 1]; "localization_error": px; counts
+  // such as "split_pairs") -> split ("all", ...) -> value (NaN where undefined).
   std::map<std::string, std::map<std::string, double>> summaries;
   // Curves: key ("mma", "repeatability", "h_acc", "r_acc", "t_acc") -> curve.
   std::map<std::string, Curve> curves;

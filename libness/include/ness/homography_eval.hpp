@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 // The HPatches homography protocol (spec evaluation.md section 3) over a list of pairs: features
-// (optionally cached in HDF5, resumable), matching, MMA / repeatability at 1..10 px, RANSAC
-// homography and corner-error accuracy at 1..5 px with its mAA, overall / illumination /
-// viewpoint. Pairs run in parallel threads; a pair whose processing throws is a failure
-// (corner error +inf, MMA and repeatability 0), never dropped.
+// (optionally cached in HDF5, resumable), matching, MMA / repeatability at 1..10 px, the
+// localisation error, RANSAC homography and corner-error accuracy at 1..5 px with its mAA,
+// overall / illumination / viewpoint. Pairs run in parallel threads; a pair whose processing
+// throws is a failure (corner error +inf, MMA and repeatability 0, no localisation error),
+// never dropped.
 #pragma once
 
 #include <functional>
@@ -23,10 +24,13 @@ struct HomographyEvalOptions {
   double ratio = 0.99;
   double classical_ratio = 1.0;    // the authors' classical setting (mutual NN)
   HomographyRansacOptions ransac;  // threshold: tuned (NeSS-ST: 5.4 px)
-  int num_threads = 0;             // 0 = hardware concurrency
-  std::string cache_path;          // HDF5 feature cache ("" = none)
-  std::string dataset;             // name written to the result ("" = "hpatches")
-  bool progress = false;           // progress lines on stderr
+  // A keypoint is correctly re-detected for the localisation error when its nearest image-2
+  // keypoint is within this many px of its true warp (SuperPoint's HPatches table: 3). > 0.
+  double localization_threshold = 3.0;
+  int num_threads = 0;     // 0 = hardware concurrency
+  std::string cache_path;  // HDF5 feature cache ("" = none)
+  std::string dataset;     // name written to the result ("" = "hpatches")
+  bool progress = false;   // progress lines on stderr
 
   bool Check(std::string* error) const;
 };
@@ -44,8 +48,10 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
                            const HomographyEvalOptions& options);
 
 // Runs the protocol. Result: protocol "homography", method "<detector>+<descriptor>",
-// summaries h_maa, curves h_acc / mma / repeatability, each with splits all / illumination /
-// viewpoint.
+// summaries h_maa, localization_error (px: the mean over the pairs with at least one correctly
+// re-detected keypoint of each pair's mean error; null when no pair has one) and
+// localization_error_excluded (the number of pairs without one, left out of that mean), curves
+// h_acc / mma / repeatability, each with splits all / illumination / viewpoint.
 EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
                               const HomographyEvalOptions& options);
 

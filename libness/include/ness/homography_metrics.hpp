@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // HPatches metrics (spec evaluation.md sections 3.2-3.6): warping, repeatability, MMA, RANSAC
-// homography estimation and the mean corner error. All points are in OpenCV's convention (pixel
-// centres at integer coordinates) and H maps image-1 points to image-2 points in that convention.
+// homography estimation and the mean corner error, plus SuperPoint's localisation error. All
+// points are in OpenCV's convention (pixel centres at integer coordinates) and H maps image-1
+// points to image-2 points in that convention.
 #pragma once
 
+#include <limits>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -30,6 +32,22 @@ std::vector<double> Repeatability(const std::vector<cv::Point2f>& points1,
                                   int width2,
                                   int height2,
                                   const std::vector<double>& thresholds);
+
+// Localisation error as in the SuperPoint paper's HPatches table: every image-1 point whose
+// warp is visible in image 2 takes the nearest image-2 point (no descriptors); it is correctly
+// re-detected when that distance is <= threshold px, and the error is the mean distance over
+// the correctly re-detected points.
+struct LocalizationError {
+  double mean_px = std::numeric_limits<double>::quiet_NaN();  // NaN: none correctly re-detected
+  int num_visible = 0;  // image-1 points warping inside image 2
+  int num_correct = 0;  // of those, re-detected within the threshold
+};
+LocalizationError MeasureLocalizationError(const std::vector<cv::Point2f>& points1,
+                                           const std::vector<cv::Point2f>& points2,
+                                           const cv::Matx33d& h,
+                                           int width2,
+                                           int height2,
+                                           double threshold = 3.0);
 
 // Mean matching accuracy (section 3.4): among matches whose image-1 point warps inside image 2,
 // the fraction with ||p2 - H p1|| <= tau (0 when there are none).

@@ -65,6 +65,7 @@ struct PairSearch {
 
 struct PairScore {
   std::vector<double> rep, mma;
+  LocalizationError le;  // classical pass only
   double corner_error = std::numeric_limits<double>::infinity();
   int num_matches = 0, num_inliers = 0;
   std::string failure;
@@ -107,6 +108,8 @@ PairScore ScorePair(const HomographyPair& pair,
     if (!search.error.empty()) throw Error(search.error);
     if (classical) {
       s.rep = Repeatability(a.points, b.points, h_gt, b.width, b.height, ct);
+      s.le = MeasureLocalizationError(
+          a.points, b.points, h_gt, b.width, b.height, opt.localization_threshold);
       MatchOptions mo;
       mo.ratio = opt.classical_ratio;
       const auto m = MatchFromNeighbors(search.nn12, search.nn21, mo);
@@ -171,6 +174,12 @@ bool HomographyEvalOptions::Check(std::string* error) const {
   m.ratio = classical_ratio;
   if (!m.Check(error)) return false;
   if (!ransac.Check(error)) return false;
+  if (!(localization_threshold > 0) || !std::isfinite(localization_threshold)) {
+    if (error)
+      *error = "Invalid HomographyEvalOptions::localization_threshold = " +
+               std::to_string(localization_threshold) + ". Violated constraint: finite and > 0";
+    return false;
+  }
   if (num_threads < 0) {
     if (error) *error = "Invalid HomographyEvalOptions::num_threads: must be >= 0";
     return false;
@@ -292,11 +301,16 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   for (const auto& f : fs.features) keypoints += f.points.size();
   for (const auto& [name, in_split] : splits) {
     std::vector<double> errors, mma(ct.size(), 0.0), rep(ct.size(), 0.0);
-    int n = 0;
+    int n = 0, le_pairs = 0;
+    double le_sum = 0;
     for (size_t i = 0; i < pairs.size(); ++i) {
       if (!in_split(pairs[i])) continue;
       ++n;
       errors.push_back(scores[i].corner_error);
+      if (scores[i].le.num_correct > 0) {
+        le_sum += scores[i].le.mean_px;
+        ++le_pairs;
+      }
       for (size_t t = 0; t < ct.size(); ++t) {
         mma[t] += scores[i].mma[t];
         rep[t] += scores[i].rep[t];
@@ -312,6 +326,8 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
     r.curves["repeatability"].values[name] = rep;
     r.curves["h_acc"].values[name] = acc;
     r.summaries["h_maa"][name] = MeanOf(acc);
+    r.summaries["localization_error"][name] = le_pairs > 0 ? le_sum / le_pairs : std::nan("");
+    r.summaries["localization_error_excluded"][name] = n - le_pairs;
     r.summaries["split_pairs"][name] = n;
   }
   r.summaries["mean_counts"]["keypoints"] = keypoints / std::max<size_t>(1, fs.features.size());
@@ -329,6 +345,7 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   r.numeric_parameters["ransac_max_iterations"] = opt.ransac.max_iterations;
   r.numeric_parameters["ransac_confidence"] = opt.ransac.confidence;
   r.numeric_parameters["min_inliers"] = opt.ransac.min_inliers;
+  r.numeric_parameters["localization_threshold_px"] = opt.localization_threshold;
   r.timing["total_s"] = Seconds(t0, t3);
   r.timing["features_s"] = fs.extract_seconds;
   r.timing["features_per_image_ms"] =

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// HPatches metrics (ness/homography_metrics.hpp): repeatability, MMA, RANSAC homography and the
-// mean corner error, following spec evaluation.md sections 3.2-3.6.
+// HPatches metrics (ness/homography_metrics.hpp): repeatability, localisation error, MMA, RANSAC
+// homography and the mean corner error, following spec evaluation.md sections 3.2-3.6.
 #include "ness/homography_metrics.hpp"
 
 #include <algorithm>
@@ -16,6 +16,27 @@ std::vector<double> Range(int n) {
   std::vector<double> t;
   for (int i = 1; i <= n; ++i) t.push_back(i);
   return t;
+}
+
+// For every image-1 point whose warp is visible in image 2, the distance from its warp to the
+// nearest image-2 point (+inf when image 2 has none).
+std::vector<double> NearestDistances(const std::vector<cv::Point2f>& points1,
+                                     const std::vector<cv::Point2f>& points2,
+                                     const cv::Matx33d& h,
+                                     int width2,
+                                     int height2) {
+  std::vector<double> nearest;
+  for (const auto& p : points1) {
+    const cv::Point2d w = WarpPoint(h, p);
+    if (!IsVisible(w, width2, height2)) continue;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& q : points2) {
+      const double dx = w.x - q.x, dy = w.y - q.y;
+      best = std::min(best, dx * dx + dy * dy);
+    }
+    nearest.push_back(std::sqrt(best));
+  }
+  return nearest;
 }
 
 }  // namespace
@@ -40,17 +61,7 @@ std::vector<double> Repeatability(const std::vector<cv::Point2f>& points1,
                                   int height2,
                                   const std::vector<double>& thresholds) {
   std::vector<double> rep(thresholds.size(), 0.0);
-  std::vector<double> nearest;
-  for (const auto& p : points1) {
-    const cv::Point2d w = WarpPoint(h, p);
-    if (!IsVisible(w, width2, height2)) continue;
-    double best = std::numeric_limits<double>::infinity();
-    for (const auto& q : points2) {
-      const double dx = w.x - q.x, dy = w.y - q.y;
-      best = std::min(best, dx * dx + dy * dy);
-    }
-    nearest.push_back(std::sqrt(best));
-  }
+  const std::vector<double> nearest = NearestDistances(points1, points2, h, width2, height2);
   if (nearest.empty()) return rep;
   for (size_t t = 0; t < thresholds.size(); ++t) {
     size_t n = 0;
@@ -58,6 +69,25 @@ std::vector<double> Repeatability(const std::vector<cv::Point2f>& points1,
     rep[t] = static_cast<double>(n) / nearest.size();
   }
   return rep;
+}
+
+LocalizationError MeasureLocalizationError(const std::vector<cv::Point2f>& points1,
+                                           const std::vector<cv::Point2f>& points2,
+                                           const cv::Matx33d& h,
+                                           int width2,
+                                           int height2,
+                                           double threshold) {
+  LocalizationError le;
+  const std::vector<double> nearest = NearestDistances(points1, points2, h, width2, height2);
+  le.num_visible = static_cast<int>(nearest.size());
+  double sum = 0;
+  for (double d : nearest) {
+    if (!(d <= threshold)) continue;
+    sum += d;
+    ++le.num_correct;
+  }
+  le.mean_px = le.num_correct > 0 ? sum / le.num_correct : std::nan("");
+  return le;
 }
 
 std::vector<double> MatchingAccuracy(const std::vector<cv::Point2f>& points1,

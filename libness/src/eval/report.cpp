@@ -88,6 +88,9 @@ std::vector<Column> ColumnsFor(const std::string& protocol) {
     cols.push_back({"MMA@3px", true, [](const EvalResult& r) { return CurveAt(r, "mma", 3); }});
     cols.push_back(
         {"Rep@3px", true, [](const EvalResult& r) { return CurveAt(r, "repeatability", 3); }});
+    cols.push_back({"LE px", false, [](const EvalResult& r) {
+                      return Summary(r, "localization_error", "all");
+                    }});
   } else {
     cols.push_back({"R-mAA", true, [](const EvalResult& r) { return Summary(r, "r_maa", "all"); }});
     cols.push_back({"t-mAA", true, [](const EvalResult& r) { return Summary(r, "t_maa", "all"); }});
@@ -213,8 +216,11 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
        "</style></head><body><h1>"
     << Esc(title) << "</h1>\n<p>Best three per column: <span class=\"r0\">first</span> "
     << "<span class=\"r1\">second</span> <span class=\"r2\">third</span>. mAA values in [0, 1]; "
-       "time = wall seconds of the whole run.</p>\n";
-  md << "# " << title << "\n\nBest three per column in bold, rank in brackets.\n\n";
+       "LE = localisation error in px (lower is better); time = wall seconds of the whole "
+       "run.</p>\n";
+  md << "# " << title
+     << "\n\nBest three per column in bold, rank in brackets. LE = localisation error in px "
+        "(lower is better).\n\n";
   for (const auto& ds : datasets) {
     const auto& rs = by_dataset[ds];
     const std::string protocol = rs[0]->protocol;
