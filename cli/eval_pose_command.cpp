@@ -227,6 +227,9 @@ void RunEvalPose(const EvalPoseArgs& a) {
   r.numeric_parameters["num_keypoints"] = a.features.num_keypoints;
   r.numeric_parameters["patch_size"] = a.features.patch_size;
   r.numeric_parameters["score_threshold"] = a.features.score_threshold;
+  const DetectorSettings settings = feature_options.EffectiveSettings();
+  r.numeric_parameters.insert(settings.numeric.begin(), settings.numeric.end());
+  r.text_parameters.insert(settings.text.begin(), settings.text.end());
   r.numeric_parameters["ratio"] = opt.match.ratio;
   r.numeric_parameters["threshold_px"] =
       essential ? opt.essential.threshold_px : opt.fundamental.threshold_px;

@@ -2,9 +2,13 @@
 // Features for evaluation: keypoints from one of the compared detectors (ours through
 // ness::Detector, or OpenCV's SIFT/ORB/AKAZE/Shi-Tomasi), all described by ONE fixed descriptor
 // (RootSIFT by default, upright, at a fixed support size), so that detectors are compared and
-// not descriptors (issue 6, item 2). Not thread-safe: use one FeatureExtractor per thread.
+// not descriptors. Every detector keeps its k strongest responses: OpenCV's run with their
+// detection thresholds at the floor (contrast, Hessian, FAST and quality thresholds), so that a
+// low-contrast image still gives k keypoints wherever it has k local maxima, one per location.
+// Not thread-safe: use one FeatureExtractor per thread.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -13,6 +17,14 @@
 #include "ness/device.hpp"
 
 namespace ness {
+
+// The settings a detector runs with beyond the fields of FeatureOptions (thresholds, window
+// sizes, the selection rule), as numbers and as text, keyed by name: written to the evaluation
+// results and part of the feature-cache signature.
+struct DetectorSettings {
+  std::map<std::string, double> numeric;
+  std::map<std::string, std::string> text;
+};
 
 struct FeatureOptions {
   // Ours (ness::Detector): "shi-tomasi", "harris", "doh", "log", "ss-st", "rs-st", "ness-st".
@@ -32,6 +44,9 @@ struct FeatureOptions {
   DeviceOptions device;
 
   bool Check(std::string* error) const;
+  // The effective settings of `detector` (its name must be valid), e.g. for "sift"
+  // sift_contrast_threshold, sift_edge_threshold, ... and text "selection".
+  DetectorSettings EffectiveSettings() const;
 };
 
 // Every detector / descriptor name FeatureOptions accepts.

@@ -51,7 +51,8 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
 // summaries h_maa, localization_error (px: the mean over the pairs with at least one correctly
 // re-detected keypoint of each pair's mean error; null when no pair has one) and
 // localization_error_excluded (the number of pairs without one, left out of that mean), curves
-// h_acc / mma / repeatability, each with splits all / illumination / viewpoint.
+// h_acc / mma / repeatability, each with splits all / illumination / viewpoint. Parameters:
+// the options and the detector's effective settings (FeatureOptions::EffectiveSettings).
 EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
                               const HomographyEvalOptions& options);
 

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // FeatureExtractor (ness/eval_features.hpp): our detectors through ness::Detector, OpenCV's
-// (sift, orb, akaze, cv-shi-tomasi) by name, then one shared descriptor step at a fixed upright
-// support size.
+// (sift, orb, akaze, cv-shi-tomasi) by name with their thresholds at the floor and the k
+// strongest distinct locations kept, then one shared descriptor step at a fixed upright support
+// size.
 #include "ness/eval_features.hpp"
 
 #include <algorithm>
@@ -9,7 +10,9 @@
 #include <numeric>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 #include <sstream>
+#include <utility>
 
 #include "ness/descriptor.hpp"
 #include "ness/detector.hpp"
@@ -49,6 +52,30 @@ cv::Mat ToGray8(const cv::Mat& image) {
   return gray;
 }
 
+// The OpenCV detectors' settings. Each detector's own ranking (SIFT and AKAZE: the response of
+// the extremum; ORB: the Harris score; Shi-Tomasi: the smallest eigenvalue) picks the k
+// keypoints, so its threshold only decides how many candidates there are: at OpenCV's
+// defaults (SIFT contrast 0.04, AKAZE 0.001, FAST 20, quality 0.01 of the best corner) a dim or
+// flat photo keeps a few hundred or none, and the comparison at k would be unfair. At the floor
+// the k strongest are the same as at the defaults whenever the defaults leave k or more.
+constexpr int kSiftOctaveLayers = 3;
+constexpr double kSiftContrastThreshold = 0.0;  // OpenCV default 0.04
+constexpr double kSiftEdgeThreshold = 10.0;     // OpenCV default (a shape test, kept)
+constexpr double kSiftSigma = 1.6;
+constexpr float kAkazeThreshold = 0.0f;  // OpenCV default 0.001
+constexpr int kAkazeOctaves = 4;
+constexpr int kAkazeOctaveLayers = 4;
+constexpr float kOrbScaleFactor = 1.2f;
+constexpr int kOrbLevels = 8;
+constexpr int kOrbEdgeThreshold = 31;
+constexpr int kOrbPatchSize = 31;
+constexpr int kOrbFastThreshold = 0;  // OpenCV default 20
+// cv::goodFeaturesToTrack needs a quality level > 0 (relative to the best corner's eigenvalue):
+// 1e-9 keeps, in practice, every local maximum with a positive eigenvalue.
+constexpr double kGfttQualityLevel = 1e-9;  // the previous setting here: 1e-4
+constexpr double kGfttMinDistance = 2.0;
+constexpr int kGfttBlockSize = 3;
+
 // Strongest first; equal scores in raster order, so the order never depends on the detector's
 // internal enumeration.
 void SortAndTruncate(std::vector<cv::KeyPoint>* kps, int k) {
@@ -58,6 +85,47 @@ void SortAndTruncate(std::vector<cv::KeyPoint>* kps, int k) {
     return a.pt.x < b.pt.x;
   });
   if (static_cast<int>(kps->size()) > k) kps->resize(k);
+}
+
+// One keypoint per location, the strongest, in SortAndTruncate's order. SIFT reports a keypoint
+// once per dominant orientation and ORB can find a location on two pyramid levels; with the
+// shared upright descriptor such copies would be identical features.
+void KeepOnePerLocation(std::vector<cv::KeyPoint>* kps) {
+  SortAndTruncate(kps, static_cast<int>(kps->size()));
+  std::set<std::pair<float, float>> seen;
+  std::vector<cv::KeyPoint> kept;
+  kept.reserve(kps->size());
+  for (const auto& k : *kps)
+    if (seen.emplace(k.pt.x, k.pt.y).second) kept.push_back(k);
+  *kps = std::move(kept);
+}
+
+// ORB spreads its budget over the pyramid levels and may report one location twice: it is
+// asked for k + k/8 + 16, doubled (up to three times) while that leaves fewer than k distinct
+// locations and ORB still finds more.
+std::vector<cv::KeyPoint> DetectOrb(const cv::Mat& gray, int k) {
+  int budget = k + k / 8 + 16;
+  std::vector<cv::KeyPoint> kps;
+  size_t previous = 0;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    kps.clear();
+    cv::ORB::create(budget,
+                    kOrbScaleFactor,
+                    kOrbLevels,
+                    kOrbEdgeThreshold,
+                    0,
+                    2,
+                    cv::ORB::HARRIS_SCORE,
+                    kOrbPatchSize,
+                    kOrbFastThreshold)
+        ->detect(gray, kps);
+    const size_t found = kps.size();
+    KeepOnePerLocation(&kps);
+    if (static_cast<int>(kps.size()) >= k || found <= previous) break;
+    previous = found;
+    budget *= 2;
+  }
+  return kps;
 }
 
 class ExtractorImpl : public FeatureExtractor {
@@ -107,26 +175,41 @@ class ExtractorImpl : public FeatureExtractor {
   const FeatureOptions& options() const override { return options_; }
 
  private:
+  // Every candidate at the floor thresholds, one per location (Extract keeps the best k).
   std::vector<cv::KeyPoint> DetectOpenCv(const cv::Mat& gray) const {
     std::vector<cv::KeyPoint> kps;
     const std::string& name = options_.detector;
     if (name == "sift") {
-      cv::SIFT::create()->detect(gray, kps);
+      // nfeatures 0: all of them, so that orientation copies do not use up the budget.
+      cv::SIFT::create(0, kSiftOctaveLayers, kSiftContrastThreshold, kSiftEdgeThreshold, kSiftSigma)
+          ->detect(gray, kps);
     } else if (name == "orb") {
-      cv::ORB::create(options_.num_keypoints)->detect(gray, kps);
+      return DetectOrb(gray, options_.num_keypoints);
     } else if (name == "akaze") {
-      cv::AKAZE::create()->detect(gray, kps);
+      cv::AKAZE::create(cv::AKAZE::DESCRIPTOR_MLDB,
+                        0,
+                        3,
+                        kAkazeThreshold,
+                        kAkazeOctaves,
+                        kAkazeOctaveLayers,
+                        cv::KAZE::DIFF_PM_G2)
+          ->detect(gray, kps);
     } else if (name == "cv-shi-tomasi") {
       std::vector<cv::Point2f> corners;
-      cv::goodFeaturesToTrack(gray, corners, options_.num_keypoints, 1e-4, 2.0, cv::noArray(), 3);
+      cv::goodFeaturesToTrack(gray,
+                              corners,
+                              options_.num_keypoints,
+                              kGfttQualityLevel,
+                              kGfttMinDistance,
+                              cv::noArray(),
+                              kGfttBlockSize);
       cv::Mat eig;
-      cv::cornerMinEigenVal(gray, eig, 3);
+      cv::cornerMinEigenVal(gray, eig, kGfttBlockSize);
       for (const auto& c : corners) {
         kps.emplace_back(c, 1.f, -1.f, eig.at<float>(cvRound(c.y), cvRound(c.x)));
       }
     }
-    // SIFT reports one keypoint per dominant orientation: keep one per location.
-    cv::KeyPointsFilter::removeDuplicated(kps);
+    KeepOnePerLocation(&kps);
     return kps;
   }
 
@@ -160,6 +243,57 @@ bool FeatureOptions::Check(std::string* error) const {
   if (msg.str().empty()) return true;
   if (error) *error = msg.str();
   return false;
+}
+
+DetectorSettings FeatureOptions::EffectiveSettings() const {
+  DetectorSettings s;
+  const char* strongest = "the k strongest, one per location";
+  if (detector == "sift") {
+    s.numeric = {{"sift_octave_layers", kSiftOctaveLayers},
+                 {"sift_contrast_threshold", kSiftContrastThreshold},
+                 {"sift_edge_threshold", kSiftEdgeThreshold},
+                 {"sift_sigma", kSiftSigma}};
+    s.text["selection"] = std::string(strongest) + " (response)";
+  } else if (detector == "akaze") {
+    s.numeric = {{"akaze_threshold", kAkazeThreshold},
+                 {"akaze_octaves", kAkazeOctaves},
+                 {"akaze_octave_layers", kAkazeOctaveLayers}};
+    s.text["akaze_diffusivity"] = "pm_g2";
+    s.text["selection"] = std::string(strongest) + " (response)";
+  } else if (detector == "orb") {
+    s.numeric = {{"orb_scale_factor", kOrbScaleFactor},
+                 {"orb_levels", kOrbLevels},
+                 {"orb_edge_threshold", kOrbEdgeThreshold},
+                 {"orb_patch_size", kOrbPatchSize},
+                 {"orb_fast_threshold", kOrbFastThreshold}};
+    s.text["selection"] = std::string(strongest) +
+                          " (Harris score) of ORB asked for k + k/8 + 16 (doubled while fewer "
+                          "than k distinct locations)";
+  } else if (detector == "cv-shi-tomasi") {
+    s.numeric = {{"gftt_quality_level", kGfttQualityLevel},
+                 {"gftt_min_distance", kGfttMinDistance},
+                 {"gftt_block_size", kGfttBlockSize}};
+    s.text["selection"] = "cv::goodFeaturesToTrack, k corners (smallest eigenvalue)";
+  } else if (Contains(kOurs, detector)) {
+    const DetectorOptions d;
+    s.numeric = {{"nms_size", d.nms_size}, {"border", d.border}};
+    s.text["subpixel"] = "newton";
+    if (detector == "ness-st") s.text["model"] = model;
+    s.text["selection"] = "the k best NMS candidates with base score > score_threshold";
+    if (detector == "ss-st" || detector == "rs-st") {
+      const StabilityOptions& st = d.stability;
+      s.numeric["stability_shi_threshold"] = st.shi_threshold;
+      s.numeric["stability_num_homographies"] = st.num_homographies;
+      s.numeric["stability_scale_factor"] = st.scale_factor;
+      s.numeric["stability_seed"] = static_cast<double>(st.seed);
+      s.text["selection"] = detector == "ss-st"
+                                ? "the k smallest lambda of the NMS candidates with base score > "
+                                  "max(score_threshold, stability_shi_threshold)"
+                                : "the k largest RS of the NMS candidates with base score > "
+                                  "max(score_threshold, stability_shi_threshold)";
+    }
+  }
+  return s;
 }
 
 std::vector<std::string> EvalDetectorNames() {

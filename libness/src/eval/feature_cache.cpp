@@ -98,6 +98,10 @@ std::string FeatureSignature(const FeatureOptions& f) {
   s << "detector=" << f.detector << ";k=" << f.num_keypoints << ";descriptor=" << f.descriptor
     << ";patch=" << f.patch_size << ";model=" << f.model;
   if (f.score_threshold != 0.0f) s << ";score_threshold=" << f.score_threshold;
+  const DetectorSettings settings = f.EffectiveSettings();
+  s.precision(17);
+  for (const auto& [name, value] : settings.numeric) s << ";" << name << "=" << value;
+  for (const auto& [name, value] : settings.text) s << ";" << name << "=" << value;
   return s.str();
 }
 

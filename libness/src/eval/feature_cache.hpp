@@ -12,7 +12,8 @@
 namespace ness::eval {
 
 // The signature of features made with `options` (detector, top-k, descriptor, patch size,
-// model): a cache holds features of one signature. Shared by `ness eval homography` and `pose`.
+// model, the detector's effective settings): a cache holds features of one signature. Shared by
+// `ness eval homography` and `pose`.
 std::string FeatureSignature(const FeatureOptions& options);
 
 class FeatureCache {

@@ -346,6 +346,9 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   r.numeric_parameters["ransac_confidence"] = opt.ransac.confidence;
   r.numeric_parameters["min_inliers"] = opt.ransac.min_inliers;
   r.numeric_parameters["localization_threshold_px"] = opt.localization_threshold;
+  const DetectorSettings settings = opt.features.EffectiveSettings();
+  r.numeric_parameters.insert(settings.numeric.begin(), settings.numeric.end());
+  r.text_parameters.insert(settings.text.begin(), settings.text.end());
   r.timing["total_s"] = Seconds(t0, t3);
   r.timing["features_s"] = fs.extract_seconds;
   r.timing["features_per_image_ms"] =
