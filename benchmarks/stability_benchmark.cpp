@@ -102,7 +102,7 @@ BENCHMARK(BM_StabilityScorer)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // SS-ST end to end at 640 x 480 (goal <= 1 s; paper: 403.9 ms on a 2080 Ti) on the
 // repository's photo data/images/building.jpg, resized: Detect() wall time, k = 2048, with
-// the stage times of DetectTimings and the candidate count.
+// the stage times of DetectTimings and the candidate counts.
 void BM_SsStEndToEnd(benchmark::State& state) {
   const std::string path = BenchDir(__FILE__) + "/../data/images/building.jpg";
   cv::Mat photo = cv::imread(path, cv::IMREAD_COLOR);
@@ -128,6 +128,8 @@ void BM_SsStEndToEnd(benchmark::State& state) {
     sum.stability_ms += t.stability_ms;
     sum.select_ms += t.select_ms;
     sum.num_candidates = t.num_candidates;
+    sum.num_salient = t.num_salient;
+    sum.num_scored = t.num_scored;
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["maps_upload_ms"] = sum.upload_ms / n;
@@ -137,6 +139,8 @@ void BM_SsStEndToEnd(benchmark::State& state) {
   state.counters["stability_ms"] = sum.stability_ms / n;
   state.counters["select_ms"] = sum.select_ms / n;
   state.counters["candidates"] = sum.num_candidates;
+  state.counters["salient"] = sum.num_salient;  // S above the saliency threshold
+  state.counters["scored"] = sum.num_scored;    // all candidates when fewer than k are salient
 }
 BENCHMARK(BM_SsStEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 

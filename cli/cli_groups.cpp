@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Helpers shared by several commands: subcommand groups (`ness eval ...`, `ness make-benchmark
-// ...`) and the default NeSS-ST model.
+// ...`), the default NeSS-ST model and --score-threshold.
 #include "ness/ness_model.hpp"
 
 #include "cli/commands.hpp"
@@ -18,6 +18,30 @@ CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::st
 
 void DefaultModelFor(const std::string& detector, std::string* model) {
   if (detector == "ness-st" && model->empty()) *model = DefaultModelPath();
+}
+
+void AddScoreThresholdOption(CLI::App* command, ScoreThresholdArg* arg) {
+  command->add_option_function<float>(
+      "--score-threshold",
+      [arg](float v) {
+        arg->given = true;
+        arg->value = v;
+      },
+      "ss-st / rs-st: saliency threshold on the Shi-Tomasi score S (candidates above it are "
+      "ranked first, the others fill up to k; default 0.003). Other detectors of ours: "
+      "minimum base score S of a candidate (exclusive; default 0)");
+}
+
+void ApplyScoreThreshold(const std::string& detector,
+                         const ScoreThresholdArg& arg,
+                         float* score_threshold,
+                         float* saliency_threshold) {
+  if (!arg.given) return;
+  if (detector == "ss-st" || detector == "rs-st") {
+    *saliency_threshold = arg.value;
+  } else {
+    *score_threshold = arg.value;
+  }
 }
 
 }  // namespace ness::cli

@@ -21,6 +21,21 @@ CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::st
 // detectors, or a model already given: unchanged.
 void DefaultModelFor(const std::string& detector, std::string* model);
 
+// --score-threshold S of `ness extract` and `ness eval`: what it sets depends on the detector.
+struct ScoreThresholdArg {
+  bool given = false;
+  float value = 0.0f;
+};
+// Adds --score-threshold to a subcommand, filling *arg.
+void AddScoreThresholdOption(CLI::App* command, ScoreThresholdArg* arg);
+// A given value goes to *saliency_threshold for ss-st / rs-st (DetectorOptions::
+// stability_saliency_threshold, default 0.003) and to *score_threshold (the base-score floor,
+// default 0) for the others; not given: both keep their defaults.
+void ApplyScoreThreshold(const std::string& detector,
+                         const ScoreThresholdArg& arg,
+                         float* score_threshold,
+                         float* saliency_threshold);
+
 // The values of a tuned-parameters JSON (`--tune` output): {"lowe_ratio": r, "inlier_threshold_px":
 // t, ...}. Throws IoError naming the file when it is missing, malformed or out of range.
 struct TunedParams {

@@ -22,6 +22,7 @@ struct Args {
   std::string root, pairs, output, params, dataset;
   bool tune = false, quiet = false;
   double ratio = -1, threshold = -1;
+  ScoreThresholdArg score_threshold;
   HomographyEvalOptions eval;
 };
 
@@ -34,6 +35,10 @@ void Run(Args& a) {
     if (a.threshold < 0) a.eval.ransac.threshold = p.threshold_px;
   }
   a.eval.progress = !a.quiet;
+  ApplyScoreThreshold(a.eval.features.detector,
+                      a.score_threshold,
+                      &a.eval.features.score_threshold,
+                      &a.eval.features.stability_saliency_threshold);
   DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
   const auto pairs =
       a.pairs.empty() ? ScanHPatchesFolder(a.root) : ReadHomographyPairList(a.pairs, a.root);
@@ -116,9 +121,7 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
                 "descriptor support size in px (cv::KeyPoint::size, default 12)");
   c->add_option(
       "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
-  c->add_option("--score-threshold",
-                a->eval.features.score_threshold,
-                "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");
+  AddScoreThresholdOption(c, &a->score_threshold);
   c->add_option("--ratio", a->ratio, "Lowe ratio for the homography (default 0.99)");
   c->add_option("--threshold", a->threshold, "RANSAC inlier threshold, px (default 5.4)");
   c->add_option("--le-threshold",

@@ -33,6 +33,7 @@ struct EvalPoseArgs {
   std::string usac = "magsac", cache, params;
   bool quiet = false, tune = false;
   FeatureOptions features;
+  ScoreThresholdArg score_threshold;
   double ratio = -1, threshold = -1, pixel_offset = -1;
   int max_iterations = -1, threads = 0, limit = 0;
 };
@@ -151,6 +152,10 @@ void RunEvalPose(const EvalPoseArgs& a) {
   opt.match.num_threads = 1;  // pairs are parallel already
   FeatureOptions feature_options = a.features;
   DefaultModelFor(feature_options.detector, &feature_options.model);
+  ApplyScoreThreshold(feature_options.detector,
+                      a.score_threshold,
+                      &feature_options.score_threshold,
+                      &feature_options.stability_saliency_threshold);
   std::string error;
   if (!opt.Check(&error) || !feature_options.Check(&error)) throw InvalidArgument(error);
 
@@ -226,7 +231,7 @@ void RunEvalPose(const EvalPoseArgs& a) {
   r.text_parameters["descriptor"] = a.features.descriptor;
   r.numeric_parameters["num_keypoints"] = a.features.num_keypoints;
   r.numeric_parameters["patch_size"] = a.features.patch_size;
-  r.numeric_parameters["score_threshold"] = a.features.score_threshold;
+  r.numeric_parameters["score_threshold"] = feature_options.score_threshold;
   const DetectorSettings settings = feature_options.EffectiveSettings();
   r.numeric_parameters.insert(settings.numeric.begin(), settings.numeric.end());
   r.text_parameters.insert(settings.text.begin(), settings.text.end());
@@ -283,9 +288,7 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--num-keypoints", a->features.num_keypoints, "top-k keypoints (default 2048)");
   c->add_option("--descriptor", a->features.descriptor, "descriptor (default rootsift)");
   c->add_option("--model", a->features.model, "NeSS-ST model file (default the shipped model)");
-  c->add_option("--score-threshold",
-                a->features.score_threshold,
-                "ours: minimum base score S of a candidate (exclusive; default 0 as the spec)");
+  AddScoreThresholdOption(c, &a->score_threshold);
   c->add_option("--ratio", a->ratio, "Lowe ratio (default 0.99 fundamental, 0.90 essential)");
   c->add_option("--threshold", a->threshold, "inlier threshold px (default 0.6 F, 2.2 E)");
   c->add_option("--usac", a->usac, "USAC preset for F: default, accurate, magsac (default magsac)");

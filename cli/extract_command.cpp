@@ -42,7 +42,7 @@ struct ExtractArgs {
   int queue = 0;
   int nms_size = 5;
   int border = 2;
-  float score_threshold = 0.0f;
+  ScoreThresholdArg score_threshold;
   bool no_subpixel = false;
   std::string subpixel_method = "newton";
   long long max_pixels = 0;
@@ -94,7 +94,10 @@ void RunExtract(const ExtractArgs& args) {
   detector_options.num_keypoints = args.num_keypoints;
   detector_options.nms_size = args.nms_size;
   detector_options.border = args.border;
-  detector_options.score_threshold = args.score_threshold;
+  ApplyScoreThreshold(args.detector,
+                      args.score_threshold,
+                      &detector_options.score_threshold,
+                      &detector_options.stability_saliency_threshold);
   detector_options.subpixel = !args.no_subpixel;
   detector_options.subpixel_method =
       args.subpixel_method == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
@@ -146,6 +149,10 @@ void RunExtract(const ExtractArgs& args) {
   if (args.with_stability && !stability_detector) {
     scorer = StabilityScorer::Create(detector_options.stability, args.device);
     stability_homographies = HomographySampler(detector_options.stability).Sample();
+  }
+  if (stability_detector) {
+    writer_options.attributes["stability_saliency_threshold"] =
+        std::to_string(detector_options.stability_saliency_threshold);
   }
   if (args.with_stability || stability_detector) {
     auto& attributes = writer_options.attributes;
@@ -281,8 +288,7 @@ void RegisterExtractCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--border", args->border, "no keypoint closer than this to an edge (pixels)")
       ->capture_default_str();
-  c->add_option("--score-threshold", args->score_threshold, "minimum base score (exclusive)")
-      ->capture_default_str();
+  AddScoreThresholdOption(c, &args->score_threshold);
   c->add_flag("--no-subpixel", args->no_subpixel, "keep keypoints at pixel centres");
   c->add_option("--subpixel",
                 args->subpixel_method,

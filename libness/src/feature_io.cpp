@@ -98,7 +98,7 @@ cv::Mat DrawKeypoints(const cv::Mat& image, const std::vector<Keypoint>& keypoin
     const cv::Point2f p = ToOpenCvPoint(keypoints[i]);
     const cv::Point c(static_cast<int>(std::lround(p.x * (1 << kShift))),
                       static_cast<int>(std::lround(p.y * (1 << kShift))));
-    const double t = static_cast<double>(i) / n;  // keypoints are sorted by score
+    const double t = static_cast<double>(i) / n;  // keypoints are in ranking order
     cv::circle(bgr, c, 3 << kShift, cv::Scalar(0, 255.0 * (1.0 - t), 255), 1, cv::LINE_AA, kShift);
   }
   return bgr;

@@ -3,7 +3,8 @@
 // unthresholded run whose base score exceeds it, and is part of the feature-cache signature.
 // The OpenCV baselines give exactly k distinct keypoints on a dim, low-contrast photo (where
 // OpenCV's default thresholds leave few or none), and on a normal photo the same k as their
-// default thresholds do when those leave k or more; their settings are reported.
+// default thresholds do when those leave k or more; their settings are reported. SS-ST gets its
+// saliency threshold and keeps the detector's order.
 #include "ness/eval_features.hpp"
 
 #include <gtest/gtest.h>
@@ -16,6 +17,8 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <utility>
+
+#include "ness/detector.hpp"
 
 #include "libness/src/eval/feature_cache.hpp"
 #include "tests/test_util.hpp"
@@ -156,6 +159,57 @@ TEST(FeatureExtractor, FloorThresholdsKeepTheDefaultsTopKWhereTheyHaveK) {
     for (const auto& p : want) b.emplace(p.x, p.y);
     EXPECT_EQ(a, b) << name;
   }
+}
+
+TEST(FeatureOptions, StabilitySaliencyThresholdIsValidatedReportedAndInTheSignature) {
+  FeatureOptions o;
+  o.detector = "ss-st";
+  std::string error;
+  EXPECT_FLOAT_EQ(o.stability_saliency_threshold, 0.003f);
+  EXPECT_TRUE(o.Check(&error)) << error;
+  EXPECT_FLOAT_EQ(o.EffectiveSettings().numeric.at("stability_saliency_threshold"), 0.003f);
+  FeatureOptions b = o;
+  b.stability_saliency_threshold = 0.01f;
+  EXPECT_NE(eval::FeatureSignature(o), eval::FeatureSignature(b));
+  for (float bad : {-1e-3f, std::numeric_limits<float>::quiet_NaN()}) {
+    b.stability_saliency_threshold = bad;
+    EXPECT_FALSE(b.Check(&error));
+    EXPECT_NE(error.find("stability_saliency_threshold"), std::string::npos) << error;
+  }
+}
+
+// FeatureExtractor hands the saliency threshold to SS-ST and keeps the detector's order (the
+// salient group first): the same points as ness::Detector with that threshold.
+TEST(FeatureExtractor, SsStUsesTheSaliencyThresholdAndKeepsTheDetectorsOrder) {
+  auto rng = test::TestRng();
+  std::uniform_int_distribution<int> u(0, 255);
+  cv::Mat img(72, 96, CV_8U);
+  for (int k = 0; k < img.rows * img.cols; ++k) img.data[k] = static_cast<uchar>(u(rng));
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  FeatureOptions st;
+  st.descriptor = "sift";
+  st.num_keypoints = 100000;
+  std::vector<float> s = FeatureExtractor::Create(st)->Extract(img).scores;  // S of every candidate
+  ASSERT_GT(s.size(), 40u);
+  std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+  std::vector<std::vector<cv::Point2f>> results;
+  for (float t : {0.0f, s[s.size() / 2]}) {
+    FeatureOptions o = st;
+    o.detector = "ss-st";
+    o.num_keypoints = 30;
+    o.stability_saliency_threshold = t;
+    const Features f = FeatureExtractor::Create(o)->Extract(img);
+    DetectorOptions d;
+    d.kind = DetectorKind::kSsSt;
+    d.num_keypoints = o.num_keypoints;
+    d.stability_saliency_threshold = t;
+    std::vector<cv::Point2f> want;
+    for (const auto& k : Detector::Create(d)->Detect(img).keypoints)
+      want.push_back(ToOpenCvPoint(k));
+    EXPECT_EQ(f.points, want) << "threshold " << t;
+    results.push_back(f.points);
+  }
+  EXPECT_NE(results[0], results[1]);  // the threshold matters on this image
 }
 
 TEST(FeatureOptions, EffectiveSettingsAreReportedAndInTheCacheSignature) {

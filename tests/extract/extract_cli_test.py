@@ -252,14 +252,36 @@ def test_with_stability():
     if files:
         z = np.load(os.path.join(npz, files[0]))
         check("stability" in z and z["stability"].shape == (50,), f"npz stability {list(z)}")
-    ss = os.path.join(d, "ss.h5")
-    run("--detector", "ss-st", "-k", "200", "-o", ss, BUILDING)
-    g = h5_groups(ss)["building.jpg"]
-    check(g["keypoints"].shape[0] == 200, f"ss-st k {g['keypoints'].shape}")
-    if "stability" in g:
-        check(np.all(np.diff(g["stability"]) >= 0), "ss-st sorted by lambda")
-    else:
-        check(False, "ss-st writes stability")
+    # ss-st: the salient candidates (base score > --score-threshold, default 0.003) first, by
+    # lambda, then the others by lambda; the threshold is recorded.
+    for threshold, name in ((None, "ss.h5"), ("0.15", "ss_high.h5"), ("10", "ss_none.h5")):
+        ss = os.path.join(d, name)
+        extra = ("--score-threshold", threshold) if threshold else ()
+        run("--detector", "ss-st", "-k", "200", *extra, "-o", ss, BUILDING)
+        g = h5_groups(ss)["building.jpg"]
+        check(g["keypoints"].shape[0] == 200, f"ss-st k {g['keypoints'].shape} ({threshold})")
+        if "stability" not in g:
+            check(False, "ss-st writes stability")
+            continue
+        t = float(threshold or 0.003)
+        salient = g["base_scores"] > t
+        n = int(salient.sum())
+        check(np.all(salient[:n]) and not np.any(salient[n:]), f"salient first ({threshold})")
+        lam = g["stability"]
+        check(np.all(np.diff(lam[:n]) >= 0) and np.all(np.diff(lam[n:]) >= 0),
+              f"ss-st sorted by lambda within each group ({threshold})")
+        check(np.all(g["base_scores"] > 0), "candidates have S > 0")
+        with h5py.File(ss, "r") as f:
+            got = f.attrs.get("stability_saliency_threshold")
+            got = got.decode() if isinstance(got, bytes) else got
+            check(got is not None and abs(float(got) - t) < 1e-6, f"attribute {got} ({t})")
+            st = f.attrs.get("score_threshold")
+            st = st.decode() if isinstance(st, bytes) else st
+            check(float(st) == 0.0, f"base-score floor stays 0 for ss-st ({st})")
+        if threshold == "10":
+            check(n == 0, "nothing salient at S > 10")
+        if threshold == "0.15":
+            check(0 < n < 200, f"both groups at 0.15 ({n} salient)")
 
 
 def test_resume():

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Keypoint detectors: the Shi-Tomasi family on the device (spec sections 2-4), SS-ST / RS-ST
-// (section 5) and NeSS-ST (section 3 with the U-Net of section 6) as they land.
+// (section 5) and NeSS-ST (section 3 with the U-Net of section 6).
 // Create a Detector from validated DetectorOptions; it keeps its device, programs and buffers
 // between calls, so reuse one for many images. A Detector is not thread-safe.
 //
@@ -96,12 +96,19 @@ struct DetectorOptions {
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
   // SS-ST / RS-ST only (spec section 5): the stability score settings (m, d, patch, seed).
-  // Candidates are the NMS survivors with S > max(score_threshold, stability.shi_threshold);
-  // SS-ST keeps the k smallest lambda (ties: larger S, then raster order), RS-ST the k largest
-  // RS (ties: smaller lambda, larger S, raster order). One set of m homographies is drawn from
-  // stability.seed when the detector is created and used for every image, so Detect results do
-  // not depend on the order images are processed in.
+  // Candidates are the NMS survivors with S > score_threshold, in two groups ranked alike: first
+  // the salient ones, S > stability_saliency_threshold; then, only when there are fewer than k
+  // of those, the others (scored only then), so that k keypoints come back wherever the image
+  // has k candidates. Within a group SS-ST ranks by smallest lambda (ties: larger S, then
+  // raster order), RS-ST by largest RS (ties: smaller lambda, larger S, raster order).
+  // Keypoint::base_score holds S, so a caller can drop the non-salient ones. One set of m
+  // homographies is drawn from stability.seed when the detector is created and used for every
+  // image, so Detect results do not depend on the order images are processed in.
   StabilityOptions stability;
+  // SS-ST / RS-ST only: the saliency threshold on S of the first group above (finite, >= 0).
+  // The authors' test-time value 0.003; it is not the training mask t_Shi
+  // (StabilityOptions::shi_threshold, 0.005), which SS-ST / RS-ST do not use.
+  float stability_saliency_threshold = 0.003f;
   // kNessSt only: the U-Net weights (safetensors, ness/ness_model.hpp). Required for ness-st.
   std::string model_path;
   // Where the top-k selection runs: false = host (nth_element + sort of the read-back NMS
@@ -122,14 +129,16 @@ struct DetectorOptions {
   // Returns false and fills *error ("Invalid DetectorOptions::nms_size = 4. Violated
   // constraint: nms_size is odd and >= 1") when an option is invalid. Constraints:
   // num_keypoints >= 1; nms_size odd in [1, 31]; border >= 0; score_threshold finite;
-  // harris_k finite; device.Check.
+  // stability_saliency_threshold finite and >= 0; harris_k finite; device.Check.
   bool Check(std::string* error) const;
 };
 
 struct Detection {
   int width = 0;  // of the input image, pixels
   int height = 0;
-  std::vector<Keypoint> keypoints;  // sorted by score, descending (ties: raster order)
+  // Best first: by score, descending (ties: raster order); SS-ST / RS-ST: the salient group
+  // first, each group by score (see DetectorOptions::stability).
+  std::vector<Keypoint> keypoints;
   // The dense base score map (CV_32FC1, height x width) when DetectOptions::keep_maps is set.
   cv::Mat score_map;
   // The NeSS map (CV_32FC1, height x width, values in [0, 32]) of ness-st when keep_maps is set.
@@ -154,6 +163,8 @@ struct DetectTimings {
   double total_ms = 0;      // host wall time of the whole Detect call
   double stability_ms = 0;  // SS-ST / RS-ST: host wall time of the stability scoring
   int num_candidates = 0;   // NMS survivors before top-k
+  int num_salient = 0;      // SS-ST / RS-ST: candidates above stability_saliency_threshold
+  int num_scored = 0;       // SS-ST / RS-ST: candidates whose stability was computed
 };
 
 class Detector {

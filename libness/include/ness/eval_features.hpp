@@ -39,8 +39,11 @@ struct FeatureOptions {
   float patch_size = 12.0f;
   std::string model;  // NeSS-ST model file (required for ness-st)
   // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's
-  // test-time value is 0; SS-ST / RS-ST always use at least their t_Shi). Finite, >= 0.
+  // test-time value is 0). Finite, >= 0.
   float score_threshold = 0.0f;
+  // SS-ST / RS-ST only: candidates with S above this are ranked first, the others fill up to k
+  // (DetectorOptions::stability_saliency_threshold; the authors' test-time 0.003). Finite, >= 0.
+  float stability_saliency_threshold = 0.003f;
   DeviceOptions device;
 
   bool Check(std::string* error) const;
@@ -58,7 +61,8 @@ bool EvalDetectorAvailable(const std::string& name);
 struct Features {
   int width = 0;  // of the image, pixels
   int height = 0;
-  // Keypoints in OpenCV's convention (pixel centres at integer coordinates), strongest first.
+  // Keypoints in OpenCV's convention (pixel centres at integer coordinates), strongest first
+  // (ours: in the Detection's order, so SS-ST / RS-ST put their salient group first).
   std::vector<cv::Point2f> points;
   std::vector<float> scores;
   cv::Mat descriptors;  // CV_32F, one row per point

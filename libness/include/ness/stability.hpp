@@ -31,8 +31,11 @@ struct StabilityOptions {
   int num_homographies = 100;
   // Seed of the homography sampler (std::mt19937_64); same seed, same homographies.
   uint64_t seed = 0;
-  // t_Shi: SS-ST / RS-ST only score candidates with Shi-Tomasi S > this ([0, 1] grey scale).
-  // Paper Sec. 3.3 / supplement: 0.005.
+  // t_Shi of the training mask (a keypoint's loss counts when its Shi-Tomasi S > this, [0, 1]
+  // grey scale), carried with the stability settings for the trainer, which sets it from
+  // TrainingOptions::shi_threshold. Paper Sec. 3.3 / supplement: 0.005. Neither the scorer nor
+  // SS-ST / RS-ST use it (their saliency threshold is DetectorOptions::
+  // stability_saliency_threshold).
   float shi_threshold = 0.005f;
   // RS counts the homographies with |e|_inf <= this (pixels). Authors' code: 0.5.
   float repeat_epsilon = 0.5f;

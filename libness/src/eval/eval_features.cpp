@@ -136,6 +136,7 @@ class ExtractorImpl : public FeatureExtractor {
       d.kind = ParseDetectorKind(options.detector);
       d.num_keypoints = options.num_keypoints;
       d.score_threshold = options.score_threshold;
+      d.stability_saliency_threshold = options.stability_saliency_threshold;
       // The paper's protocol: the authors' sub-pixel step (spec section 4, the library's
       // default), not kTensor. Measured on graf1 -> graf3 (2048 Shi-Tomasi, RootSIFT at 12 px,
       // mutual NN, matches within 3 px of the true homography): median residual kNewton 0.715 px,
@@ -155,14 +156,15 @@ class ExtractorImpl : public FeatureExtractor {
     f.height = image.rows;
     std::vector<cv::KeyPoint> kps;
     if (detector_) {
+      // Already the best k in the detector's own ranking (SS-ST / RS-ST: salient group first).
       Detection det = detector_->Detect(image);
       for (const auto& k : det.keypoints) {
         kps.emplace_back(ToOpenCvPoint(k), options_.patch_size, -1.f, k.score);
       }
     } else {
       kps = DetectOpenCv(gray);
+      SortAndTruncate(&kps, options_.num_keypoints);
     }
-    SortAndTruncate(&kps, options_.num_keypoints);
     for (const auto& k : kps) {
       f.points.push_back(k.pt);
       f.scores.push_back(k.response);
@@ -236,6 +238,9 @@ bool FeatureOptions::Check(std::string* error) const {
   } else if (!(score_threshold >= 0) || !std::isfinite(score_threshold)) {
     msg << "Invalid FeatureOptions::score_threshold = " << score_threshold
         << ". Violated constraint: finite and >= 0";
+  } else if (!(stability_saliency_threshold >= 0) || !std::isfinite(stability_saliency_threshold)) {
+    msg << "Invalid FeatureOptions::stability_saliency_threshold = " << stability_saliency_threshold
+        << ". Violated constraint: finite and >= 0";
   } else {
     std::string device_error;
     if (!device.Check(&device_error)) msg << device_error;
@@ -282,15 +287,16 @@ DetectorSettings FeatureOptions::EffectiveSettings() const {
     s.text["selection"] = "the k best NMS candidates with base score > score_threshold";
     if (detector == "ss-st" || detector == "rs-st") {
       const StabilityOptions& st = d.stability;
-      s.numeric["stability_shi_threshold"] = st.shi_threshold;
+      s.numeric["stability_saliency_threshold"] = stability_saliency_threshold;
       s.numeric["stability_num_homographies"] = st.num_homographies;
       s.numeric["stability_scale_factor"] = st.scale_factor;
       s.numeric["stability_seed"] = static_cast<double>(st.seed);
-      s.text["selection"] = detector == "ss-st"
-                                ? "the k smallest lambda of the NMS candidates with base score > "
-                                  "max(score_threshold, stability_shi_threshold)"
-                                : "the k largest RS of the NMS candidates with base score > "
-                                  "max(score_threshold, stability_shi_threshold)";
+      s.text["selection"] =
+          std::string(
+              "k NMS candidates with base score > score_threshold: those above "
+              "stability_saliency_threshold first, then (when fewer than k) the others, "
+              "each group by ") +
+          (detector == "ss-st" ? "smallest lambda" : "largest RS, then smallest lambda");
     }
   }
   return s;

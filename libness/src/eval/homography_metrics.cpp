@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // HPatches metrics (ness/homography_metrics.hpp): repeatability, localisation error, MMA, RANSAC
-// homography and the mean corner error, following spec evaluation.md sections 3.2-3.6.
+// homography and the mean corner error of the HPatches protocol.
 #include "ness/homography_metrics.hpp"
 
 #include <algorithm>

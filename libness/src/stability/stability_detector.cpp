@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: MIT
 // SS-ST / RS-ST: the Shi-Tomasi pipeline's NMS candidates (host/launch/shi_tomasi), lambda and
-// RS of each on the device (host/launch/stability), host selection and the sub-pixel step.
+// RS on the device (host/launch/stability) of the salient ones, and of the others only when the
+// salient ones are fewer than k, host selection (salient first) and the sub-pixel step.
 #include "libness/src/stability/stability_detector.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <numeric>
+#include <vector>
 
 #include "ness/error.hpp"
 #include "ness/stability.hpp"
@@ -47,37 +50,39 @@ class StabilityDetector : public Detector {
     timings_ = {};
     host::KernelTimer timer;
     pipeline_->ComputeMaps(image, &timer);
-    const float threshold = std::max(options_.score_threshold, options_.stability.shi_threshold);
-    const auto candidates = pipeline_->Candidates(options_.border, threshold, &timer);
+    const auto candidates =
+        pipeline_->Candidates(options_.border, options_.score_threshold, &timer);
     const cv::Mat grey = pipeline_->GreyToHost();
     timings_.upload_ms = MsSince(start);
     timings_.num_candidates = static_cast<int>(candidates.size());
 
+    // Candidates arrive sorted by S descending (then raster order): the salient ones are a
+    // prefix. The others are scored (in the same launch) only when the salient ones are too few.
+    const float salient_floor =
+        std::max(options_.score_threshold, options_.stability_saliency_threshold);
+    const size_t salient =
+        std::partition_point(candidates.begin(),
+                             candidates.end(),
+                             [&](const host::Candidate& c) { return c.score > salient_floor; }) -
+        candidates.begin();
+    const size_t k = static_cast<size_t>(options_.num_keypoints);
+    const size_t scored = salient >= k ? salient : candidates.size();
+    timings_.num_salient = static_cast<int>(salient);
+    timings_.num_scored = static_cast<int>(scored);
+
     const auto stability_start = std::chrono::steady_clock::now();
     std::vector<host::StabilityKeypoint> keys;
-    keys.reserve(candidates.size());
-    for (const auto& c : candidates) keys.push_back({0, c.x, c.y});
+    keys.reserve(scored);
+    for (size_t i = 0; i < scored; ++i) keys.push_back({0, candidates[i].x, candidates[i].y});
     const auto scores = launcher_.Run({grey}, keys, tables_, &timer);
     timings_.stability_ms = MsSince(stability_start);
 
     const auto select_start = std::chrono::steady_clock::now();
-    std::vector<int> order(candidates.size());
+    std::vector<int> order(scored);
     std::iota(order.begin(), order.end(), 0);
-    // Candidates arrive sorted by S descending, then raster order: a stable sort on the
-    // stability key keeps exactly those tie-breaks.
-    if (options_.kind == DetectorKind::kSsSt) {
-      std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-        return scores.lambda[a] < scores.lambda[b];
-      });
-    } else {
-      std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-        if (scores.repeatability[a] != scores.repeatability[b])
-          return scores.repeatability[a] > scores.repeatability[b];
-        return scores.lambda[a] < scores.lambda[b];
-      });
-    }
-    if (static_cast<int>(order.size()) > options_.num_keypoints)
-      order.resize(options_.num_keypoints);
+    Rank(scores, order.begin(), order.begin() + static_cast<std::ptrdiff_t>(salient));
+    Rank(scores, order.begin() + static_cast<std::ptrdiff_t>(salient), order.end());
+    if (order.size() > k) order.resize(k);
     Detection out;
     out.width = image.cols;
     out.height = image.rows;
@@ -115,6 +120,24 @@ class StabilityDetector : public Detector {
   DetectTimings last_timings() const override { return timings_; }
 
  private:
+  // Sorts candidate indices [first, last) into stability order. They arrive in the candidates'
+  // order (S descending, then raster order): a stable sort on the stability key keeps exactly
+  // those tie-breaks.
+  void Rank(const host::StabilityOutput& scores,
+            std::vector<int>::iterator first,
+            std::vector<int>::iterator last) const {
+    if (options_.kind == DetectorKind::kSsSt) {
+      std::stable_sort(
+          first, last, [&](int a, int b) { return scores.lambda[a] < scores.lambda[b]; });
+    } else {
+      std::stable_sort(first, last, [&](int a, int b) {
+        if (scores.repeatability[a] != scores.repeatability[b])
+          return scores.repeatability[a] > scores.repeatability[b];
+        return scores.lambda[a] < scores.lambda[b];
+      });
+    }
+  }
+
   DetectorOptions options_;
   std::shared_ptr<host::Runtime> runtime_;
   host::StabilityGeometry geometry_;

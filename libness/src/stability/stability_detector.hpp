@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// SS-ST and RS-ST behind ness::Detector (spec section 5): Shi-Tomasi NMS candidates with
-// S > t_Shi, scored by lambda (or RS) on the device, the k most stable kept (internal).
+// SS-ST and RS-ST behind ness::Detector: Shi-Tomasi NMS candidates scored by lambda (or RS) on
+// the device, the most stable salient ones first, then (when those are fewer than k) the most
+// stable of the rest, k kept (internal).
 #pragma once
 
 #include <memory>
