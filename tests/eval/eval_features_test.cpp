@@ -167,7 +167,7 @@ TEST(FeatureOptions, StabilitySaliencyThresholdIsValidatedReportedAndInTheSignat
   std::string error;
   EXPECT_FLOAT_EQ(o.stability_saliency_threshold, 0.003f);
   EXPECT_TRUE(o.Check(&error)) << error;
-  EXPECT_FLOAT_EQ(o.EffectiveSettings().numeric.at("stability_saliency_threshold"), 0.003f);
+  EXPECT_EQ(o.EffectiveSettings().numeric.at("stability_saliency_threshold"), 0.003);  // as set
   FeatureOptions b = o;
   b.stability_saliency_threshold = 0.01f;
   EXPECT_NE(eval::FeatureSignature(o), eval::FeatureSignature(b));

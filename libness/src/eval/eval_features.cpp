@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numeric>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -85,6 +86,17 @@ void SortAndTruncate(std::vector<cv::KeyPoint>* kps, int k) {
     return a.pt.x < b.pt.x;
   });
   if (static_cast<int>(kps->size()) > k) kps->resize(k);
+}
+
+// The shortest decimal that reads back as `v`, as a double (0.003f gives 0.003, not
+// 0.0030000000260770321), so that result files show the value that was set.
+double ShortestDecimal(float v) {
+  for (int digits = 1; digits < 9; ++digits) {
+    const double d =
+        std::strtod(cv::format("%.*g", digits, static_cast<double>(v)).c_str(), nullptr);
+    if (static_cast<float>(d) == v) return d;
+  }
+  return v;
 }
 
 // One keypoint per location, the strongest, in SortAndTruncate's order. SIFT reports a keypoint
@@ -287,7 +299,7 @@ DetectorSettings FeatureOptions::EffectiveSettings() const {
     s.text["selection"] = "the k best NMS candidates with base score > score_threshold";
     if (detector == "ss-st" || detector == "rs-st") {
       const StabilityOptions& st = d.stability;
-      s.numeric["stability_saliency_threshold"] = stability_saliency_threshold;
+      s.numeric["stability_saliency_threshold"] = ShortestDecimal(stability_saliency_threshold);
       s.numeric["stability_num_homographies"] = st.num_homographies;
       s.numeric["stability_scale_factor"] = st.scale_factor;
       s.numeric["stability_seed"] = static_cast<double>(st.seed);
