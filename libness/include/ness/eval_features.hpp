@@ -2,9 +2,13 @@
 // Features for evaluation: keypoints from one of the compared detectors (ours through
 // ness::Detector, or OpenCV's SIFT/ORB/AKAZE/Shi-Tomasi), all described by ONE fixed descriptor
 // (RootSIFT by default, upright, at a fixed support size), so that detectors are compared and
-// not descriptors (issue 6, item 2). Not thread-safe: use one FeatureExtractor per thread.
+// not descriptors. Every detector keeps its k strongest responses: OpenCV's run with their
+// detection thresholds at the floor (contrast, Hessian, FAST and quality thresholds), so that a
+// low-contrast image still gives k keypoints wherever it has k local maxima, one per location.
+// Not thread-safe: use one FeatureExtractor per thread.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -13,6 +17,14 @@
 #include "ness/device.hpp"
 
 namespace ness {
+
+// The settings a detector runs with beyond the fields of FeatureOptions (thresholds, window
+// sizes, the selection rule), as numbers and as text, keyed by name: written to the evaluation
+// results and part of the feature-cache signature.
+struct DetectorSettings {
+  std::map<std::string, double> numeric;
+  std::map<std::string, std::string> text;
+};
 
 struct FeatureOptions {
   // Ours (ness::Detector): "shi-tomasi", "harris", "doh", "log", "ss-st", "rs-st", "ness-st".
@@ -27,14 +39,20 @@ struct FeatureOptions {
   float patch_size = 12.0f;
   std::string model;  // NeSS-ST model file (required for ness-st)
   // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's
-  // test-time value is 0; SS-ST / RS-ST always use at least their t_Shi). Finite, >= 0.
+  // test-time value is 0). Finite, >= 0.
   float score_threshold = 0.0f;
   // Ours only: the sub-pixel step, "newton" (DetectorOptions' default), "tensor" (kTensor) or
   // "none" (keypoints at pixel centres).
   std::string subpixel = "newton";
+  // SS-ST / RS-ST only: candidates with S above this are ranked first, the others fill up to k
+  // (DetectorOptions::stability_saliency_threshold; the authors' test-time 0.003). Finite, >= 0.
+  float stability_saliency_threshold = 0.003f;
   DeviceOptions device;
 
   bool Check(std::string* error) const;
+  // The effective settings of `detector` (its name must be valid), e.g. for "sift"
+  // sift_contrast_threshold, sift_edge_threshold, ... and text "selection".
+  DetectorSettings EffectiveSettings() const;
 };
 
 // Every detector / descriptor name FeatureOptions accepts.
@@ -46,7 +64,8 @@ bool EvalDetectorAvailable(const std::string& name);
 struct Features {
   int width = 0;  // of the image, pixels
   int height = 0;
-  // Keypoints in OpenCV's convention (pixel centres at integer coordinates), strongest first.
+  // Keypoints in OpenCV's convention (pixel centres at integer coordinates), strongest first
+  // (ours: in the Detection's order, so SS-ST / RS-ST put their salient group first).
   std::vector<cv::Point2f> points;
   std::vector<float> scores;
   cv::Mat descriptors;  // CV_32F, one row per point
