@@ -16,10 +16,15 @@ namespace {
 struct Args {
   std::string root, output;
   bool quiet = false;
+  ScoreThresholdArg score_threshold;
   SfmEvalOptions eval;
 };
 
 void Run(Args& a) {
+  ApplyScoreThreshold(a.eval.features.detector,
+                      a.score_threshold,
+                      &a.eval.features.score_threshold,
+                      &a.eval.features.stability_saliency_threshold);
   DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
   if (a.eval.work_dir.empty()) a.eval.work_dir = a.output + ".work";
   if (!a.quiet) {
@@ -73,9 +78,7 @@ void RegisterEvalSfmCommand(CLI::App& app) {
       "--patch-size", a->eval.features.patch_size, "descriptor support size in px (default 12)");
   c->add_option(
       "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
-  c->add_option("--score-threshold",
-                a->eval.features.score_threshold,
-                "ours: minimum base score S of a candidate (exclusive; default 0)");
+  AddScoreThresholdOption(c, &a->score_threshold);
   c->add_option("--subpixel",
                 a->eval.features.subpixel,
                 "ours: sub-pixel step newton (default), tensor or none");

@@ -380,6 +380,11 @@ EvalResult EvaluateSfm(const std::string& root, const SfmEvalOptions& options) {
   r.numeric_parameters["cross_check"] = options.cross_check ? 1 : 0;
   r.numeric_parameters["num_threads"] = options.num_threads;
   r.numeric_parameters["random_seed"] = options.random_seed;
+  if (!colmap_sift) {
+    const DetectorSettings settings = options.features.EffectiveSettings();
+    r.numeric_parameters.insert(settings.numeric.begin(), settings.numeric.end());
+    r.text_parameters.insert(settings.text.begin(), settings.text.end());
+  }
   std::string tag = r.method;
   std::replace(tag.begin(), tag.end(), '+', '_');
   std::map<std::string, std::vector<double>> pooled;  // metric -> per scene with a model
