@@ -28,17 +28,21 @@ void AddScoreThresholdOption(CLI::App* command, ScoreThresholdArg* arg) {
         arg->value = v;
       },
       "ss-st / rs-st: saliency threshold on the Shi-Tomasi score S (candidates above it are "
-      "ranked first, the others fill up to k; default 0.003). Other detectors of ours: "
+      "ranked first, the others fill up to k; default 0.003). ness-st: the same two groups "
+      "(default 0: one group, the authors' ranking). Other detectors of ours: "
       "minimum base score S of a candidate (exclusive; default 0)");
 }
 
 void ApplyScoreThreshold(const std::string& detector,
                          const ScoreThresholdArg& arg,
                          float* score_threshold,
-                         float* saliency_threshold) {
+                         float* stability_saliency,
+                         float* ness_saliency) {
   if (!arg.given) return;
-  if (detector == "ss-st" || detector == "rs-st") {
-    *saliency_threshold = arg.value;
+  if (detector == "ness-st") {
+    *ness_saliency = arg.value;
+  } else if (detector == "ss-st" || detector == "rs-st") {
+    *stability_saliency = arg.value;
   } else {
     *score_threshold = arg.value;
   }

@@ -31,10 +31,12 @@ void AddScoreThresholdOption(CLI::App* command, ScoreThresholdArg* arg);
 // A given value goes to *saliency_threshold for ss-st / rs-st (DetectorOptions::
 // stability_saliency_threshold, default 0.003) and to *score_threshold (the base-score floor,
 // default 0) for the others; not given: both keep their defaults.
+// ss-st / rs-st: *stability_saliency; ness-st: *ness_saliency; other detectors: *score_threshold.
 void ApplyScoreThreshold(const std::string& detector,
                          const ScoreThresholdArg& arg,
                          float* score_threshold,
-                         float* saliency_threshold);
+                         float* stability_saliency,
+                         float* ness_saliency);
 
 // The values of a tuned-parameters JSON (`--tune` output): {"lowe_ratio": r, "inlier_threshold_px":
 // t, ...}. Throws IoError naming the file when it is missing, malformed or out of range.
@@ -61,6 +63,8 @@ void RegisterMakeBenchmarkPoseCommand(CLI::App& app);
 // cli/make_benchmark_sfm_command.cpp).
 void RegisterEvalSfmCommand(CLI::App& app);
 void RegisterMakeBenchmarkSfmCommand(CLI::App& app);
+// `ness eval model` (cli/eval_model_command.cpp).
+void RegisterEvalModelCommand(CLI::App& app);
 // `ness tune` (cli/tune_command.cpp).
 void RegisterTuneCommand(CLI::App& app);
 void RegisterMakeListsCommand(CLI::App& app);

@@ -38,7 +38,8 @@ void Run(Args& a) {
   ApplyScoreThreshold(a.eval.features.detector,
                       a.score_threshold,
                       &a.eval.features.score_threshold,
-                      &a.eval.features.stability_saliency_threshold);
+                      &a.eval.features.stability_saliency_threshold,
+                      &a.eval.features.ness_saliency_threshold);
   DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
   const auto pairs =
       a.pairs.empty() ? ScanHPatchesFolder(a.root) : ReadHomographyPairList(a.pairs, a.root);

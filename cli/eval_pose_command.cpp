@@ -155,7 +155,8 @@ void RunEvalPose(const EvalPoseArgs& a) {
   ApplyScoreThreshold(feature_options.detector,
                       a.score_threshold,
                       &feature_options.score_threshold,
-                      &feature_options.stability_saliency_threshold);
+                      &feature_options.stability_saliency_threshold,
+                      &feature_options.ness_saliency_threshold);
   std::string error;
   if (!opt.Check(&error) || !feature_options.Check(&error)) throw InvalidArgument(error);
 

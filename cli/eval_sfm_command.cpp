@@ -24,7 +24,8 @@ void Run(Args& a) {
   ApplyScoreThreshold(a.eval.features.detector,
                       a.score_threshold,
                       &a.eval.features.score_threshold,
-                      &a.eval.features.stability_saliency_threshold);
+                      &a.eval.features.stability_saliency_threshold,
+                      &a.eval.features.ness_saliency_threshold);
   DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
   if (a.eval.work_dir.empty()) a.eval.work_dir = a.output + ".work";
   if (!a.quiet) {

@@ -97,7 +97,8 @@ void RunExtract(const ExtractArgs& args) {
   ApplyScoreThreshold(args.detector,
                       args.score_threshold,
                       &detector_options.score_threshold,
-                      &detector_options.stability_saliency_threshold);
+                      &detector_options.stability_saliency_threshold,
+                      &detector_options.ness_saliency_threshold);
   detector_options.subpixel = !args.no_subpixel;
   detector_options.subpixel_method =
       args.subpixel_method == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
@@ -153,6 +154,11 @@ void RunExtract(const ExtractArgs& args) {
   if (stability_detector) {
     writer_options.attributes["stability_saliency_threshold"] =
         std::to_string(detector_options.stability_saliency_threshold);
+  }
+  if (detector_options.kind == DetectorKind::kNessSt &&
+      detector_options.ness_saliency_threshold > 0) {
+    writer_options.attributes["ness_saliency_threshold"] =
+        std::to_string(detector_options.ness_saliency_threshold);
   }
   if (args.with_stability || stability_detector) {
     auto& attributes = writer_options.attributes;

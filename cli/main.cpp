@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   ness::cli::RegisterMakeBenchmarkPoseCommand(app);
   ness::cli::RegisterEvalSfmCommand(app);
   ness::cli::RegisterMakeBenchmarkSfmCommand(app);
+  ness::cli::RegisterEvalModelCommand(app);
   ness::cli::RegisterTuneCommand(app);
   ness::cli::RegisterMakeListsCommand(app);
   try {

@@ -64,6 +64,11 @@ bool DetectorOptions::Check(std::string* error) const {
   if (border < 0) return Fail(error, "border", std::to_string(border), "border >= 0");
   if (!std::isfinite(score_threshold))
     return Fail(error, "score_threshold", std::to_string(score_threshold), "finite");
+  if (!(std::isfinite(ness_saliency_threshold) && ness_saliency_threshold >= 0))
+    return Fail(error,
+                "ness_saliency_threshold",
+                std::to_string(ness_saliency_threshold),
+                "finite and >= 0");
   if (!(std::isfinite(stability_saliency_threshold) && stability_saliency_threshold >= 0))
     return Fail(error,
                 "stability_saliency_threshold",

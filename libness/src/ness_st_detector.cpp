@@ -36,6 +36,7 @@ class NessStDetector : public Detector {
         pipeline_->Candidates(options_.border, options_.score_threshold);
     const cv::Mat ness = model_->ComputeMap(image);
     struct Ranked {
+      int tier;  // 0: S above the saliency threshold, 1: the others
       float score;
       float ness;
       size_t index;  // raster index, the tie-break
@@ -45,9 +46,11 @@ class NessStDetector : public Detector {
     ranked.reserve(candidates.size());
     for (const auto& c : candidates) {
       const float v = ness.at<float>(c.y, c.x);
-      ranked.push_back({std::exp(-v), v, size_t(c.y) * image.cols + c.x, &c});
+      const int tier = c.score > options_.ness_saliency_threshold ? 0 : 1;
+      ranked.push_back({tier, std::exp(-v), v, size_t(c.y) * image.cols + c.x, &c});
     }
     auto better = [](const Ranked& a, const Ranked& b) {
+      if (a.tier != b.tier) return a.tier < b.tier;
       return a.score != b.score ? a.score > b.score : a.index < b.index;
     };
     const size_t k = std::min<size_t>(ranked.size(), size_t(options_.num_keypoints));
@@ -73,6 +76,8 @@ class NessStDetector : public Detector {
     }
     timings_ = {};
     timings_.num_candidates = static_cast<int>(candidates.size());
+    timings_.num_salient = static_cast<int>(
+        std::count_if(ranked.begin(), ranked.end(), [](const Ranked& r) { return r.tier == 0; }));
     timings_.total_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     last_ness_ = ness;

@@ -11,3 +11,4 @@ ness_add_test(NAME eval/sfm/pose_alignment_test SRCS sfm/pose_alignment_test.cpp
 ness_add_test(NAME eval/sfm/colmap_text_test SRCS sfm/colmap_text_test.cpp)
 ness_add_test(NAME eval/sfm/sfm_benchmark_test SRCS sfm/sfm_benchmark_test.cpp)
 ness_add_test(NAME eval/sfm/sfm_eval_test SRCS sfm/sfm_eval_test.cpp LABELS device)
+ness_add_test(NAME eval/model_analysis_test SRCS model_analysis_test.cpp)

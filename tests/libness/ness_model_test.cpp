@@ -214,6 +214,57 @@ TEST(NessStDetectorTest, RanksShiTomasiCandidatesByExpMinusNess) {
   }
 }
 
+// ness_saliency_threshold: candidates with S above it first (by exp(-NeSS)), then the others
+// in the same order; k still comes back. Compared with an order rebuilt here from the Shi-Tomasi
+// candidates and the NeSS map.
+TEST(NessStDetectorTest, SalientCandidatesFirstThenTheRest) {
+  const std::string path = SaveModel("m.safetensors");
+  const cv::Mat full = cv::imread(test::SourceDir() + "/data/images/building.jpg");
+  ASSERT_FALSE(full.empty());
+  const cv::Mat image = full(cv::Rect(100, 80, 75, 61)).clone();
+  DetectorOptions st;
+  st.num_keypoints = 1 << 20;
+  st.subpixel = false;
+  const Detection all = Detector::Create(st)->Detect(image);
+  std::vector<float> s;
+  for (const auto& k : all.keypoints) s.push_back(k.base_score);
+  std::sort(s.begin(), s.end());
+  const float threshold = s[s.size() / 2];  // half the candidates are salient
+  const cv::Mat ness = NessModel::Load(path)->ComputeMap(image);
+  struct Expected {
+    int tier;
+    float score;
+    int x, y;
+  };
+  std::vector<Expected> want;
+  for (const auto& k : all.keypoints) {
+    const int x = int(k.x), y = int(k.y);
+    want.push_back({k.base_score > threshold ? 0 : 1, std::exp(-ness.at<float>(y, x)), x, y});
+  }
+  std::stable_sort(want.begin(), want.end(), [&](const Expected& a, const Expected& b) {
+    if (a.tier != b.tier) return a.tier < b.tier;
+    if (a.score != b.score) return a.score > b.score;
+    return a.y != b.y ? a.y < b.y : a.x < b.x;
+  });
+  DetectorOptions o = st;
+  o.kind = DetectorKind::kNessSt;
+  o.model_path = path;
+  o.ness_saliency_threshold = threshold;
+  const size_t k = all.keypoints.size() * 3 / 4;  // more than the salient half: both groups
+  o.num_keypoints = static_cast<int>(k);
+  auto det = Detector::Create(o);
+  const Detection got = det->Detect(image);
+  ASSERT_EQ(got.keypoints.size(), k);
+  EXPECT_EQ(det->last_timings().num_salient,
+            std::count_if(want.begin(), want.end(), [](const Expected& e) { return e.tier == 0; }));
+  for (size_t i = 0; i < k; ++i) {
+    EXPECT_EQ(got.keypoints[i].x, want[i].x + 0.5f) << i;
+    EXPECT_EQ(got.keypoints[i].y, want[i].y + 0.5f) << i;
+  }
+  o.ness_saliency_threshold = -1;
+  EXPECT_THROW(Detector::Create(o), InvalidArgument);
+}
+
 TEST(NessStDetectorTest, KeepMapsReturnsTheNessMap) {
   const std::string path = SaveModel("m.safetensors");
   const cv::Mat image = RandomBgr(37, 29, test::TestSeed());

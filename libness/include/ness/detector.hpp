@@ -115,6 +115,12 @@ struct DetectorOptions {
   // The authors' test-time value 0.003; it is not the training mask t_Shi
   // (StabilityOptions::shi_threshold, 0.005), which SS-ST / RS-ST do not use.
   float stability_saliency_threshold = 0.003f;
+  // kNessSt only: candidates with S > ness_saliency_threshold are ranked first (by exp(-NeSS)),
+  // then the others in the same order, so k keypoints still come back; 0 (the default, the
+  // authors' test-time setting) ranks every candidate alike. A floor against the candidates the
+  // training mask (S > t_Shi) never showed the network (docs/algorithm.md, "NeSS-ST"). Finite,
+  // >= 0.
+  float ness_saliency_threshold = 0.0f;
   // kNessSt only: the U-Net weights (safetensors, ness/ness_model.hpp). Required for ness-st.
   std::string model_path;
   // Where the top-k selection runs: false = host (nth_element + sort of the read-back NMS
@@ -169,7 +175,7 @@ struct DetectTimings {
   double total_ms = 0;      // host wall time of the whole Detect call
   double stability_ms = 0;  // SS-ST / RS-ST: host wall time of the stability scoring
   int num_candidates = 0;   // NMS survivors before top-k
-  int num_salient = 0;      // SS-ST / RS-ST: candidates above stability_saliency_threshold
+  int num_salient = 0;      // SS-ST / RS-ST / NeSS-ST: candidates above their saliency threshold
   int num_scored = 0;       // SS-ST / RS-ST: candidates whose stability was computed
 };
 

@@ -47,6 +47,8 @@ struct FeatureOptions {
   // SS-ST / RS-ST only: candidates with S above this are ranked first, the others fill up to k
   // (DetectorOptions::stability_saliency_threshold; the authors' test-time 0.003). Finite, >= 0.
   float stability_saliency_threshold = 0.003f;
+  // NeSS-ST only: DetectorOptions::ness_saliency_threshold (0 = the authors' ranking).
+  float ness_saliency_threshold = 0.0f;
   DeviceOptions device;
 
   bool Check(std::string* error) const;

@@ -149,6 +149,7 @@ class ExtractorImpl : public FeatureExtractor {
       d.num_keypoints = options.num_keypoints;
       d.score_threshold = options.score_threshold;
       d.stability_saliency_threshold = options.stability_saliency_threshold;
+      d.ness_saliency_threshold = options.ness_saliency_threshold;
       // The paper's protocol: the authors' sub-pixel step (spec section 4, the library's
       // default), not kTensor. Measured on graf1 -> graf3 (2048 Shi-Tomasi, RootSIFT at 12 px,
       // mutual NN, matches within 3 px of the true homography): median residual kNewton 0.715 px,
@@ -254,6 +255,9 @@ bool FeatureOptions::Check(std::string* error) const {
   } else if (!(score_threshold >= 0) || !std::isfinite(score_threshold)) {
     msg << "Invalid FeatureOptions::score_threshold = " << score_threshold
         << ". Violated constraint: finite and >= 0";
+  } else if (!(ness_saliency_threshold >= 0) || !std::isfinite(ness_saliency_threshold)) {
+    msg << "Invalid FeatureOptions::ness_saliency_threshold = " << ness_saliency_threshold
+        << ". Violated constraint: finite and >= 0";
   } else if (!(stability_saliency_threshold >= 0) || !std::isfinite(stability_saliency_threshold)) {
     msg << "Invalid FeatureOptions::stability_saliency_threshold = " << stability_saliency_threshold
         << ". Violated constraint: finite and >= 0";
@@ -302,7 +306,10 @@ DetectorSettings FeatureOptions::EffectiveSettings() const {
                  {"subpixel_min_det", d.subpixel_min_det},
                  {"subpixel_min_rel_det", ShortestDecimal(d.subpixel_min_rel_det)}};
     s.text["subpixel"] = subpixel;
-    if (detector == "ness-st") s.text["model"] = model;
+    if (detector == "ness-st") {
+      s.text["model"] = model;
+      s.numeric["ness_saliency_threshold"] = ShortestDecimal(ness_saliency_threshold);
+    }
     s.text["selection"] = "the k best NMS candidates with base score > score_threshold";
     if (detector == "ss-st" || detector == "rs-st") {
       const StabilityOptions& st = d.stability;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "ness/error.hpp"
 #include "ness/eval/sfm_benchmark.hpp"
@@ -73,6 +74,34 @@ TEST(SfmEval, ShiTomasiAndColmapSiftReconstructASmallScene) {
   const EvalResult sift = EvaluateSfm(scene.string(), Options(dir, "colmap-sift"));
   EXPECT_EQ(sift.method, "colmap-sift");
   ExpectGoodReconstruction(sift);
+}
+
+// A scene: images/ plus cameras.txt + images.txt in sparse/, sparse/0/, ETH3D's
+// dslr_calibration_undistorted/ or the scene folder itself; a root of several scenes lists them
+// in name order and skips folders that are not scenes.
+TEST(SfmEval, FindsScenesInEveryLayout) {
+  const auto dir = test::ScratchDir();
+  auto make = [&](const fs::path& scene, const fs::path& model) {
+    fs::create_directories(scene / "images");
+    fs::create_directories(scene / model);
+    std::ofstream(scene / model / "cameras.txt") << "";
+    std::ofstream(scene / model / "images.txt") << "";
+  };
+  make(dir / "d_eth3d", "dslr_calibration_undistorted");
+  make(dir / "c_sparse0", "sparse/0");
+  make(dir / "b_flat", ".");
+  make(dir / "a_sparse", "sparse");
+  fs::create_directories(dir / "e_not_a_scene" / "images");
+  fs::create_directories(dir / "f_no_images" / "sparse");
+  std::ofstream(dir / "f_no_images" / "sparse" / "cameras.txt") << "";
+  std::ofstream(dir / "f_no_images" / "sparse" / "images.txt") << "";
+  const auto scenes = FindSfmScenes(dir.string());
+  ASSERT_EQ(scenes.size(), 4u);
+  EXPECT_EQ(fs::path(scenes[0]).filename(), "a_sparse");
+  EXPECT_EQ(fs::path(scenes[3]).filename(), "d_eth3d");
+  EXPECT_EQ(FindSfmScenes((dir / "d_eth3d").string()).size(), 1u);
+  EXPECT_THROW(FindSfmScenes((dir / "e_not_a_scene").string()), IoError);
+  EXPECT_THROW(FindSfmScenes((dir / "missing").string()), IoError);
 }
 
 TEST(SfmEval, ClearErrors) {
