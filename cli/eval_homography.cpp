@@ -123,6 +123,9 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
   c->add_option(
       "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
   AddScoreThresholdOption(c, &a->score_threshold);
+  c->add_option("--subpixel",
+                a->eval.features.subpixel,
+                "ours: sub-pixel step newton (default), newton-authors, tensor or none");
   c->add_option("--ratio", a->ratio, "Lowe ratio for the homography (default 0.99)");
   c->add_option("--threshold", a->threshold, "RANSAC inlier threshold, px (default 5.4)");
   c->add_option("--le-threshold",

@@ -82,7 +82,8 @@ void RegisterEvalSfmCommand(CLI::App& app) {
   AddScoreThresholdOption(c, &a->score_threshold);
   c->add_option("--subpixel",
                 a->eval.features.subpixel,
-                "ours: sub-pixel step newton (default), tensor or none");
+                "ours: sub-pixel step newton (default), newton-authors (their absolute gate), "
+                "tensor or none");
   c->add_option("--colmap", a->eval.colmap, "the COLMAP program (default colmap, from PATH)");
   c->add_option("--work-dir",
                 a->eval.work_dir,

@@ -80,8 +80,8 @@ struct DetectorOptions {
   // det H > subpixel_min_rel_det * S^2. The authors gate with the absolute det H > 1e-3 (set
   // subpixel_min_det = 1e-3, subpixel_min_rel_det = 0 for their step). That bound ignores the
   // scale of S: on a 640 x 480 render with 2048 Shi-Tomasi keypoints it refined 3.8 % of them
-  // (15 % of the best 512), so the step gained nothing (COLMAP median reprojection error 0.40 px
-  // against 0.42 px at integer pixels, 512 keypoints). H scales with S, so the relative bound is
+  // (15 % of the best 512), so the step gained nothing (COLMAP median reprojection error 0.41 px
+  // against 0.43 px at integer pixels, 512 keypoints). H scales with S, so the relative bound is
   // scale-free; 1e-3 only refuses maxima flatter than a Gaussian peak of sigma ~5.6 px, and
   // gave 0.28 px in the same reconstruction (docs/evaluation.md, "Localisation").
   float subpixel_min_det = 0.0f;

@@ -41,7 +41,8 @@ struct FeatureOptions {
   // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's
   // test-time value is 0). Finite, >= 0.
   float score_threshold = 0.0f;
-  // Ours only: the sub-pixel step, "newton" (DetectorOptions' default), "tensor" (kTensor) or
+  // Ours only: the sub-pixel step, "newton" (DetectorOptions' default: the scale-free Hessian
+  // gate), "newton-authors" (the authors' absolute gate det H > 1e-3), "tensor" (kTensor) or
   // "none" (keypoints at pixel centres).
   std::string subpixel = "newton";
   // SS-ST / RS-ST only: candidates with S above this are ranked first, the others fill up to k

@@ -158,6 +158,10 @@ class ExtractorImpl : public FeatureExtractor {
       d.subpixel_method =
           options.subpixel == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
       d.subpixel = options.subpixel != "none";
+      if (options.subpixel == "newton-authors") {
+        d.subpixel_min_det = 1e-3f;
+        d.subpixel_min_rel_det = 0.0f;
+      }
       d.device = options.device;
       d.model_path = options.model;  // ness-st only; "" fails DetectorOptions::Check
       detector_ = Detector::Create(d);
@@ -250,8 +254,10 @@ bool FeatureOptions::Check(std::string* error) const {
   } else if (!(patch_size > 0)) {
     msg << "Invalid FeatureOptions::patch_size = " << patch_size
         << ". Violated constraint: patch_size > 0";
-  } else if (subpixel != "newton" && subpixel != "tensor" && subpixel != "none") {
-    msg << "Invalid FeatureOptions::subpixel = '" << subpixel << "'. Valid: newton, tensor, none";
+  } else if (subpixel != "newton" && subpixel != "newton-authors" && subpixel != "tensor" &&
+             subpixel != "none") {
+    msg << "Invalid FeatureOptions::subpixel = '" << subpixel
+        << "'. Valid: newton, newton-authors, tensor, none";
   } else if (!(score_threshold >= 0) || !std::isfinite(score_threshold)) {
     msg << "Invalid FeatureOptions::score_threshold = " << score_threshold
         << ". Violated constraint: finite and >= 0";
@@ -303,8 +309,9 @@ DetectorSettings FeatureOptions::EffectiveSettings() const {
     const DetectorOptions d;
     s.numeric = {{"nms_size", d.nms_size},
                  {"border", d.border},
-                 {"subpixel_min_det", d.subpixel_min_det},
-                 {"subpixel_min_rel_det", ShortestDecimal(d.subpixel_min_rel_det)}};
+                 {"subpixel_min_det", subpixel == "newton-authors" ? 1e-3 : d.subpixel_min_det},
+                 {"subpixel_min_rel_det",
+                  subpixel == "newton-authors" ? 0.0 : ShortestDecimal(d.subpixel_min_rel_det)}};
     s.text["subpixel"] = subpixel;
     if (detector == "ness-st") {
       s.text["model"] = model;
