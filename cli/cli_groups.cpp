@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Helpers shared by several commands: subcommand groups (`ness eval ...`, `ness make-benchmark
-// ...`), the default NeSS-ST model and --score-threshold.
+// ...`), the default NeSS-ST model, --score-threshold and range checks of numeric options.
+#include <cstdio>
+
+#include "ness/error.hpp"
 #include "ness/ness_model.hpp"
 
 #include "cli/commands.hpp"
@@ -42,6 +45,13 @@ void ApplyScoreThreshold(const std::string& detector,
   } else {
     *score_threshold = arg.value;
   }
+}
+
+void RequireRange(const std::string& option, double value, double lo, double hi) {
+  if (value >= lo && value <= hi) return;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " = %.10g is out of range [%.10g, %.10g]", value, lo, hi);
+  throw InvalidArgument(option + buf);
 }
 
 }  // namespace ness::cli

@@ -36,6 +36,10 @@ void ApplyScoreThreshold(const std::string& detector,
                          float* score_threshold,
                          float* saliency_threshold);
 
+// Throws InvalidArgument "<option> = <value> is out of range [lo, hi]" unless lo <= value <= hi
+// (NaN is out of every range). The ranges are stated in each option's --help text.
+void RequireRange(const std::string& option, double value, double lo, double hi);
+
 // The values of a tuned-parameters JSON (`--tune` output): {"lowe_ratio": r, "inlier_threshold_px":
 // t, ...}. Throws IoError naming the file when it is missing, malformed or out of range.
 struct TunedParams {

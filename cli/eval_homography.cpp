@@ -118,7 +118,7 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
                 "shared descriptor: rootsift (default), sift, orb, brisk");
   c->add_option("--patch-size",
                 a->eval.features.patch_size,
-                "descriptor support size in px (cv::KeyPoint::size, default 12)");
+                "descriptor support size in px (cv::KeyPoint::size), in (0, 1024] (default 12)");
   c->add_option(
       "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
   AddScoreThresholdOption(c, &a->score_threshold);

@@ -74,8 +74,9 @@ void RegisterEvalSfmCommand(CLI::App& app) {
   c->add_option("--num-keypoints", a->eval.features.num_keypoints, "top-k keypoints (2048)");
   c->add_option(
       "--descriptor", a->eval.features.descriptor, "shared descriptor: rootsift (default) or sift");
-  c->add_option(
-      "--patch-size", a->eval.features.patch_size, "descriptor support size in px (default 12)");
+  c->add_option("--patch-size",
+                a->eval.features.patch_size,
+                "descriptor support size in px, in (0, 1024] (default 12)");
   c->add_option(
       "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
   AddScoreThresholdOption(c, &a->score_threshold);

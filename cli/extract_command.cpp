@@ -80,6 +80,16 @@ std::string DefaultOutput(FeatureFormat format) {
 }
 
 void RunExtract(const ExtractArgs& args) {
+  RequireRange("--threads", args.threads, 1, kMaxExtractionThreads);
+  RequireRange("--queue", args.queue, 0, kMaxExtractionQueue);
+  if (!(args.descriptor_size > 0 && args.descriptor_size <= kMaxDescriptorKeypointSize)) {
+    throw InvalidArgument("--descriptor-size = " + std::to_string(args.descriptor_size) +
+                          " is out of range (0, 1024] pixels");
+  }
+  if (args.max_pixels < 0) {
+    throw InvalidArgument("--max-pixels = " + std::to_string(args.max_pixels) +
+                          " must be >= 0 (0: the device limit)");
+  }
   const FeatureFormat format = ParseFeatureFormat(args.format);
   const DescriptorKind descriptor_kind = ParseDescriptorKind(
       args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
@@ -265,7 +275,7 @@ void RegisterExtractCommand(CLI::App& app) {
                 "none|sift|rootsift (default: sift for --format colmap, none otherwise)");
   c->add_option("--descriptor-size",
                 args->descriptor_size,
-                "cv::KeyPoint::size for SIFT in pixels (the patch is 6x this)")
+                "cv::KeyPoint::size for SIFT in pixels, in (0, 1024] (the patch is 6x this)")
       ->capture_default_str();
   c->add_option("--format", args->format, "hdf5 (hloc layout)|colmap|npz")->capture_default_str();
   c->add_option("--output,-o",
@@ -282,8 +292,10 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
   c->add_flag("--resume", args->resume, "skip images already in the output");
-  c->add_option("--threads", args->threads, "image decoding threads")->capture_default_str();
-  c->add_option("--queue", args->queue, "decoded images buffered ahead (default 2 x threads)");
+  c->add_option("--threads", args->threads, "image decoding threads, in [1, 256]")
+      ->capture_default_str();
+  c->add_option(
+      "--queue", args->queue, "decoded images buffered ahead, in [1, 1024] (default 2 x threads)");
   c->add_option("--nms-size", args->nms_size, "non-maximum suppression window (odd)")
       ->capture_default_str();
   c->add_option("--border", args->border, "no keypoint closer than this to an edge (pixels)")
@@ -297,7 +309,7 @@ void RegisterExtractCommand(CLI::App& app) {
       ->check(CLI::IsMember({"newton", "tensor"}));
   c->add_option("--max-pixels",
                 args->max_pixels,
-                "refuse images with more pixels than this (default: the device limit)");
+                "refuse images with more pixels than this, >= 0 (default 0: the device limit)");
   c->add_option("--progress", args->progress, "auto|bar|lines|none (auto: bar on a terminal)")
       ->capture_default_str();
   AddDeviceOptions(c, &args->device);

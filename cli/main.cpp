@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Entry point of the `ness` command: dispatches to subcommands, prints ness::Error messages to
-// stderr and returns 1 on failure, 0 on success.
+// stderr and returns 1 on failure, 0 on success. Running out of memory is reported the same
+// way (std::bad_alloc), never through std::terminate.
 #include <cstdio>
 #include <exception>
+#include <new>
 
 #include "ness/error.hpp"
 
@@ -31,6 +33,12 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const ness::Error& e) {
     std::fprintf(stderr, "ness: error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc& e) {
+    std::fprintf(stderr,
+                 "ness: error: out of memory (%s): the options ask for more memory than this "
+                 "system grants; use smaller sizes (crop, batch, image, threads)\n",
+                 e.what());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ness: unexpected error: %s\n", e.what());

@@ -35,8 +35,10 @@ void RegisterTrainCommand(CLI::App& app) {
   c->add_option("--data-root", o.data_root, "root for relative paths in the lists");
   c->add_option("--output", o.output_dir, "output dir: checkpoints, best model, log.jsonl")
       ->required();
-  c->add_option("--crop", o.crop_size, "random crop size, multiple of 16")->capture_default_str();
-  c->add_option("--batch", o.batch_size, "images per batch")->capture_default_str();
+  c->add_option("--crop", o.crop_size, "random crop size, a multiple of 16 in [16, 4096]")
+      ->capture_default_str();
+  c->add_option("--batch", o.batch_size, "images per batch, in [1, 1024] (crop^2 x batch <= 2^26)")
+      ->capture_default_str();
   c->add_option("--iterations", o.iterations, "total iterations")->capture_default_str();
   c->add_option("--lr", o.learning_rate, "Adam learning rate")->capture_default_str();
   c->add_option("--keypoints", o.num_keypoints, "n: keypoints per image")->capture_default_str();

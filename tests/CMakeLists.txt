@@ -17,6 +17,22 @@ ness_add_test(NAME libness/selfcheck_test SRCS libness/selfcheck_test.cpp LABELS
 add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ness_cli>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
+# Hostile options and files for the commands other than `ness extract` (Debian's python3, which
+# has numpy).
+find_program(NESS_CLI_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT NESS_CLI_TEST_PYTHON)
+  set(NESS_CLI_TEST_PYTHON /usr/bin/python3)
+endif()
+add_test(NAME cli/reliability_cli_test
+         COMMAND ${NESS_CLI_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/reliability_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli_reliability_scratch)
+set_tests_properties(cli/reliability_cli_test PROPERTIES LABELS device TIMEOUT 900)
+if(NESS_ENABLE_ASAN)
+  # As extract/extract_cli_test: LeakSanitizer's exit-time scan fails in multi-threaded runs.
+  set_property(TEST cli/reliability_cli_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
 add_subdirectory(detector)
 add_subdirectory(stability)
 add_subdirectory(extract)

@@ -5,8 +5,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <new>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "ness/error.hpp"
 
@@ -169,11 +171,17 @@ BatchScheduler::Item BatchScheduler::Build(long long iteration) {
   batch.batch_size = options_.batch_size;
   batch.height = batch.width = options_.crop_size;
   const size_t plane = static_cast<size_t>(options_.crop_size) * options_.crop_size;
-  batch.rgb.resize(plane * 3 * options_.batch_size);
-  batch.grey.resize(plane * options_.batch_size);
-  batch.origins.resize(options_.batch_size);
+  // Everything that allocates stays inside the try: an exception escaping a worker thread
+  // would end the process through std::terminate.
   try {
+    batch.rgb.resize(plane * 3 * options_.batch_size);
+    batch.grey.resize(plane * options_.batch_size);
+    batch.origins.resize(options_.batch_size);
     for (int s = 0; s < options_.batch_size; ++s) BuildSample(iteration, s, &batch);
+  } catch (const std::bad_alloc&) {
+    item.error = "out of memory for a batch of " + std::to_string(options_.batch_size) +
+                 " crops of " + std::to_string(options_.crop_size) + " x " +
+                 std::to_string(options_.crop_size) + " pixels; use a smaller --crop or --batch";
   } catch (const std::exception& e) {
     item.error = e.what();
   }

@@ -61,10 +61,10 @@ DescriptorKind ParseDescriptorKind(const std::string& name) {
 }
 
 bool DescriptorOptions::Check(std::string* error) const {
-  if (!(std::isfinite(keypoint_size) && keypoint_size > 0)) {
+  if (!(keypoint_size > 0 && keypoint_size <= kMaxDescriptorKeypointSize)) {
     if (error) {
       *error = "Invalid DescriptorOptions::keypoint_size = " + std::to_string(keypoint_size) +
-               ". Violated constraint: keypoint_size is finite and > 0";
+               ". Violated constraint: keypoint_size in (0, 1024] pixels";
     }
     return false;
   }
@@ -85,9 +85,9 @@ PointDescriptors DescribeAtPoints(const cv::Mat& image,
                                   const std::string& name,
                                   float keypoint_size) {
   const int width = DescriptorWidth(name);
-  if (!(std::isfinite(keypoint_size) && keypoint_size > 0))
+  if (!(keypoint_size > 0 && keypoint_size <= kMaxDescriptorKeypointSize))
     throw InvalidArgument("DescribeAtPoints: keypoint_size = " + std::to_string(keypoint_size) +
-                          " must be finite and > 0");
+                          " must be in (0, 1024] pixels");
   const cv::Mat grey = ToGrey8(image);
   std::vector<cv::KeyPoint> kps;
   kps.reserve(points.size());

@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <system_error>
 #include <thread>
 
 #include "ness/error.hpp"
@@ -28,16 +29,29 @@ class DecodeQueue {
  public:
   DecodeQueue(const std::vector<const ImageEntry*>& jobs, int threads, int capacity)
       : jobs_(jobs), capacity_(capacity) {
-    for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+    try {
+      for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+    } catch (const std::system_error& e) {
+      // The system refused a thread (memory or process limits): stop the ones started, then
+      // report it (a joinable std::thread destroyed during unwinding would call terminate).
+      const size_t started = workers_.size();
+      Stop();
+      throw Error("cannot start " + std::to_string(threads) + " image decoding threads (" +
+                  std::to_string(started) + " started): " + e.what() +
+                  "; use fewer --threads or raise the memory / process limits");
+    }
   }
 
-  ~DecodeQueue() {
+  ~DecodeQueue() { Stop(); }
+
+  void Stop() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stop_ = true;
     }
     cv_.notify_all();
     for (auto& w : workers_) w.join();
+    workers_.clear();
   }
 
   // The decoded job `index` (blocks until ready). Call with index 0, 1, 2, ...
@@ -99,8 +113,10 @@ bool ExtractionOptions::Check(std::string* error) const {
     }
     return false;
   };
-  if (threads < 1) return fail("threads", threads, "threads >= 1");
-  if (queue_size < 1) return fail("queue_size", queue_size, "queue_size >= 1");
+  if (threads < 1 || threads > kMaxExtractionThreads)
+    return fail("threads", threads, "threads in [1, 256]");
+  if (queue_size < 1 || queue_size > kMaxExtractionQueue)
+    return fail("queue_size", queue_size, "queue_size in [1, 1024]");
   return true;
 }
 

@@ -61,15 +61,26 @@ bool TrainingOptions::Check(std::string* error) const {
   };
   if (train_list.empty()) return fail("train_list", "\"\"", "a list file or folder is given");
   if (output_dir.empty()) return fail("output_dir", "\"\"", "an output directory is given");
-  if (crop_size < 16 || crop_size % 16 != 0) {
-    return fail("crop_size", s(crop_size), "crop_size is a multiple of 16 and >= 16");
+  if (crop_size < 16 || crop_size > 4096 || crop_size % 16 != 0) {
+    return fail("crop_size", s(crop_size), "crop_size is a multiple of 16 in [16, 4096]");
   }
-  if (batch_size < 1) return fail("batch_size", s(batch_size), "batch_size >= 1");
+  if (batch_size < 1 || batch_size > 1024) {
+    return fail("batch_size", s(batch_size), "batch_size in [1, 1024]");
+  }
+  if (static_cast<double>(crop_size) * crop_size * batch_size > kMaxTrainingBatchPixels) {
+    return fail("batch_size",
+                s(batch_size),
+                "crop_size^2 x batch_size <= " +
+                    std::to_string(static_cast<long long>(kMaxTrainingBatchPixels)) +
+                    " pixels (the U-Net's activations need about 1 KB per pixel)");
+  }
   if (iterations < 0) return fail("iterations", s(iterations), "iterations >= 0");
   if (!(learning_rate > 0)) return fail("learning_rate", s(learning_rate), "learning_rate > 0");
-  if (num_keypoints < 1) return fail("num_keypoints", s(num_keypoints), "num_keypoints >= 1");
-  if (num_homographies < 1) {
-    return fail("num_homographies", s(num_homographies), "num_homographies >= 1");
+  if (num_keypoints < 1 || num_keypoints > 1000000) {
+    return fail("num_keypoints", s(num_keypoints), "num_keypoints in [1, 1000000]");
+  }
+  if (num_homographies < 1 || num_homographies > 10000) {
+    return fail("num_homographies", s(num_homographies), "num_homographies in [1, 10000]");
   }
   if (!(scale_factor > 1)) return fail("scale_factor", s(scale_factor), "scale_factor > 1");
   if (nms_size < 1 || nms_size % 2 == 0) {
@@ -88,26 +99,31 @@ bool TrainingOptions::Check(std::string* error) const {
       base_detector != DetectorKind::kDoH && base_detector != DetectorKind::kLoG) {
     return fail("base_detector", ToString(base_detector), "one of shi-tomasi, harris, doh, log");
   }
-  if (network_width < 4 || network_width % 4 != 0) {
+  if (network_width < 4 || network_width > 256 || network_width % 4 != 0) {
     return fail("network_width",
                 s(network_width),
-                "network_width is a multiple of 4 (4 w channels must fill 16-channel blocks)");
+                "network_width is a multiple of 4 in [4, 256] (4 w channels must fill "
+                "16-channel blocks)");
   }
   if (checkpoint_every < 1) {
     return fail("checkpoint_every", s(checkpoint_every), "checkpoint_every >= 1");
   }
   if (validate_every < 0) return fail("validate_every", s(validate_every), "validate_every >= 0");
   if (log_every < 1) return fail("log_every", s(log_every), "log_every >= 1");
-  if (workers < 1) return fail("workers", s(workers), "workers >= 1");
-  if (queue_capacity < 1) return fail("queue_capacity", s(queue_capacity), "queue_capacity >= 1");
-  if (val_image_width < 32 || val_image_height < 32) {
-    return fail("val_image_width", s(val_image_width), "val_image_width, val_image_height >= 32");
+  if (workers < 1 || workers > 256) return fail("workers", s(workers), "workers in [1, 256]");
+  if (queue_capacity < 1 || queue_capacity > 64) {
+    return fail("queue_capacity", s(queue_capacity), "queue_capacity in [1, 64]");
   }
-  if (val_num_keypoints < 1) {
-    return fail("val_num_keypoints", s(val_num_keypoints), "val_num_keypoints >= 1");
+  if (val_image_width < 32 || val_image_height < 32 || val_image_width > 8192 ||
+      val_image_height > 8192) {
+    return fail(
+        "val_image_width", s(val_image_width), "val_image_width, val_image_height in [32, 8192]");
   }
-  if (val_crops_per_image < 1) {
-    return fail("val_crops_per_image", s(val_crops_per_image), "val_crops_per_image >= 1");
+  if (val_num_keypoints < 1 || val_num_keypoints > 1000000) {
+    return fail("val_num_keypoints", s(val_num_keypoints), "val_num_keypoints in [1, 1000000]");
+  }
+  if (val_crops_per_image < 1 || val_crops_per_image > 1000) {
+    return fail("val_crops_per_image", s(val_crops_per_image), "val_crops_per_image in [1, 1000]");
   }
   return device.Check(error);
 }

@@ -25,3 +25,15 @@ if(NESS_ENABLE_ASAN)
   set_property(TEST extract/extract_cli_test APPEND PROPERTY ENVIRONMENT
                "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
 endif()
+
+# Hostile inputs and options: clear errors (rc 1) instead of crashes, hangs or data loss.
+add_test(NAME extract/extract_reliability_cli_test
+         COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/extract_reliability_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/reliability_scratch)
+set_tests_properties(extract/extract_reliability_cli_test PROPERTIES LABELS device TIMEOUT 900)
+if(NESS_ENABLE_ASAN)
+  # As extract/extract_cli_test; the memory-limit case cannot run with ASan's shadow memory.
+  set_property(TEST extract/extract_reliability_cli_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0" "NESS_TEST_NO_RLIMIT=1")
+endif()

@@ -19,6 +19,11 @@ std::string ToString(DescriptorKind kind);
 // Inverse of ToString; throws InvalidArgument listing the valid names.
 DescriptorKind ParseDescriptorKind(const std::string& name);
 
+// Largest keypoint size (cv::KeyPoint::size, pixels) a descriptor is computed for. OpenCV's SIFT
+// overflows its patch radius (and corrupts the heap) near 4e8; past the image diagonal a larger
+// size only costs time, so 1024 px (a 6144 px patch) is far beyond any useful value.
+constexpr float kMaxDescriptorKeypointSize = 1024.0f;
+
 struct DescriptorOptions {
   DescriptorKind kind = DescriptorKind::kSift;
   // cv::KeyPoint::size given to cv::SIFT::compute, in pixels of the input image. SIFT's 4 x 4
@@ -26,7 +31,8 @@ struct DescriptorOptions {
   // 8 describes a 48 x 48 pixel patch around each keypoint.
   float keypoint_size = 8.0f;
 
-  // Returns false and fills *error when an option is invalid (keypoint_size finite and > 0).
+  // Returns false and fills *error when an option is invalid (keypoint_size in
+  // (0, kMaxDescriptorKeypointSize]).
   bool Check(std::string* error) const;
 };
 

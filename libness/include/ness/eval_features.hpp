@@ -35,7 +35,7 @@ struct FeatureOptions {
   // descriptors are unpacked to 0/1 floats, so that squared L2 equals the Hamming distance.
   std::string descriptor = "rootsift";
   // Support size given to the descriptor for every keypoint (cv::KeyPoint::size, pixels);
-  // orientation is fixed to 0 (upright). > 0.
+  // orientation is fixed to 0 (upright). In (0, kMaxDescriptorKeypointSize = 1024].
   float patch_size = 12.0f;
   std::string model;  // NeSS-ST model file (required for ness-st)
   // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's

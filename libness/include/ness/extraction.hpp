@@ -17,10 +17,16 @@
 
 namespace ness {
 
+// Bounds of ExtractionOptions::threads and queue_size: each decoding thread holds a stack and
+// a decoded image, each queue slot a decoded image.
+constexpr int kMaxExtractionThreads = 256;
+constexpr int kMaxExtractionQueue = 1024;
+
 struct ExtractionOptions {
-  // Decoding threads (>= 1). The detector runs on the calling thread.
+  // Decoding threads, in [1, kMaxExtractionThreads]. The detector runs on the calling thread.
+  // When the system cannot start them all, RunExtraction throws ness::Error.
   int threads = 2;
-  // Decoded images waiting for the detector, at most (>= 1): bounds memory.
+  // Decoded images waiting for the detector, at most, in [1, kMaxExtractionQueue]: bounds memory.
   int queue_size = 4;
   // Skip images the writer already Contains().
   bool resume = false;

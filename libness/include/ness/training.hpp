@@ -20,6 +20,10 @@ enum class TrainingTarget { kStability, kRepeatability };
 std::string ToString(TrainingTarget target);
 TrainingTarget ParseTrainingTarget(const std::string& name);
 
+// Pixels of one training batch (crop_size^2 x batch_size), at most: the U-Net's activations and
+// gradients take about 1 KB per pixel, so 2^26 pixels already need tens of GB.
+constexpr double kMaxTrainingBatchPixels = 67108864.0;
+
 struct TrainingOptions {
   // Data. train_list: a data_lists/ text file (paths relative to data_root, or to the list's
   // folder when data_root is empty) or a folder of images. val_list: held-out validation photos,
@@ -32,8 +36,10 @@ struct TrainingOptions {
   std::string data_root;
   std::string output_dir;  // checkpoints, best model, log.jsonl (required)
 
-  // Batches (paper: MegaDepth, random 560 x 560 crops, batch 7).
-  int crop_size = 560;  // pixels; a multiple of the network's size multiple (16)
+  // Batches (paper: MegaDepth, random 560 x 560 crops, batch 7). crop_size: a multiple of the
+  // network's size multiple (16) in [16, 4096]; batch_size in [1, 1024]; together at most
+  // kMaxTrainingBatchPixels pixels per batch.
+  int crop_size = 560;
   int batch_size = 7;
   // 8 epochs of 23 100 crops at batch 7 (paper) = 26 400 iterations.
   long long iterations = 26400;
@@ -42,11 +48,11 @@ struct TrainingOptions {
   double learning_rate = 1e-4;
 
   // Online ground truth (spec sections 5 and 7; authors' configuration).
-  int num_keypoints = 1024;      // n: keypoints per image selected with the current NeSS
-  int num_homographies = 100;    // m: fresh homographies per iteration, shared by the batch
-  double scale_factor = 2.0;     // d: homography reference square / patch
-  int nms_size = 5;              // NMS window on the base score
-  int stability_border = 2;      // patch margin of the stability score (p = nms + 2 * border)
+  int num_keypoints = 1024;    // n: keypoints per image selected with the current NeSS (<= 1e6)
+  int num_homographies = 100;  // m: fresh homographies per iteration, shared by the batch (<= 1e4)
+  double scale_factor = 2.0;   // d: homography reference square / patch
+  int nms_size = 5;            // NMS window on the base score
+  int stability_border = 2;    // patch margin of the stability score (p = nms + 2 * border)
   float shi_threshold = 0.005f;  // t_Shi: mask s_i > t_Shi ([0, 1] grey scale)
   // Candidates closer than this to an edge are never selected; -1: ps + floor(4 d) = 27.
   int border = -1;
@@ -55,7 +61,8 @@ struct TrainingOptions {
   DetectorKind base_detector = DetectorKind::kShiTomasi;  // harris/doh/log: NeSS-Harris etc.
   TrainingTarget target = TrainingTarget::kStability;     // repeatability: NeRS-ST
 
-  // Network: base width w of the U-Net (paper 16; smaller for quick runs), weights seed.
+  // Network: base width w of the U-Net (paper 16; smaller for quick runs; a multiple of 4 in
+  // [4, 256]), weights seed.
   int network_width = 16;
 
   // Run control.
@@ -64,11 +71,12 @@ struct TrainingOptions {
   int validate_every = 2000;     // iterations (0: never)
   int log_every = 10;            // iterations between stderr progress lines
   bool resume = false;           // continue output_dir/checkpoint.safetensors
-  int workers = 2;               // decoding threads of the batch scheduler
-  int queue_capacity = 2;        // prefetched batches
+  int workers = 2;               // decoding threads of the batch scheduler, in [1, 256]
+  int queue_capacity = 2;        // prefetched batches, in [1, 64]
   bool skip_bad_images = false;  // skip undecodable images instead of stopping
   // Validation benchmark: image size of the generated sequences, keypoints per image, and the
-  // number of fixed crops per photo for the validation loss. Do not shape the trajectory.
+  // number of fixed crops per photo for the validation loss (sides in [32, 8192], keypoints in
+  // [1, 1e6], crops in [1, 1000]). Do not shape the trajectory.
   int val_image_width = 640;
   int val_image_height = 480;
   int val_num_keypoints = 2048;

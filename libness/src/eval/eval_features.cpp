@@ -246,9 +246,9 @@ bool FeatureOptions::Check(std::string* error) const {
   } else if (num_keypoints < 1) {
     msg << "Invalid FeatureOptions::num_keypoints = " << num_keypoints
         << ". Violated constraint: num_keypoints >= 1";
-  } else if (!(patch_size > 0)) {
+  } else if (!(patch_size > 0 && patch_size <= kMaxDescriptorKeypointSize)) {
     msg << "Invalid FeatureOptions::patch_size = " << patch_size
-        << ". Violated constraint: patch_size > 0";
+        << " (--patch-size). Violated constraint: patch_size in (0, 1024] pixels";
   } else if (subpixel != "newton" && subpixel != "tensor" && subpixel != "none") {
     msg << "Invalid FeatureOptions::subpixel = '" << subpixel << "'. Valid: newton, tensor, none";
   } else if (!(score_threshold >= 0) || !std::isfinite(score_threshold)) {
