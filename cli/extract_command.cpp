@@ -38,6 +38,7 @@ struct ExtractArgs {
   std::string draw;
   bool with_stability = false;
   bool resume = false;
+  bool accept_corrupt = false;
   int threads = 2;
   int queue = 0;
   int nms_size = 5;
@@ -176,6 +177,16 @@ void RunExtract(const ExtractArgs& args) {
   const long long device_max_pixels = MaxImagePixels(detector->device());
   const long long max_pixels =
       args.max_pixels > 0 ? std::min(args.max_pixels, device_max_pixels) : device_max_pixels;
+  // The decoders refuse images whose header declares more pixels, before decoding them.
+  options.load.max_pixels = max_pixels;
+  options.load.max_pixels_name =
+      max_pixels < device_max_pixels
+          ? "the --max-pixels limit of " + std::to_string(max_pixels) + " pixels"
+          : "the device limit of " + std::to_string(max_pixels) + " pixels (" +
+                detector->device().name + ", " +
+                std::to_string(detector->device().global_memory_bytes >> 20) + " MiB at " +
+                std::to_string(kDeviceBytesPerPixel) + " bytes per pixel, 32-bit indices)";
+  options.load.accept_corrupt = args.accept_corrupt;
   auto writer = FeatureWriter::Create(writer_options);
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
@@ -292,6 +303,10 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
   c->add_flag("--resume", args->resume, "skip images already in the output");
+  c->add_flag("--accept-corrupt",
+              args->accept_corrupt,
+              "decode JPEGs with corrupt data as libjpeg does after a warning (damaged blocks "
+              "grey) instead of refusing them");
   c->add_option("--threads", args->threads, "image decoding threads, in [1, 256]")
       ->capture_default_str();
   c->add_option(

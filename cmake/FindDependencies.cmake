@@ -9,6 +9,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED)
+find_package(JPEG REQUIRED)  # libjpeg(-turbo), the library OpenCV decodes JPEG with
 find_package(flann REQUIRED)
 find_package(opengv REQUIRED)
 find_package(SQLite3 REQUIRED)

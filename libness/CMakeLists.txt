@@ -18,7 +18,7 @@ target_include_directories(ness PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ness
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d
   PRIVATE OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
-          opengv nlohmann_json::nlohmann_json ZLIB::ZLIB SQLite::SQLite3)
+          opengv nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG SQLite::SQLite3)
 
 # ness_internal: for tests and benchmarks, libness plus the internal host headers.
 add_library(ness_internal INTERFACE)

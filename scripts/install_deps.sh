@@ -9,7 +9,7 @@ packages=(
   ocl-icd-libopencl1 ocl-icd-opencl-dev opencl-c-headers opencl-clhpp-headers clinfo
   pocl-opencl-icd
   libopencv-dev libeigen3-dev libflann-dev libopengv-dev
-  libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libsqlite3-dev
+  libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libjpeg-dev libsqlite3-dev
   colmap  # ness eval sfm and its tests run the real COLMAP (headless, CPU)
   python3-h5py python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev

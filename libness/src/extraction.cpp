@@ -27,8 +27,11 @@ struct Decoded {
 
 class DecodeQueue {
  public:
-  DecodeQueue(const std::vector<const ImageEntry*>& jobs, int threads, int capacity)
-      : jobs_(jobs), capacity_(capacity) {
+  DecodeQueue(const std::vector<const ImageEntry*>& jobs,
+              int threads,
+              int capacity,
+              const ImageLoadOptions& load)
+      : jobs_(jobs), capacity_(capacity), load_(load) {
     try {
       for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
     } catch (const std::system_error& e) {
@@ -78,7 +81,7 @@ class DecodeQueue {
       }
       Decoded d;
       try {
-        d.image = LoadImage(jobs_[index]->path);
+        d.image = LoadImage(jobs_[index]->path, load_);
       } catch (const Error& e) {
         d.error = e.what();
       } catch (const std::exception& e) {
@@ -94,6 +97,7 @@ class DecodeQueue {
 
   const std::vector<const ImageEntry*>& jobs_;
   const size_t capacity_;
+  const ImageLoadOptions load_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<size_t, Decoded> ready_;
@@ -117,6 +121,11 @@ bool ExtractionOptions::Check(std::string* error) const {
     return fail("threads", threads, "threads in [1, 256]");
   if (queue_size < 1 || queue_size > kMaxExtractionQueue)
     return fail("queue_size", queue_size, "queue_size in [1, 1024]");
+  std::string load_error;
+  if (!load.Check(&load_error)) {
+    if (error) *error = "Invalid ExtractionOptions::load: " + load_error;
+    return false;
+  }
   return true;
 }
 
@@ -165,7 +174,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       jobs.push_back(&e);
     }
   }
-  DecodeQueue queue(jobs, options.threads, options.queue_size);
+  DecodeQueue queue(jobs, options.threads, options.queue_size, options.load);
   const bool keep_maps = !options.save_maps_dir.empty();
 
   for (size_t i = 0; i < images.size(); ++i) {

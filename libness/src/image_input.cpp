@@ -1,19 +1,24 @@
 // SPDX-License-Identifier: MIT
-// Input enumeration (files, directories, list files) and image loading with per-file reasons.
+// Input enumeration (files, directories, list files) and image loading with per-file reasons:
+// regular files only, bounded reads, the declared size checked before decoding, JPEG through
+// the strict libjpeg decoder.
 #include "ness/image_input.hpp"
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
+#include <sstream>
 #include <system_error>
 
 #include "ness/error.hpp"
+
+#include "libness/src/io/bounded_read.hpp"
+#include "libness/src/io/feature_arrays.hpp"
+#include "libness/src/io/image_header.hpp"
+#include "libness/src/io/jpeg_decoder.hpp"
 
 namespace ness {
 
@@ -57,6 +62,10 @@ class Enumerator {
       Add(input, NameFor(input, fs::path(input).parent_path(), false), "no such file or directory");
     } else if (fs::is_directory(st)) {
       AddDirectory(input);
+    } else if (!fs::is_regular_file(st)) {
+      Add(input,
+          NameFor(input, fs::path(input).parent_path(), false),
+          io::NotRegularFileReason(input));
     } else if (HasListExtension(input)) {
       AddList(input);
     } else {
@@ -82,6 +91,13 @@ class Enumerator {
   }
 
   void Add(const std::string& path, const std::string& name, std::string error) {
+    if (error.empty()) {
+      try {
+        io::CheckImageName(name);
+      } catch (const InvalidArgument& e) {
+        error = e.what();
+      }
+    }
     if (error.empty() && !seen_.insert(name).second) {
       error = "duplicate image name '" + name + "' (already given by an earlier input)";
     }
@@ -111,13 +127,18 @@ class Enumerator {
   }
 
   void AddList(const std::string& list) {
-    std::ifstream in(list);
-    if (!in) {
+    std::vector<uint8_t> bytes;
+    try {
+      bytes = io::ReadRegularFile(list, kMaxListFileBytes, "the list-file limit");
+    } catch (const IoError& e) {
+      const std::string what = e.what();
+      // The message starts with "<list>: "; keep the reason only.
       Add(list,
           fs::path(list).filename().generic_string(),
-          std::string("cannot read list file: ") + std::strerror(errno));
+          "cannot read list file: " + what.substr(std::min(what.size(), list.size() + 2)));
       return;
     }
+    std::istringstream in(std::string(bytes.begin(), bytes.end()));
     std::string line;
     int line_number = 0;
     while (std::getline(in, line)) {
@@ -126,19 +147,34 @@ class Enumerator {
       if (hash != std::string::npos) line.resize(hash);
       const std::string entry = Trim(line);
       if (entry.empty()) continue;
+      const std::string where = list + ":" + std::to_string(line_number);
+      // The entry is also the image's name in every output: it must stay inside the root
+      // (and so inside every output folder), whatever --root is.
+      const fs::path normal = fs::path(entry).lexically_normal();
+      if (fs::path(entry).is_absolute()) {
+        throw InvalidArgument(where + ": '" + entry +
+                              "' is an absolute path; list entries are paths relative to --root "
+                              "(or to the current directory without it), and name the outputs");
+      }
+      if (!normal.empty() && *normal.begin() == "..") {
+        throw InvalidArgument(where + ": '" + entry +
+                              "' leaves the root with '..'; list entries are paths inside "
+                              "--root (or the current directory), and name the outputs");
+      }
       const fs::path path = root_.empty() ? fs::path(entry) : fs::path(root_) / entry;
-      const std::string name = fs::path(entry).lexically_normal().generic_string();
+      const std::string name = normal.generic_string();
       std::error_code ec;
       const fs::file_status st = fs::status(path, ec);
       std::string error;
       if (!fs::exists(st)) {
-        error = "listed in " + list + ":" + std::to_string(line_number) + " but missing";
+        error = "listed in " + where + " but missing";
       } else if (fs::is_directory(st)) {
-        error = "listed in " + list + ":" + std::to_string(line_number) + " but is a directory";
+        error = "listed in " + where + " but is a directory";
+      } else if (!fs::is_regular_file(st)) {
+        error = "listed in " + where + " but " + io::NotRegularFileReason(path.string());
       }
       Add(path.string(), name, error);
     }
-    if (in.bad()) Add(list, fs::path(list).filename().generic_string(), "read error in list file");
   }
 
   std::string root_;
@@ -201,17 +237,6 @@ std::string CheckContainer(const std::vector<uint8_t>& b) {
   return "";
 }
 
-std::string FormatName(const std::vector<uint8_t>& b) {
-  if (b.size() >= 2 && b[0] == 0xFF && b[1] == 0xD8) return "JPEG";
-  if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P') return "PNG";
-  if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') return "BMP";
-  if (b.size() >= 4 && ((b[0] == 'I' && b[1] == 'I') || (b[0] == 'M' && b[1] == 'M')))
-    return "TIFF";
-  if (b.size() >= 12 && b[0] == 'R' && b[8] == 'W') return "WebP";
-  if (b.size() >= 2 && b[0] == 'P') return "PNM";
-  return "image";
-}
-
 }  // namespace
 
 bool HasImageExtension(const std::string& path) {
@@ -246,30 +271,65 @@ std::vector<ImageEntry> EnumerateImages(const std::vector<std::string>& inputs,
   return e.Take();
 }
 
-cv::Mat LoadImage(const std::string& path) {
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (!fs::exists(st)) throw IoError(path + ": no such file");
-  if (fs::is_directory(st)) throw IoError(path + ": is a directory, not an image");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot read (" + std::strerror(errno) + ")");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-  if (in.bad()) throw IoError(path + ": read error (" + std::strerror(errno) + ")");
+bool ImageLoadOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what, long long value, const std::string& rule) {
+    if (error) {
+      *error = "Invalid ImageLoadOptions::" + what + " = " + std::to_string(value) +
+               ". Violated constraint: " + rule;
+    }
+    return false;
+  };
+  if (max_file_bytes < 1 || max_file_bytes > kMaxImageFileBytes)
+    return fail("max_file_bytes", max_file_bytes, "max_file_bytes in [1, 2147483647]");
+  if (max_pixels < 1) return fail("max_pixels", max_pixels, "max_pixels >= 1");
+  return true;
+}
+
+cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InvalidArgument(error);
+  const std::vector<uint8_t> bytes =
+      io::ReadRegularFile(path, static_cast<uint64_t>(options.max_file_bytes), "");
   if (bytes.empty()) throw IoError(path + ": empty file (0 bytes)");
+  const io::ImageHeader header = io::ReadImageHeader(bytes);
+  const std::string limit = options.max_pixels_name.empty()
+                                ? "the limit of " + std::to_string(options.max_pixels) + " pixels"
+                                : options.max_pixels_name;
+  auto check_pixels = [&](int64_t width, int64_t height, const std::string& source) {
+    const double pixels = static_cast<double>(width) * static_cast<double>(height);
+    if (pixels > static_cast<double>(options.max_pixels)) {
+      throw IoError(path + ": " + source + " " + std::to_string(width) + " x " +
+                    std::to_string(height) + " (" + std::to_string(static_cast<long long>(pixels)) +
+                    " pixels), more than " + limit);
+    }
+  };
+  if (header.has_size) {
+    if (header.width == 0 || header.height == 0) throw IoError(path + ": image is 0 x 0");
+    check_pixels(header.width, header.height, "the " + header.format + " header declares");
+  }
   const std::string container = CheckContainer(bytes);
   if (!container.empty()) throw IoError(path + ": " + container);
   cv::Mat image;
-  try {
-    image = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
-  } catch (const cv::Exception& e) {
-    throw IoError(path + ": corrupt " + FormatName(bytes) + " data (" + e.err + ")");
+  if (header.format == "JPEG") {
+    std::string reason;
+    image = io::DecodeJpeg(bytes, !options.accept_corrupt, &reason);
+    if (image.empty()) {
+      throw IoError(path + ": corrupt JPEG data (" + reason +
+                    (options.accept_corrupt ? ")" : "); --accept-corrupt decodes it anyway"));
+    }
+  } else {
+    try {
+      image = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+    } catch (const cv::Exception& e) {
+      throw IoError(path + ": corrupt " + header.format + " data (" + e.err + ")");
+    }
   }
   if (image.empty()) {
-    if (FormatName(bytes) == "image") throw IoError(path + ": not a recognised image format");
-    throw IoError(path + ": corrupt or truncated " + FormatName(bytes) + " data (decoder failed)");
+    if (header.format == "image") throw IoError(path + ": not a recognised image format");
+    throw IoError(path + ": corrupt or truncated " + header.format + " data (decoder failed)");
   }
   if (image.cols == 0 || image.rows == 0) throw IoError(path + ": image is 0 x 0");
+  check_pixels(image.cols, image.rows, "the decoded image is");
   return image;
 }
 

@@ -195,7 +195,7 @@ def test_bad_inputs():
     check("extracted 1 of 8 images" in p.stdout, "good image still processed: " + p.stdout)
     check(sorted(h5_groups(out)) == ["good.jpg"], "output holds the good image")
     p = run("--max-pixels", "1000", "-o", os.path.join(d, "small.h5"), BUILDING, expect=1)
-    check("868 x 600 (520800 pixels) is larger than the --max-pixels limit of 1000" in p.stderr,
+    check("declares 868 x 600 (520800 pixels), more than the --max-pixels limit of 1000" in p.stderr,
           "size limit message: " + p.stderr)
 
 

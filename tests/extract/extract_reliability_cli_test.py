@@ -119,7 +119,110 @@ def test_threads_under_memory_limit():
     check("thread" in error_of(p) and "200" in error_of(p), "thread failure message: " + p.stderr)
 
 
-TESTS = [test_numeric_ranges, test_threads_under_memory_limit]
+def test_not_regular_files():
+    # A FIFO named like an image blocked the decoder for ever (and Ctrl-C with it); /dev/zero
+    # was read until memory ran out (a 4 GB address-space limit keeps that from the machine).
+    d = fresh("fifo")
+    fifo = os.path.join(d, "fifo.png")
+    os.mkfifo(fifo)
+    with open(os.path.join(d, "list.txt"), "w") as f:
+        f.write("fifo.png\n")
+
+    def limit():
+        if not os.environ.get("NESS_TEST_NO_RLIMIT"):
+            resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+
+    for inputs in ([fifo], ["--root", d, os.path.join(d, "list.txt")], ["/dev/zero"]):
+        p = run("-o", os.path.join(d, "f.h5"), *inputs, expect=1, timeout=60, preexec=limit)
+        what = "a character device" if inputs == ["/dev/zero"] else "a FIFO"
+        check(f"not a regular file ({what})" in p.stderr, f"{inputs}: {p.stderr}")
+
+
+def test_header_size_before_decoding():
+    # A PNG whose header declares 60000 x 60000 was reported as "corrupt PNG data".
+    d = fresh("huge")
+    png = _png(32, 32)
+    huge = bytearray(png)
+    huge[16:24] = (60000).to_bytes(4, "big") * 2
+    with open(os.path.join(d, "huge.png"), "wb") as f:
+        f.write(bytes(huge))
+    p = run("-o", os.path.join(d, "f.h5"), os.path.join(d, "huge.png"), expect=1)
+    check("huge.png: the PNG header declares 60000 x 60000 (3600000000 pixels), more than the "
+          "device limit of" in p.stderr, "declared size message: " + p.stderr)
+    p = run("--max-pixels", "1000", "-o", os.path.join(d, "f.h5"), BUILDING, expect=1)
+    check("building.jpg: the JPEG header declares 868 x 600 (520800 pixels), more than the "
+          "--max-pixels limit of 1000 pixels" in p.stderr, "--max-pixels message: " + p.stderr)
+
+
+def _png(w, h):
+    """An 8-bit grey PNG of w x h noise, written with zlib only."""
+    import struct
+    import zlib
+    rng = np.random.default_rng(3)
+    raw = b"".join(b"\0" + rng.integers(0, 256, w, dtype=np.uint8).tobytes() for _ in range(h))
+
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data +
+                struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def test_corrupt_jpeg():
+    # Flipped bytes and a body cut short (with an end marker) decoded with only libjpeg's
+    # warning on stderr, without the file name, and rc 0.
+    d = fresh("corrupt")
+    jpg = open(BUILDING, "rb").read()
+    flipped = bytearray(jpg)
+    for i in range(len(jpg) // 3, len(jpg) // 3 + 64):
+        if flipped[i] not in (0x00, 0xFF):
+            flipped[i] ^= 0xFF
+    with open(os.path.join(d, "flipped.jpg"), "wb") as f:
+        f.write(bytes(flipped))
+    with open(os.path.join(d, "cut.jpg"), "wb") as f:
+        f.write(jpg[: len(jpg) // 2] + b"\xff\xd9")
+    for name in ("flipped.jpg", "cut.jpg"):
+        path = os.path.join(d, name)
+        p = run("-o", os.path.join(d, "f.h5"), path, expect=1)
+        check(f"{path}: corrupt JPEG data (" in p.stderr and "--accept-corrupt" in p.stderr,
+              f"{name}: {p.stderr}")
+        p = run("--accept-corrupt", "-o", os.path.join(d, "f.h5"), path)
+        check("extracted 1 of 1" in p.stdout, f"--accept-corrupt {name}: {p.stdout}")
+
+
+def test_list_entries_outside_the_outputs():
+    # An absolute list entry wrote the drawing over the input; '../' wrote outside --root and
+    # outside the maps folder.
+    d = fresh("outside")
+    os.makedirs(os.path.join(d, "t2"))
+    photo = os.path.join(d, "t2", "photo.png")
+    with open(photo, "wb") as f:
+        f.write(_png(64, 48))
+    before = digest(photo)
+    with open(os.path.join(d, "abs.txt"), "w") as f:
+        f.write(photo + "\n")
+    p = run("-o", os.path.join(d, "t2.h5"), "--draw", os.path.join(d, "t2draw"),
+            os.path.join(d, "abs.txt"), expect=1)
+    check("abs.txt:1: '" + photo + "' is an absolute path" in error_of(p), p.stderr)
+    check(digest(photo) == before, "the input is untouched")
+    check(not os.path.exists(os.path.join(d, "t2draw")) and
+          not os.path.exists(os.path.join(d, "t2.h5")), "nothing written")
+    os.makedirs(os.path.join(d, "root"))
+    os.makedirs(os.path.join(d, "outside"))
+    secret = os.path.join(d, "outside", "secret.png")
+    shutil.copy(photo, secret)
+    with open(os.path.join(d, "root", "up.txt"), "w") as f:
+        f.write("../outside/secret.png\n")
+    p = run("--root", os.path.join(d, "root"), "-o", os.path.join(d, "up.h5"), "--draw",
+            os.path.join(d, "draw"), "--save-maps", os.path.join(d, "maps"),
+            os.path.join(d, "root", "up.txt"), expect=1)
+    check("up.txt:1: '../outside/secret.png' leaves the root" in error_of(p), p.stderr)
+    check(digest(secret) == before and sorted(os.listdir(os.path.join(d, "outside"))) ==
+          ["secret.png"], "nothing written outside: " + str(os.listdir(os.path.join(d, "outside"))))
+
+
+TESTS = [test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
+         test_header_size_before_decoding, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
 for test in TESTS:
     if ONLY and test.__name__ not in ONLY:
         continue

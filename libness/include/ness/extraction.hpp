@@ -35,6 +35,8 @@ struct ExtractionOptions {
   // "<draw_dir>/<name with its extension replaced by .png>".
   std::string save_maps_dir;
   std::string draw_dir;
+  // How the decoder threads read images (size and pixel limits, corrupt JPEG data).
+  ImageLoadOptions load;
 
   bool Check(std::string* error) const;
 };
