@@ -5,8 +5,10 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -173,6 +175,16 @@ void RunExtract(const ExtractArgs& args) {
     attributes["stability_seed"] = std::to_string(detector_options.stability.seed);
   }
 
+  // The output first: it is locked and checked (settings when resuming, every path the run
+  // would write) before the detector loads its kernels and model.
+  for (const auto& input : args.inputs) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(input, ec)) options.protected_files.push_back(input);
+  }
+  if (!model.empty()) options.protected_files.push_back(model);
+  auto writer = FeatureWriter::Create(writer_options);
+  CheckExtractionOutputs(images, *writer, options);
+
   auto detector = Detector::Create(detector_options);
   const long long device_max_pixels = MaxImagePixels(detector->device());
   const long long max_pixels =
@@ -187,7 +199,6 @@ void RunExtract(const ExtractArgs& args) {
                 std::to_string(detector->device().global_memory_bytes >> 20) + " MiB at " +
                 std::to_string(kDeviceBytesPerPixel) + " bytes per pixel, 32-bit indices)";
   options.load.accept_corrupt = args.accept_corrupt;
-  auto writer = FeatureWriter::Create(writer_options);
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
   std::fprintf(stderr,

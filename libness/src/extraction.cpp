@@ -143,6 +143,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
   if (!callbacks.detect) throw InvalidArgument("RunExtraction: callbacks.detect is required");
+  CheckExtractionOutputs(images, writer, options);
   const auto start = std::chrono::steady_clock::now();
   ExtractionSummary summary;
   summary.total = static_cast<int>(images.size());
@@ -214,16 +215,13 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
         if (detection.score_map.empty()) {
           throw InvalidArgument("the detector returned no score map for --save-maps");
         }
-        WriteNpyMap((std::filesystem::path(options.save_maps_dir) / (entry.name + ".npy")).string(),
-                    detection.score_map);
+        WriteNpyMap(ScoreMapPath(options, entry.name), detection.score_map);
         if (!detection.ness_map.empty()) {
-          WriteNpyMap(
-              (std::filesystem::path(options.save_maps_dir) / (entry.name + ".ness.npy")).string(),
-              detection.ness_map);
+          WriteNpyMap(NessMapPath(options, entry.name), detection.ness_map);
         }
       }
       if (!options.draw_dir.empty()) {
-        WritePng(ReplaceExtension(options.draw_dir, entry.name, ".png"),
+        WritePng(DrawingPath(options, entry.name),
                  DrawKeypoints(decoded.image, features.keypoints));
       }
       writer.Write(features);

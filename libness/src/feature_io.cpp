@@ -56,6 +56,15 @@ std::unique_ptr<FeatureWriter> FeatureWriter::Create(const FeatureWriterOptions&
   throw InvalidArgument("unknown feature format");
 }
 
+std::vector<PlannedFile> FeatureWriter::PlannedFiles(const std::vector<std::string>&) const {
+  return {};
+}
+
+std::vector<std::pair<std::string, std::string>> FeatureWriter::NameConflicts(
+    const std::vector<std::string>&) const {
+  return {};
+}
+
 void WriteNpyMap(const std::string& path, const cv::Mat& map) {
   if (map.type() != CV_32FC1) throw InvalidArgument(path + ": score map must be CV_32FC1");
   std::vector<float> values(map.total());

@@ -221,7 +221,68 @@ def test_list_entries_outside_the_outputs():
           ["secret.png"], "nothing written outside: " + str(os.listdir(os.path.join(d, "outside"))))
 
 
-TESTS = [test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
+def test_outputs_never_replace_inputs():
+    # `--draw same same` replaced the input PNGs with their drawings (rc 0); the drawings of
+    # x.png and x.jpg collided silently.
+    d = fresh("same")
+    same = os.path.join(d, "same")
+    os.makedirs(same)
+    for name in ("a.png", "b.png"):
+        with open(os.path.join(same, name), "wb") as f:
+            f.write(_png(64, 48))
+    before = tree(same)
+    p = run("-o", os.path.join(d, "same.h5"), "--draw", same, same, expect=1)
+    check("the drawing of 'a.png' (" in error_of(p) + p.stderr and
+          "would replace the input" in p.stderr, "drawing over the input: " + p.stderr)
+    check(tree(same) == before and not os.path.exists(os.path.join(d, "same.h5")),
+          "inputs untouched, nothing written")
+    # The per-image formats and the maps: an npz output into the input folder is fine (no
+    # input is named <name>.npz), a drawing folder beside it too.
+    p = run("--format", "npz", "-o", same, same)
+    check(sorted(os.listdir(same)) == ["a.png", "a.png.npz", "b.png", "b.png.npz"],
+          "npz beside the inputs: " + str(os.listdir(same)))
+    xy = os.path.join(d, "xy")
+    os.makedirs(xy)
+    for name in ("x.png", "x.jpg"):
+        shutil.copy(BUILDING, os.path.join(xy, name))
+    p = run("-o", os.path.join(d, "xy.h5"), "--draw", os.path.join(d, "xydraw"), xy, expect=1)
+    check("the drawing of 'x.png' and the drawing of 'x.jpg' would both be" in p.stderr,
+          "colliding drawings: " + p.stderr)
+    check(not os.path.exists(os.path.join(d, "xydraw")), "no drawing written")
+    # -o naming an input image, or an existing directory, fails before any work.
+    p = run("-o", os.path.join(xy, "x.png"), os.path.join(xy, "x.png"), expect=1)
+    check("would replace the input" in p.stderr, "-o over an input: " + p.stderr)
+    p = run("-o", xy, os.path.join(xy, "x.png"), expect=1)
+    check(xy + ": is a directory" in error_of(p), "-o a directory: " + p.stderr)
+
+
+def test_nested_names():
+    # d1/x.jpg and d2/x.jpg/y.jpg: "extracted 2 of 2", rc 0, but the group x.jpg/y.jpg was
+    # deleted by writing x.jpg.
+    d = fresh("nested")
+    os.makedirs(os.path.join(d, "d1"))
+    os.makedirs(os.path.join(d, "d2", "x.jpg"))
+    shutil.copy(BUILDING, os.path.join(d, "d1", "x.jpg"))
+    shutil.copy(BUILDING, os.path.join(d, "d2", "x.jpg", "y.jpg"))
+    out = os.path.join(d, "f.h5")
+    p = run("-o", out, os.path.join(d, "d1"), os.path.join(d, "d2"), expect=1)
+    check("image 'x.jpg/y.jpg' (" + os.path.join(d, "d2", "x.jpg", "y.jpg") +
+          ") would be a group inside image 'x.jpg' (" + os.path.join(d, "d1", "x.jpg") + ")"
+          in p.stderr, "nested names refused: " + p.stderr)
+    check(not os.path.exists(out), "nothing written")
+    # Resuming a file that holds x.jpg/y.jpg with x.jpg: refused too, the group kept.
+    run("-o", out, os.path.join(d, "d2"))
+    p = run("--resume", "-o", out, os.path.join(d, "d1"), expect=1)
+    check("would be a group inside image 'x.jpg'" in p.stderr, "resume: " + p.stderr)
+    with h5py.File(out, "r") as f:
+        check("x.jpg/y.jpg/keypoints" in f, "x.jpg/y.jpg kept")
+    # npz has no such problem: x.jpg.npz and x.jpg/y.jpg.npz are different files.
+    p = run("--format", "npz", "-o", os.path.join(d, "npz"), os.path.join(d, "d1"),
+            os.path.join(d, "d2"))
+    check("extracted 2 of 2" in p.stdout, "npz: " + p.stdout)
+
+
+TESTS = [test_outputs_never_replace_inputs, test_nested_names, test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
          test_header_size_before_decoding, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
 for test in TESTS:
     if ONLY and test.__name__ not in ONLY:

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The extraction pipeline with a simple deterministic detector (the brightest pixels) and an
 // in-memory writer: input order kept for any thread count, per-image errors counted without
-// stopping the run, resume, cancellation, score maps and drawings.
+// stopping the run, resume, cancellation, score maps and drawings; the output paths checked
+// before any work (never over an input, never outside their folders, never colliding).
 #include "ness/extraction.hpp"
 
 #include <gmock/gmock.h>
@@ -193,6 +194,99 @@ TEST(ExtractionTest, SavesMapsAndDrawings) {
   EXPECT_EQ(drawn.rows, 9);
   EXPECT_EQ(writer.written[0].keypoints[0].x, 5.5f);
   EXPECT_EQ(writer.written[0].keypoints[0].y, 4.5f);
+}
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The InvalidArgument message of RunExtraction, or "" when it runs.
+std::string RunError(const std::vector<ImageEntry>& images,
+                     const ExtractionOptions& options,
+                     MemoryWriter* writer,
+                     int* detections = nullptr) {
+  ExtractionCallbacks cb;
+  cb.detect = [&](const cv::Mat& m, bool keep) {
+    if (detections) ++*detections;
+    return BrightestPixels(m, keep);
+  };
+  try {
+    RunExtraction(images, *writer, options, cb);
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ExtractionTest, DrawingsNeverReplaceInputs) {
+  const fs::path dir = test::ScratchDir();
+  cv::Mat m(9, 11, CV_8UC3, cv::Scalar(7, 8, 9));
+  fs::create_directories(dir / "same");
+  ASSERT_TRUE(cv::imwrite((dir / "same" / "a.png").string(), m));
+  const std::string before = ReadAll(dir / "same" / "a.png");
+  const auto images = EnumerateImages({(dir / "same").string()});
+  ExtractionOptions options;
+  options.draw_dir = (dir / "same").string();  // the drawing of a.png would be same/a.png
+  MemoryWriter writer;
+  int detections = 0;
+  const std::string error = RunError(images, options, &writer, &detections);
+  EXPECT_THAT(error,
+              HasSubstr("the drawing of 'a.png' (" + (dir / "same" / "a.png").string() +
+                        ") would replace the input"));
+  EXPECT_EQ(detections, 0);  // refused before any work
+  EXPECT_EQ(ReadAll(dir / "same" / "a.png"), before);
+  // Score maps into the input folder: a.png.npy is no input, so that is allowed.
+  options.draw_dir.clear();
+  options.save_maps_dir = (dir / "same").string();
+  EXPECT_EQ(RunError(images, options, &writer), "");
+  EXPECT_TRUE(fs::exists(dir / "same" / "a.png.npy"));
+}
+
+TEST(ExtractionTest, CollidingOutputNamesAreRefused) {
+  const fs::path dir = test::ScratchDir();
+  fs::create_directories(dir / "in");
+  cv::Mat m(9, 11, CV_8UC3, cv::Scalar(7, 8, 9));
+  ASSERT_TRUE(cv::imwrite((dir / "in" / "x.png").string(), m));
+  ASSERT_TRUE(cv::imwrite((dir / "in" / "x.jpg").string(), m));
+  const auto images = EnumerateImages({(dir / "in").string()});
+  ExtractionOptions options;
+  options.draw_dir = (dir / "draw").string();
+  MemoryWriter writer;
+  EXPECT_THAT(RunError(images, options, &writer),
+              HasSubstr("the drawing of 'x.png' and the drawing of 'x.jpg' would both be " +
+                        (dir / "draw" / "x.png").string()));
+  EXPECT_FALSE(fs::exists(dir / "draw"));
+  // A drawing that needs a folder where another drawing is a file: a.jpg -> a.png, and
+  // a.png/b.jpg -> a.png/b.png.
+  fs::create_directories(dir / "in2" / "a.png");
+  ASSERT_TRUE(cv::imwrite((dir / "in2" / "a.jpg").string(), m));
+  ASSERT_TRUE(cv::imwrite((dir / "in2" / "a.png" / "b.jpg").string(), m));
+  EXPECT_THAT(RunError(EnumerateImages({(dir / "in2").string()}), options, &writer),
+              HasSubstr("inside the drawing of 'a.jpg'"));
+}
+
+TEST(ExtractionTest, OutputsStayInsideTheirFolders) {
+  const fs::path dir = test::ScratchDir();
+  fs::create_directories(dir / "in" / "sub");
+  fs::create_directories(dir / "elsewhere");
+  cv::Mat m(9, 11, CV_8UC3, cv::Scalar(7, 8, 9));
+  ASSERT_TRUE(cv::imwrite((dir / "in" / "sub" / "a.png").string(), m));
+  const auto images = EnumerateImages({(dir / "in").string()});
+  // A symlinked folder inside the drawing folder leads out of it.
+  fs::create_directories(dir / "draw");
+  fs::create_directory_symlink(dir / "elsewhere", dir / "draw" / "sub");
+  ExtractionOptions options;
+  options.draw_dir = (dir / "draw").string();
+  MemoryWriter writer;
+  EXPECT_THAT(RunError(images, options, &writer), HasSubstr("lies outside " + options.draw_dir));
+  EXPECT_TRUE(fs::is_empty(dir / "elsewhere"));
+  // Names made by hand (library use) that leave the folder are refused too.
+  const std::vector<ImageEntry> evil = {
+      {(dir / "in" / "sub" / "a.png").string(), "../evil.png", ""}};
+  options.draw_dir = (dir / "draw2").string();
+  EXPECT_THAT(RunError(evil, options, &writer), HasSubstr("invalid image name '../evil.png'"));
+  EXPECT_FALSE(fs::exists(dir / "evil.png"));
 }
 
 TEST(ExtractionTest, OptionsAreChecked) {

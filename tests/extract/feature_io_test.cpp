@@ -251,6 +251,36 @@ TEST(FeatureIoTest, Hdf5ResumeOfANonHdf5FileIsAClearError) {
   }
 }
 
+TEST(FeatureIoTest, Hdf5NestedNamesNeverDeleteEachOther) {
+  const fs::path dir = test::ScratchDir();
+  FeatureWriterOptions options;
+  options.output = (dir / "f.h5").string();
+  {
+    auto writer = FeatureWriter::Create(options);
+    using Pairs = std::vector<std::pair<std::string, std::string>>;
+    EXPECT_EQ(writer->NameConflicts({"x.jpg", "x.jpg/y.jpg", "z.jpg"}),
+              (Pairs{{"x.jpg/y.jpg", "x.jpg"}}));
+    writer->Write(MakeFeatures("x.jpg/y.jpg", 3, 0, false));
+    // Writing "x.jpg" would replace the group that holds x.jpg/y.jpg.
+    EXPECT_THROW(writer->Write(MakeFeatures("x.jpg", 2, 0, false)), IoError);
+    writer->Commit();
+  }
+  options.resume = true;
+  {
+    auto writer = FeatureWriter::Create(options);
+    using Pairs = std::vector<std::pair<std::string, std::string>>;
+    EXPECT_EQ(writer->NameConflicts({"x.jpg"}), (Pairs{{"x.jpg/y.jpg", "x.jpg"}}));
+    writer->Write(MakeFeatures("a.jpg", 1, 0, false));
+    EXPECT_THROW(writer->Write(MakeFeatures("a.jpg/b.jpg", 1, 0, false)), IoError);
+    writer->Commit();
+  }
+  const auto dump = PythonDump("h5", options.output);
+  EXPECT_TRUE(dump.contains("x.jpg/y.jpg"));
+  EXPECT_FALSE(dump.contains("x.jpg"));
+  EXPECT_TRUE(dump.contains("a.jpg"));
+  EXPECT_FALSE(dump.contains("a.jpg/b.jpg"));
+}
+
 TEST(FeatureIoTest, BadNamesAreRejected) {
   FeatureWriterOptions options;
   options.output = (test::ScratchDir() / "f.h5").string();

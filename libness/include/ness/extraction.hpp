@@ -37,6 +37,8 @@ struct ExtractionOptions {
   std::string draw_dir;
   // How the decoder threads read images (size and pixel limits, corrupt JPEG data).
   ImageLoadOptions load;
+  // Files besides the images that no output may replace (list files, the model).
+  std::vector<std::string> protected_files;
 
   bool Check(std::string* error) const;
 };
@@ -73,8 +75,28 @@ struct ExtractionSummary {
   std::vector<std::string> errors;
 };
 
+// Checks the files a run would write before any work (RunExtraction calls it first; call it
+// earlier to fail before loading a detector). For every image to be processed (no `error`, not
+// skipped by resume): its name is usable (relative, no '..'), and its score maps, drawing and
+// the writer's PlannedFiles lie inside their folders (symbolic links resolved), replace no
+// input (an image, options.protected_files; compared by device and inode), are not existing
+// directories, and neither coincide nor need a folder where another is a file (the drawings
+// of x.png and x.jpg are both x.png); the writer's NameConflicts are refused too. Throws
+// InvalidArgument listing the problems (the first 10 and a count).
+void CheckExtractionOutputs(const std::vector<ImageEntry>& images,
+                            const FeatureWriter& writer,
+                            const ExtractionOptions& options);
+
+// Where RunExtraction writes the score map, the NeSS map (ness-st) and the drawing of `name`:
+// "<save_maps_dir>/<name>.npy", "<save_maps_dir>/<name>.ness.npy",
+// "<draw_dir>/<name with its extension replaced by .png>".
+std::string ScoreMapPath(const ExtractionOptions& options, const std::string& name);
+std::string NessMapPath(const ExtractionOptions& options, const std::string& name);
+std::string DrawingPath(const ExtractionOptions& options, const std::string& name);
+
 // Runs the pipeline. Per-image errors (ness::Error, cv::Exception) are counted and reported;
-// errors of the writer's Commit() and of the options throw. Does not call writer.Commit().
+// errors of the writer's Commit(), of the options and of CheckExtractionOutputs throw. Does
+// not call writer.Commit().
 ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,

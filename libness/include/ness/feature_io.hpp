@@ -9,6 +9,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ness/keypoint.hpp"
@@ -69,6 +70,14 @@ struct FeatureWriterOptions {
   bool Check(std::string* error) const;
 };
 
+// A file an extraction run would create or replace, for the checks made before any work
+// (CheckExtractionOutputs in ness/extraction.hpp).
+struct PlannedFile {
+  std::string path;
+  std::string folder;  // non-empty: the file must lie inside this folder
+  std::string what;    // names the file in messages: "the features of 'a.jpg'"
+};
+
 class FeatureWriter {
  public:
   // Throws InvalidArgument when options.Check fails, IoError when the output cannot be opened.
@@ -87,6 +96,16 @@ class FeatureWriter {
   virtual void Commit() = 0;
   // Where the image's features go (the hdf5 file, or the per-image file).
   virtual std::string PathFor(const std::string& name) const = 0;
+  // The files this writer creates or replaces when the images `names` are written: the output
+  // itself (hdf5: the file; colmap / npz: one file per image inside the output folder) and its
+  // companions (lock, settings). Default: none.
+  virtual std::vector<PlannedFile> PlannedFiles(const std::vector<std::string>& names) const;
+  // Pairs (name, other) where the image `name` cannot be written next to `other`, an image of
+  // `names` or one already in the output. hdf5: `other` is a group prefix of `name`
+  // ("x.jpg" and "x.jpg/y.jpg": a '/' nests groups, so one would delete the other).
+  // Default: none.
+  virtual std::vector<std::pair<std::string, std::string>> NameConflicts(
+      const std::vector<std::string>& names) const;
 };
 
 // Writes a CV_32FC1 map as a NumPy .npy float32 array of shape (rows, cols), atomically.

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <set>
 #include <system_error>
+#include <utility>
+#include <vector>
 
 #include "ness/error.hpp"
 
@@ -85,6 +87,12 @@ class Hdf5Writer : public FeatureWriter {
  public:
   explicit Hdf5Writer(const FeatureWriterOptions& options) : options_(options) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
+    std::error_code dir_ec;
+    if (fs::is_directory(options_.output, dir_ec)) {
+      throw IoError(options_.output +
+                    ": is a directory; --output names the HDF5 file to write (or use --format "
+                    "colmap / npz, which write into a directory)");
+    }
     CreateParentDirectories(options_.output);
     tmp_ = TempPathFor(options_.output);
     std::error_code ec;
@@ -129,11 +137,49 @@ class Hdf5Writer : public FeatureWriter {
 
   std::string PathFor(const std::string&) const override { return options_.output; }
 
+  std::vector<PlannedFile> PlannedFiles(const std::vector<std::string>&) const override {
+    return {{options_.output, "", "the output"}};
+  }
+
+  std::vector<std::pair<std::string, std::string>> NameConflicts(
+      const std::vector<std::string>& names) const override {
+    std::set<std::string> fresh(names.begin(), names.end());
+    std::vector<std::pair<std::string, std::string>> conflicts;
+    auto scan = [&](const std::string& name, bool existing) {
+      for (size_t slash = name.find('/'); slash != std::string::npos;
+           slash = name.find('/', slash + 1)) {
+        const std::string prefix = name.substr(0, slash);
+        // Pairs of images already in the file cannot conflict (the file holds both).
+        if (fresh.count(prefix) || (!existing && names_.count(prefix))) {
+          conflicts.emplace_back(name, prefix);
+          return;
+        }
+      }
+    };
+    for (const auto& name : names) scan(name, false);
+    for (const auto& name : names_) scan(name, true);
+    return conflicts;
+  }
+
   void Write(const ImageFeatures& features) override {
     if (file_ < 0) throw InvalidArgument(options_.output + ": Write after Commit");
     CheckImageName(features.name);
     const auto arrays = FeatureArrays(features);
     const std::string& name = features.name;
+    // A '/' nests groups: never put an image inside another's group, never delete a group
+    // that holds other images (CheckExtractionOutputs refuses such names before any work).
+    for (size_t slash = name.find('/'); slash != std::string::npos;
+         slash = name.find('/', slash + 1)) {
+      if (names_.count(name.substr(0, slash))) {
+        throw IoError(options_.output + ": image '" + name + "' would be a group inside image '" +
+                      name.substr(0, slash) + "'");
+      }
+    }
+    const auto nested = names_.lower_bound(name + "/");
+    if (nested != names_.end() && nested->compare(0, name.size() + 1, name + "/") == 0) {
+      throw IoError(options_.output + ": writing image '" + name + "' would delete image '" +
+                    *nested + "' (a group inside it)");
+    }
     if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0)
       H5Ldelete(file_, name.c_str(), H5P_DEFAULT);
     const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);

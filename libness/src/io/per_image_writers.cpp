@@ -44,6 +44,15 @@ class PerImageWriter : public FeatureWriter {
     return (fs::path(options_.output) / (name + suffix_)).string();
   }
 
+  std::vector<PlannedFile> PlannedFiles(const std::vector<std::string>& names) const override {
+    std::vector<PlannedFile> files;
+    files.reserve(names.size());
+    for (const auto& name : names) {
+      files.push_back({PathFor(name), options_.output, "the features of '" + name + "'"});
+    }
+    return files;
+  }
+
   void Write(const ImageFeatures& features) override {
     CheckImageName(features.name);
     WriteFileAtomic(PathFor(features.name), Encode(features));
