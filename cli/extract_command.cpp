@@ -5,6 +5,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -18,6 +19,7 @@
 #include "ness/extraction.hpp"
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
+#include "ness/ness_model.hpp"
 #include "ness/stability.hpp"
 
 #include "cli/commands.hpp"
@@ -41,6 +43,8 @@ struct ExtractArgs {
   bool with_stability = false;
   bool resume = false;
   bool accept_corrupt = false;
+  int checkpoint_every = ExtractionOptions{}.checkpoint_images;
+  double checkpoint_seconds = ExtractionOptions{}.checkpoint_seconds;
   int threads = 2;
   int queue = 0;
   int nms_size = 5;
@@ -70,6 +74,17 @@ long long MaxImagePixels(const DeviceInfo& device) {
   return std::min<long long>(by_memory > 0 ? by_memory : (1LL << 31) - 1, (1LL << 31) - 1);
 }
 
+// The shortest decimal that reads back as `v` ("0.003", not std::to_string's "0.003000", which
+// would make 1e-7 and 2e-7 the same setting).
+std::string Decimal(float v) {
+  char buf[32];
+  for (int digits = 6; digits <= 9; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, static_cast<double>(v));
+    if (std::strtof(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
 std::string DefaultOutput(FeatureFormat format) {
   switch (format) {
     case FeatureFormat::kHdf5:
@@ -85,6 +100,8 @@ std::string DefaultOutput(FeatureFormat format) {
 void RunExtract(const ExtractArgs& args) {
   RequireRange("--threads", args.threads, 1, kMaxExtractionThreads);
   RequireRange("--queue", args.queue, 0, kMaxExtractionQueue);
+  RequireRange("--checkpoint-every", args.checkpoint_every, 0, 1e9);
+  RequireRange("--checkpoint-seconds", args.checkpoint_seconds, 0, 1e9);
   if (!(args.descriptor_size > 0 && args.descriptor_size <= kMaxDescriptorKeypointSize)) {
     throw InvalidArgument("--descriptor-size = " + std::to_string(args.descriptor_size) +
                           " is out of range (0, 1024] pixels");
@@ -130,6 +147,8 @@ void RunExtract(const ExtractArgs& args) {
   options.resume = args.resume;
   options.save_maps_dir = args.save_maps;
   options.draw_dir = args.draw;
+  options.checkpoint_images = args.checkpoint_every;
+  options.checkpoint_seconds = args.checkpoint_seconds;
   if (!options.Check(&error)) throw InvalidArgument(error);
 
   ImageEnumerationOptions enumeration;
@@ -141,38 +160,32 @@ void RunExtract(const ExtractArgs& args) {
   writer_options.format = format;
   writer_options.output = args.output.empty() ? DefaultOutput(format) : args.output;
   writer_options.resume = args.resume;
-  writer_options.attributes = {
-      {"detector", ToString(detector_options.kind)},
-      {"num_keypoints", std::to_string(detector_options.num_keypoints)},
-      {"nms_size", std::to_string(detector_options.nms_size)},
-      {"border", std::to_string(detector_options.border)},
-      {"score_threshold", std::to_string(detector_options.score_threshold)},
-      {"subpixel", detector_options.subpixel ? args.subpixel_method : "off"},
-      {"descriptor", ToString(descriptor_kind)},
-      {"descriptor_size", std::to_string(descriptor_options.keypoint_size)},
-      {"producer", "ness extract 0.1.0"}};
-
-  // --with-stability: lambda (spec section 5) of every output keypoint at its integer pixel,
-  // with one fixed set of homographies (default StabilityOptions, seed 0) for every image. SS-ST
-  // and RS-ST fill it themselves.
+  // The settings that shape the keypoints, recorded in the output and compared by --resume.
   const bool stability_detector =
       detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
-  std::unique_ptr<StabilityScorer> scorer;
-  std::vector<Homography> stability_homographies;
-  if (args.with_stability && !stability_detector) {
-    scorer = StabilityScorer::Create(detector_options.stability, args.device);
-    stability_homographies = HomographySampler(detector_options.stability).Sample();
+  auto& settings = writer_options.attributes;
+  settings = {{"detector", ToString(detector_options.kind)},
+              {"num_keypoints", std::to_string(detector_options.num_keypoints)},
+              {"nms_size", std::to_string(detector_options.nms_size)},
+              {"border", std::to_string(detector_options.border)},
+              {"score_threshold", Decimal(detector_options.score_threshold)},
+              {"subpixel", detector_options.subpixel ? args.subpixel_method : "off"},
+              {"descriptor", ToString(descriptor_kind)},
+              {"descriptor_size", Decimal(descriptor_options.keypoint_size)},
+              {"with_stability", args.with_stability || stability_detector ? "on" : "off"},
+              {"producer", "ness extract 0.1.0"}};
+  if (detector_options.kind == DetectorKind::kNessSt) {
+    settings["model_sha256"] = ModelFileSha256(model);
   }
   if (stability_detector) {
-    writer_options.attributes["stability_saliency_threshold"] =
-        std::to_string(detector_options.stability_saliency_threshold);
+    settings["stability_saliency_threshold"] =
+        Decimal(detector_options.stability_saliency_threshold);
   }
   if (args.with_stability || stability_detector) {
-    auto& attributes = writer_options.attributes;
-    attributes["stability_num_homographies"] =
+    settings["stability_num_homographies"] =
         std::to_string(detector_options.stability.num_homographies);
-    attributes["stability_scale_factor"] = std::to_string(detector_options.stability.scale_factor);
-    attributes["stability_seed"] = std::to_string(detector_options.stability.seed);
+    settings["stability_scale_factor"] = Decimal(detector_options.stability.scale_factor);
+    settings["stability_seed"] = std::to_string(detector_options.stability.seed);
   }
 
   // The output first: it is locked and checked (settings when resuming, every path the run
@@ -184,7 +197,19 @@ void RunExtract(const ExtractArgs& args) {
   if (!model.empty()) options.protected_files.push_back(model);
   auto writer = FeatureWriter::Create(writer_options);
   CheckExtractionOutputs(images, *writer, options);
+  for (const auto& stale : writer->stale_files_removed()) {
+    std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
+  }
 
+  // --with-stability: lambda (spec section 5) of every output keypoint at its integer pixel,
+  // with one fixed set of homographies (default StabilityOptions, seed 0) for every image. SS-ST
+  // and RS-ST fill it themselves.
+  std::unique_ptr<StabilityScorer> scorer;
+  std::vector<Homography> stability_homographies;
+  if (args.with_stability && !stability_detector) {
+    scorer = StabilityScorer::Create(detector_options.stability, args.device);
+    stability_homographies = HomographySampler(detector_options.stability).Sample();
+  }
   auto detector = Detector::Create(detector_options);
   const long long device_max_pixels = MaxImagePixels(detector->device());
   const long long max_pixels =
@@ -314,6 +339,15 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
   c->add_flag("--resume", args->resume, "skip images already in the output");
+  c->add_option("--checkpoint-every",
+                args->checkpoint_every,
+                "hdf5: copy the output into place every N images, so that a hard stop keeps "
+                "them (0: off; at most ~5 % of the time; see --checkpoint-seconds)")
+      ->capture_default_str();
+  c->add_option("--checkpoint-seconds",
+                args->checkpoint_seconds,
+                "hdf5: ... or every T seconds, whichever comes first (0: off)")
+      ->capture_default_str();
   c->add_flag("--accept-corrupt",
               args->accept_corrupt,
               "decode JPEGs with corrupt data as libjpeg does after a warning (damaged blocks "

@@ -16,6 +16,8 @@
 
 #include "ness/error.hpp"
 
+#include "libness/src/io/atomic_file.hpp"
+
 namespace ness {
 
 namespace {
@@ -121,6 +123,17 @@ bool ExtractionOptions::Check(std::string* error) const {
     return fail("threads", threads, "threads in [1, 256]");
   if (queue_size < 1 || queue_size > kMaxExtractionQueue)
     return fail("queue_size", queue_size, "queue_size in [1, 1024]");
+  if (checkpoint_images < 0) {
+    return fail("checkpoint_images", checkpoint_images, "checkpoint_images >= 0");
+  }
+  if (!(checkpoint_seconds >= 0)) {
+    if (error) {
+      *error =
+          "Invalid ExtractionOptions::checkpoint_seconds = " + std::to_string(checkpoint_seconds) +
+          ". Violated constraint: >= 0";
+    }
+    return false;
+  }
   std::string load_error;
   if (!load.Check(&load_error)) {
     if (error) *error = "Invalid ExtractionOptions::load: " + load_error;
@@ -175,8 +188,33 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       jobs.push_back(&e);
     }
   }
+  for (const std::string& dir : {options.save_maps_dir, options.draw_dir}) {
+    if (dir.empty()) continue;
+    for (auto& f : io::RemoveStaleTempFiles(dir, true)) {
+      summary.stale_files_removed.push_back(std::move(f));
+    }
+  }
   DecodeQueue queue(jobs, options.threads, options.queue_size, options.load);
   const bool keep_maps = !options.save_maps_dir.empty();
+
+  // Checkpoints: by count or time, never closer than 20 x the last one's duration.
+  auto last_checkpoint = std::chrono::steady_clock::now();
+  double last_checkpoint_seconds = 0;
+  int since_checkpoint = 0;
+  auto maybe_checkpoint = [&] {
+    if (since_checkpoint == 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_checkpoint).count();
+    const bool due =
+        (options.checkpoint_images > 0 && since_checkpoint >= options.checkpoint_images) ||
+        (options.checkpoint_seconds > 0 && since >= options.checkpoint_seconds);
+    if (!due || since < 20 * last_checkpoint_seconds) return;
+    writer.Checkpoint();
+    last_checkpoint = std::chrono::steady_clock::now();
+    last_checkpoint_seconds = std::chrono::duration<double>(last_checkpoint - now).count();
+    since_checkpoint = 0;
+    ++summary.checkpoints;
+  };
 
   for (size_t i = 0; i < images.size(); ++i) {
     if (callbacks.cancel && callbacks.cancel->load()) {
@@ -226,6 +264,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       }
       writer.Write(features);
       ++summary.written;
+      ++since_checkpoint;
       summary.keypoints += static_cast<long long>(features.keypoints.size());
     } catch (const Error& e) {
       fail(entry.path + ": " + e.what());
@@ -233,6 +272,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       fail(entry.path + ": OpenCV error: " + e.what());
     }
     report();
+    maybe_checkpoint();  // a failing checkpoint (disk full) throws: the run cannot go on safely
   }
   summary.seconds = elapsed();
   return summary;

@@ -56,6 +56,10 @@ std::unique_ptr<FeatureWriter> FeatureWriter::Create(const FeatureWriterOptions&
   throw InvalidArgument("unknown feature format");
 }
 
+void FeatureWriter::Checkpoint() {}
+
+std::vector<std::string> FeatureWriter::stale_files_removed() const { return {}; }
+
 std::vector<PlannedFile> FeatureWriter::PlannedFiles(const std::vector<std::string>&) const {
   return {};
 }

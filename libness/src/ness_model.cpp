@@ -7,12 +7,16 @@
 #include <filesystem>
 #include <iterator>
 #include <opencv2/imgproc.hpp>
+#include <string_view>
+#include <vector>
 
 #include "ness/error.hpp"
 
 #include "host/nn/safetensors.hpp"
 #include "host/nn/unet.hpp"
 #include "host/runtime.hpp"
+#include "host/util/sha256.hpp"
+#include "libness/src/io/bounded_read.hpp"
 #include "libness/src/ness_model_internal.hpp"
 
 namespace ness {
@@ -102,6 +106,12 @@ std::string DefaultModelPath() {
   throw IoError(
       std::string("no default NeSS-ST model: pass --model FILE or set $NESS_MODEL (tried ") +
       NESS_SOURCE_MODEL + " and " + NESS_INSTALLED_MODEL + ")");
+}
+
+std::string ModelFileSha256(const std::string& path) {
+  const std::vector<uint8_t> bytes = io::ReadRegularFile(path, uint64_t(1) << 32, "");
+  return host::Sha256Hex(
+      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 std::unique_ptr<NessModel> NessModel::Load(const std::string& path, const DeviceOptions& device) {

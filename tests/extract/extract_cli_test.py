@@ -329,8 +329,8 @@ def test_interruption():
     p.wait()
     check(sorted(h5_groups(out)) == sorted(previous), "SIGKILL leaves the previous output")
     leftovers = [f for f in os.listdir(d) if f.startswith("f.h5") and f != "f.h5"]
-    check(all(f.startswith("f.h5.tmp.") for f in leftovers),
-          f"a killed run leaves only f.h5.tmp.* (git-ignored): {leftovers}")
+    check(all(f.startswith("f.h5.tmp.") or f == "f.h5.lock" for f in leftovers),
+          f"a killed run leaves only f.h5.tmp.* and its lock file: {leftovers}")
     # SIGINT mid-run: the finished images are committed, --resume completes the rest.
     shutil.rmtree(draw)
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -340,10 +340,9 @@ def test_interruption():
     check(p.returncode == 1 and "rerun with --resume" in err, f"SIGINT: {p.returncode} {err}")
     partial = h5_groups(out)
     check(0 < len(partial) < 40, f"SIGINT commits the finished images ({len(partial)})")
-    for f in os.listdir(d):
-        if ".tmp." in f:
-            os.remove(os.path.join(d, f))  # the SIGKILLed run's temporary file
     r = run("--resume", "--descriptor", "sift", "-o", out, imgs)
+    check(not any(".tmp." in f or f.endswith(".lock") for f in os.listdir(d)),
+          f"the SIGKILLed run's working file is removed: {os.listdir(d)}")
     check(f"{len(partial)} skipped" in r.stdout, r.stdout)
     check(len(h5_groups(out)) == 40, "resume completes the run")
 

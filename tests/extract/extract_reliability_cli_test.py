@@ -239,7 +239,8 @@ def test_outputs_never_replace_inputs():
     # The per-image formats and the maps: an npz output into the input folder is fine (no
     # input is named <name>.npz), a drawing folder beside it too.
     p = run("--format", "npz", "-o", same, same)
-    check(sorted(os.listdir(same)) == ["a.png", "a.png.npz", "b.png", "b.png.npz"],
+    check(sorted(os.listdir(same)) == ["a.png", "a.png.npz", "b.png", "b.png.npz",
+                                       "ness_settings.json"],
           "npz beside the inputs: " + str(os.listdir(same)))
     xy = os.path.join(d, "xy")
     os.makedirs(xy)
@@ -282,7 +283,122 @@ def test_nested_names():
     check("extracted 2 of 2" in p.stdout, "npz: " + p.stdout)
 
 
-TESTS = [test_outputs_never_replace_inputs, test_nested_names, test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
+def collection(name, n, source=BUILDING):
+    d = fresh(name)
+    imgs = os.path.join(d, "imgs")
+    os.makedirs(imgs)
+    for i in range(n):
+        shutil.copy(source, os.path.join(imgs, f"{i:02d}.jpg"))
+    return d, imgs
+
+
+def h5_images(path):
+    with h5py.File(path, "r") as f:
+        out = {}
+        f.visititems(lambda n, o: out.__setitem__(n.rsplit("/", 1)[0], o.shape)
+                     if isinstance(o, h5py.Dataset) and n.endswith("/keypoints") else None)
+        return out
+
+
+def test_second_writer_is_refused():
+    # Two processes on one output both reported success and the file held one run's images.
+    d, imgs = collection("lock", 16)
+    for fmt, out in (("hdf5", os.path.join(d, "f.h5")), ("npz", os.path.join(d, "npz"))):
+        first = subprocess.Popen([NESS, "extract", "--progress", "none", "--format", fmt,
+                                  "--descriptor", "sift", "-o", out, imgs], env=ENV,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        end = time.time() + 120
+        while first.poll() is None and not os.path.exists(out + ".lock") and time.time() < end:
+            time.sleep(0.01)
+        p = run("--format", fmt, "-o", out, imgs, expect=1)
+        check(f"{out} is being written by another process (pid {first.pid}, lock file "
+              f"{out}.lock)" in error_of(p), f"{fmt}: second writer refused: {p.stderr}")
+        stdout, stderr = first.communicate()
+        check(first.returncode == 0 and "extracted 16 of 16" in stdout, f"{fmt}: first: {stderr}")
+        check(not os.path.exists(out + ".lock"), f"{fmt}: lock file removed")
+    check(len(h5_images(os.path.join(d, "f.h5"))) == 16, "the first run's images")
+
+
+def test_resume_refuses_other_settings():
+    # A different --model, or --with-stability on a file made without it, was accepted and
+    # the file mixed keypoints of two configurations.
+    d = fresh("settings")
+    img = os.path.join(d, "small.ppm")
+    small_image(img)
+    out = os.path.join(d, "s.h5")
+    run("-o", out, img)
+    p = run("--resume", "--with-stability", "-o", out, img, BUILDING, expect=1)
+    check("was made with with_stability = off, this run has with_stability = on" in error_of(p),
+          "--with-stability on resume: " + p.stderr)
+    model_a = os.path.join(SRC, "models", "ness-st.safetensors")
+    model_b = os.path.join(d, "other.safetensors")
+    data = bytearray(open(model_a, "rb").read())
+    data[-4] ^= 1  # the lowest mantissa bit of the last weight: another, still finite, model
+    open(model_b, "wb").write(bytes(data))
+    sha_a = hashlib.sha256(open(model_a, "rb").read()).hexdigest()
+    sha_b = hashlib.sha256(bytes(data)).hexdigest()
+    ness = os.path.join(d, "ness.h5")
+    run("--detector", "ness-st", "--model", model_a, "-k", "50", "-o", ness, img)
+    with h5py.File(ness, "r") as f:
+        got = f.attrs.get("model_sha256")
+        check((got.decode() if isinstance(got, bytes) else got) == sha_a, "model sha256 recorded")
+    p = run("--resume", "--detector", "ness-st", "--model", model_b, "-k", "50", "-o", ness, img,
+            BUILDING, expect=1)
+    check(f"was made with model_sha256 = {sha_a}, this run has model_sha256 = {sha_b}"
+          in error_of(p), "other model on resume: " + p.stderr)
+    npz = os.path.join(d, "npz")
+    run("--format", "npz", "-o", npz, img)
+    check(os.path.exists(os.path.join(npz, "ness_settings.json")), "npz settings file")
+    p = run("--format", "npz", "--resume", "--with-stability", "-o", npz, img, BUILDING,
+            expect=1)
+    check("with_stability = off, this run has with_stability = on" in error_of(p),
+          "npz resume: " + p.stderr)
+    p = run("--format", "npz", "--detector", "harris", "-o", npz, BUILDING, expect=1)
+    check("its feature files would mix" in error_of(p), "npz without resume: " + p.stderr)
+
+
+def test_hard_stop_keeps_checkpointed_images():
+    # kill -9 after hours of extraction left no output and an unreadable *.h5.tmp.PID.N that
+    # nothing cleaned up.
+    d, imgs = collection("kill", 30)
+    out = os.path.join(d, "f.h5")
+    cmd = [NESS, "extract", "--progress", "none", "--descriptor", "sift", "--checkpoint-every",
+           "2", "-o", out, imgs]
+    p = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    end = time.time() + 300
+    kept = {}
+    while p.poll() is None and time.time() < end:
+        if os.path.exists(out):
+            try:
+                kept = h5_images(out)
+            except OSError:
+                kept = {}
+            if len(kept) >= 4:
+                break
+        time.sleep(0.02)
+    p.kill()
+    p.wait()
+    check(os.path.exists(out), "a checkpointed output exists after SIGKILL")
+    if not os.path.exists(out):
+        return
+    kept = h5_images(out)
+    check(4 <= len(kept) < 30 and all(s == (2048, 2) for s in kept.values()),
+          f"readable, complete images after SIGKILL: {len(kept)}")
+    with h5py.File(out, "r") as f:
+        check(all(f[n]["descriptors"].shape == (128, 2048) for n in kept), "descriptors")
+        check(f.attrs.get("detector") in ("shi-tomasi", b"shi-tomasi"), "settings recorded")
+    stale = [f for f in os.listdir(d) if f.startswith("f.h5.tmp.")]
+    check(len(stale) >= 1, f"the killed run's working file is left: {os.listdir(d)}")
+    r = run("--descriptor", "sift", "--resume", "-o", out, imgs)
+    check(all(f"removed {os.path.join(d, f)} (left by a run that ended)" in r.stderr
+              for f in stale), "stale working files removed: " + r.stderr)
+    check(f"{len(kept)} skipped" in r.stdout, "resume skips the checkpointed images: " + r.stdout)
+    check(len(h5_images(out)) == 30, "resume completes the run")
+    check(sorted(os.listdir(d)) == ["f.h5", "imgs"], f"nothing left over: {os.listdir(d)}")
+
+
+TESTS = [test_second_writer_is_refused, test_resume_refuses_other_settings,
+         test_hard_stop_keeps_checkpointed_images, test_outputs_never_replace_inputs, test_nested_names, test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
          test_header_size_before_decoding, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
 for test in TESTS:
     if ONLY and test.__name__ not in ONLY:

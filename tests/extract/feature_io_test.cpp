@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: MIT
 // The feature writers: hdf5 (hloc layout, read back with the HDF5 C API and with h5py), npz and
-// npy (read back with numpy), COLMAP text; atomic commit, resume and determinism.
+// npy (read back with numpy), COLMAP text; atomic commit, resume and determinism; one writer
+// per output (lock), checkpoints that survive a hard stop, temporary files of dead runs
+// removed, and resume refusing other settings.
 #include "ness/feature_io.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -279,6 +283,149 @@ TEST(FeatureIoTest, Hdf5NestedNamesNeverDeleteEachOther) {
   EXPECT_FALSE(dump.contains("x.jpg"));
   EXPECT_TRUE(dump.contains("a.jpg"));
   EXPECT_FALSE(dump.contains("a.jpg/b.jpg"));
+}
+
+TEST(FeatureIoTest, OneWriterPerOutput) {
+  const fs::path dir = test::ScratchDir();
+  for (const auto format : {FeatureFormat::kHdf5, FeatureFormat::kNpz}) {
+    FeatureWriterOptions options;
+    options.format = format;
+    options.output = (dir / (format == FeatureFormat::kHdf5 ? "f.h5" : "npz")).string();
+    {
+      auto first = FeatureWriter::Create(options);
+      EXPECT_TRUE(fs::exists(options.output + ".lock"));
+      try {
+        FeatureWriter::Create(options);
+        ADD_FAILURE() << "a second writer of " << options.output << " was accepted";
+      } catch (const IoError& e) {
+        EXPECT_THAT(
+            e.what(),
+            HasSubstr(options.output + " is being written by another process (pid " +
+                      std::to_string(::getpid()) + ", lock file " + options.output + ".lock)"));
+      }
+      first->Write(MakeFeatures("a.jpg", 2, 0, false));
+      first->Commit();
+    }
+    EXPECT_FALSE(fs::exists(options.output + ".lock")) << "lock file left";
+    FeatureWriter::Create(options);  // free again
+  }
+}
+
+TEST(FeatureIoTest, Hdf5CheckpointsSurviveAHardStop) {
+  const fs::path dir = test::ScratchDir();
+  FeatureWriterOptions options;
+  options.output = (dir / "f.h5").string();
+  options.attributes = {{"detector", "shi-tomasi"}};
+  // A child process writes two images, checkpoints, writes a third and dies without any
+  // clean-up, as under SIGKILL.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto writer = FeatureWriter::Create(options);
+    writer->Write(MakeFeatures("a.jpg", 3, 0, false));
+    writer->Write(MakeFeatures("b.jpg", 4, 0, false));
+    writer->Checkpoint();
+    writer->Write(MakeFeatures("c.jpg", 5, 0, false));
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const auto dump = PythonDump("h5", options.output);
+  EXPECT_TRUE(dump.contains("a.jpg"));
+  EXPECT_TRUE(dump.contains("b.jpg"));
+  EXPECT_FALSE(dump.contains("c.jpg"));
+  EXPECT_EQ(dump["__attrs__"]["detector"], "shi-tomasi");
+  std::vector<std::string> stale;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("f.h5.tmp.", 0) == 0) stale.push_back(e.path().string());
+  }
+  ASSERT_EQ(stale.size(), 1u) << "the dead run's working file";
+  // A working file of a live process (PID 1) is never touched.
+  const std::string live = options.output + ".tmp.1.0";
+  std::ofstream(live) << "x";
+  options.resume = true;
+  {
+    auto writer = FeatureWriter::Create(options);  // the dead run's lock file does not block
+    EXPECT_EQ(writer->stale_files_removed(), stale);
+    EXPECT_TRUE(writer->Contains("b.jpg"));
+    EXPECT_FALSE(writer->Contains("c.jpg"));
+    writer->Write(MakeFeatures("c.jpg", 5, 0, false));
+    writer->Checkpoint();
+    writer->Write(MakeFeatures("d.jpg", 1, 0, false));
+    writer->Commit();
+  }
+  EXPECT_FALSE(fs::exists(stale[0]));
+  EXPECT_TRUE(fs::exists(live));
+  const auto done = PythonDump("h5", options.output);
+  for (const char* name : {"a.jpg", "b.jpg", "c.jpg", "d.jpg"}) EXPECT_TRUE(done.contains(name));
+}
+
+TEST(FeatureIoTest, ResumeRefusesOtherSettings) {
+  const fs::path dir = test::ScratchDir();
+  FeatureWriterOptions options;
+  options.output = (dir / "f.h5").string();
+  options.attributes = {
+      {"detector", "shi-tomasi"}, {"with_stability", "on"}, {"stability_seed", "0"}};
+  {
+    auto writer = FeatureWriter::Create(options);
+    writer->Write(MakeFeatures("a.jpg", 3, 0, true));
+    writer->Commit();
+  }
+  options.resume = true;
+  auto error_of = [&](const FeatureWriterOptions& o) -> std::string {
+    try {
+      FeatureWriter::Create(o);
+    } catch (const InvalidArgument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error_of(options), "");
+  // A setting this run does not have at all differs too (the file lists its settings).
+  FeatureWriterOptions fewer = options;
+  fewer.attributes = {{"detector", "shi-tomasi"}, {"with_stability", "on"}};
+  EXPECT_THAT(error_of(fewer),
+              HasSubstr("was made with stability_seed = 0, this run has no stability_seed"));
+  fewer.attributes["with_stability"] = "off";
+  EXPECT_THAT(error_of(fewer), HasSubstr("stability"));
+  FeatureWriterOptions more = options;
+  more.attributes["model_sha256"] = "abc";
+  EXPECT_THAT(error_of(more), HasSubstr("does not record model_sha256"));
+  // A file of an older ness extract: no list of settings, and fewer of them.
+  const std::string old = (dir / "old.h5").string();
+  {
+    FeatureWriterOptions o;
+    o.output = old;
+    o.attributes = {{"detector", "shi-tomasi"}};
+    auto writer = FeatureWriter::Create(o);
+    writer->Write(MakeFeatures("a.jpg", 3, 0, false));
+    writer->Commit();
+    const hid_t file = H5Fopen(old.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    H5Adelete(file, "ness_settings");
+    H5Fclose(file);
+  }
+  FeatureWriterOptions newer = options;
+  newer.output = old;
+  EXPECT_THAT(error_of(newer), HasSubstr("does not record with_stability"));
+  EXPECT_THAT(error_of(newer), HasSubstr(old + " does not record"));
+  // npz: the settings file, checked with and without --resume.
+  FeatureWriterOptions npz;
+  npz.format = FeatureFormat::kNpz;
+  npz.output = (dir / "npz").string();
+  npz.attributes = {{"detector", "shi-tomasi"}};
+  FeatureWriter::Create(npz)->Write(MakeFeatures("a.jpg", 1, 0, false));
+  EXPECT_TRUE(fs::exists(dir / "npz" / "ness_settings.json"));
+  npz.attributes["detector"] = "harris";
+  EXPECT_THAT(error_of(npz),
+              HasSubstr("was made with detector = shi-tomasi, this run has "
+                        "detector = harris; its feature files would mix"));
+  npz.resume = true;
+  EXPECT_THAT(error_of(npz), HasSubstr("resume only with the same settings"));
+  fs::remove(dir / "npz" / "ness_settings.json");
+  EXPECT_THAT(error_of(npz), HasSubstr("records no settings"));
 }
 
 TEST(FeatureIoTest, BadNamesAreRejected) {

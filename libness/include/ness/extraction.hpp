@@ -39,6 +39,13 @@ struct ExtractionOptions {
   ImageLoadOptions load;
   // Files besides the images that no output may replace (list files, the model).
   std::vector<std::string> protected_files;
+  // Durable progress: writer.Checkpoint() after `checkpoint_images` written images or
+  // `checkpoint_seconds` seconds, whichever comes first (0 turns a trigger off), so that a run
+  // killed hard keeps every image finished before the last checkpoint. A checkpoint copies the
+  // whole hdf5 output, so the next one waits at least 20 times as long as the last one took:
+  // checkpoints cost at most about 5 % of the run however large the output grows.
+  int checkpoint_images = 500;
+  double checkpoint_seconds = 120;
 
   bool Check(std::string* error) const;
 };
@@ -72,7 +79,10 @@ struct ExtractionSummary {
   bool cancelled = false;
   double seconds = 0;
   long long keypoints = 0;  // over the written images
+  int checkpoints = 0;      // writer.Checkpoint() calls
   std::vector<std::string> errors;
+  // Temporary files of ended runs removed from the score-map and drawing folders.
+  std::vector<std::string> stale_files_removed;
 };
 
 // Checks the files a run would write before any work (RunExtraction calls it first; call it
@@ -95,8 +105,8 @@ std::string NessMapPath(const ExtractionOptions& options, const std::string& nam
 std::string DrawingPath(const ExtractionOptions& options, const std::string& name);
 
 // Runs the pipeline. Per-image errors (ness::Error, cv::Exception) are counted and reported;
-// errors of the writer's Commit(), of the options and of CheckExtractionOutputs throw. Does
-// not call writer.Commit().
+// errors of the options, of CheckExtractionOutputs and of writer.Checkpoint() throw (the
+// output then keeps its last checkpoint). Does not call writer.Commit().
 ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,

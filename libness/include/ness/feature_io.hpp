@@ -48,8 +48,10 @@ struct ImageFeatures {
 //          `base_scores` N float32, `descriptors` D x N float32 (when present), `stability` N
 //          float32 (when present) and `image_size` int64 (width, height). Keypoints use hloc's
 //          convention, pixel centres at integer coordinates: the ness coordinate minus 0.5
-//          (hloc adds 0.5 back when it imports into COLMAP). The file is written as
-//          "<output>.tmp.*" and renamed over <output> by Commit().
+//          (hloc adds 0.5 back when it imports into COLMAP). The images go into a working
+//          file "<output>.tmp.*"; Checkpoint() copies it over <output> (temporary copy, fsync,
+//          rename) and Commit() renames it there, so <output> is always complete and readable.
+//          The settings (`attributes`) are root attributes, listed in `ness_settings`.
 //  colmap: a directory; "<output>/<name>.txt" per image: "N 128", then one line per keypoint
 //          "x y scale orientation d1 ... d128" with x, y in COLMAP's convention (the top-left
 //          image corner is (0, 0), the first pixel centre (0.5, 0.5): the ness coordinate
@@ -58,13 +60,22 @@ struct ImageFeatures {
 //          Needs 128-D descriptors.
 //  npz:    a directory; "<output>/<name>.npz" per image with the hdf5 group's arrays (same
 //          shapes, dtypes and coordinate convention), stored uncompressed.
+//  colmap and npz record the settings in "<output>/ness_settings.json".
+// Every writer holds an advisory lock on "<output>.lock" (a second writer of the same output
+// is refused with IoError naming the holder's PID) and removes, when it starts, temporary
+// files of its output left by processes that no longer run (a run killed with SIGKILL).
 struct FeatureWriterOptions {
   FeatureFormat format = FeatureFormat::kHdf5;
   std::string output;  // file (hdf5) or directory (colmap, npz)
   // Keep what `output` already holds (Contains() reports it) and add to it. Otherwise an
-  // existing hdf5 file is replaced at Commit(); colmap/npz files are overwritten one by one.
+  // existing hdf5 file is replaced (at the first Checkpoint() or at Commit()); colmap/npz
+  // files are overwritten one by one.
   bool resume = false;
-  // Written as string attributes on the hdf5 file's root group (ignored by colmap/npz).
+  // The settings that made the features (detector, k, thresholds, descriptor, stability, model
+  // sha256, ...): string attributes on the hdf5 file's root group, or the colmap/npz settings
+  // file. When `output` already records settings, they must be these, key for key (a key on
+  // one side only differs too): with resume, else InvalidArgument naming the first differing
+  // setting; colmap/npz also refuse other settings without resume (the folder would mix them).
   std::map<std::string, std::string> attributes;
 
   bool Check(std::string* error) const;
@@ -82,8 +93,8 @@ class FeatureWriter {
  public:
   // Throws InvalidArgument when options.Check fails, IoError when the output cannot be opened.
   static std::unique_ptr<FeatureWriter> Create(const FeatureWriterOptions& options);
-  // Without Commit() the hdf5 output is abandoned (its temporary file removed, any previous
-  // file untouched); colmap/npz files already written stay, each complete.
+  // Without Commit() the hdf5 working file is removed and <output> keeps its last checkpoint
+  // (or its previous content); colmap/npz files already written stay, each complete.
   virtual ~FeatureWriter() = default;
 
   // Whether the output already holds this image (from an earlier run when resuming, or from
@@ -92,8 +103,14 @@ class FeatureWriter {
   // Adds one image. Throws InvalidArgument for a bad name or shape, IoError on write failure;
   // after an error the output holds no part of this image.
   virtual void Write(const ImageFeatures& features) = 0;
+  // Makes the output hold every image written so far, durably (hdf5: a flushed copy of the
+  // working file renamed over <output>; it then survives SIGKILL or a power cut, and resume
+  // continues from it). The cost grows with the file. Default (colmap, npz): nothing to do.
+  virtual void Checkpoint();
   // Makes the output final (hdf5: close and rename). Further writes are not allowed.
   virtual void Commit() = 0;
+  // Temporary files of ended runs that the writer removed when it started.
+  virtual std::vector<std::string> stale_files_removed() const;
   // Where the image's features go (the hdf5 file, or the per-image file).
   virtual std::string PathFor(const std::string& name) const = 0;
   // The files this writer creates or replaces when the images `names` are written: the output

@@ -26,6 +26,10 @@ namespace ness {
 // the places tried when none does (and when $NESS_MODEL names a missing file).
 std::string DefaultModelPath();
 
+// The SHA-256 (lowercase hex) of a model file, recorded by `ness extract` so that --resume
+// refuses another model. Throws IoError naming the file when it cannot be read.
+std::string ModelFileSha256(const std::string& path);
+
 class NessModel {
  public:
   // Throws IoError (file missing or malformed, tensors that do not form a NeSS U-Net: the

@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: MIT
-// Temporary-file-then-rename writes (POSIX rename(2) replaces the target atomically).
+// Temporary-file-then-rename writes (POSIX rename(2) replaces the target atomically), atomic
+// copies, and the clean-up of temporary files left by processes that ended.
 #include "libness/src/io/atomic_file.hpp"
 
+#include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -62,6 +66,68 @@ void WriteFileAtomic(const std::string& path, const std::vector<uint8_t>& bytes)
 
 void WriteFileAtomic(const std::string& path, const std::string& text) {
   WriteBytesAtomic(path, text.data(), text.size());
+}
+
+void CopyFileAtomic(const std::string& from, const std::string& to) {
+  const std::string tmp = TempPathFor(to);
+  std::error_code ec;
+  fs::copy_file(from, tmp, fs::copy_options::overwrite_existing, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw IoError(to + ": cannot write a copy (" + tmp + "): " + ec.message());
+  }
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+  const bool synced = fd >= 0 && ::fsync(fd) == 0;
+  const int sync_errno = errno;
+  if (fd >= 0) ::close(fd);
+  if (!synced) {
+    std::remove(tmp.c_str());
+    throw IoError(to + ": cannot flush a copy to disk: " + std::strerror(sync_errno));
+  }
+  RenameFile(tmp, to);
+}
+
+bool ParseTempName(const std::string& filename, std::string* base, long* pid) {
+  const size_t at = filename.rfind(".tmp.");
+  if (at == std::string::npos || at == 0) return false;
+  const std::string rest = filename.substr(at + 5);
+  const size_t dot = rest.find('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == rest.size()) return false;
+  for (size_t i = 0; i < rest.size(); ++i) {
+    if (i != dot && !std::isdigit(static_cast<unsigned char>(rest[i]))) return false;
+  }
+  if (dot > 9) return false;  // not a PID
+  if (base) *base = filename.substr(0, at);
+  if (pid) *pid = std::stol(rest.substr(0, dot));
+  return true;
+}
+
+std::vector<std::string> RemoveStaleTempFiles(const std::string& dir,
+                                              bool recursive,
+                                              const std::string& base) {
+  std::vector<std::string> removed;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return removed;
+  auto consider = [&](const fs::directory_entry& e) {
+    std::error_code fec;
+    if (!e.is_regular_file(fec)) return;
+    std::string name_base;
+    long pid = 0;
+    if (!ParseTempName(e.path().filename().string(), &name_base, &pid)) return;
+    if (!base.empty() && name_base != base) return;
+    // kill(pid, 0) fails with ESRCH only when no such process exists.
+    if (pid <= 0 || pid == ::getpid() || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH)
+      return;
+    if (fs::remove(e.path(), fec)) removed.push_back(e.path().string());
+  };
+  if (recursive) {
+    fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec);
+    for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) consider(*it);
+  } else {
+    fs::directory_iterator it(dir, ec);
+    for (; !ec && it != fs::directory_iterator(); it.increment(ec)) consider(*it);
+  }
+  return removed;
 }
 
 }  // namespace ness::io

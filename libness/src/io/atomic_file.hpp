@@ -23,4 +23,20 @@ void WriteFileAtomic(const std::string& path, const std::string& text);
 // Renames `from` to `to` (same file system), throwing IoError on failure.
 void RenameFile(const std::string& from, const std::string& to);
 
+// Copies `from` to a temporary file next to `to`, flushes it to disk (fsync) and renames it
+// over `to`: `to` is at every moment either its previous version or a complete copy. Throws
+// IoError naming the file and the reason (the temporary file is removed).
+void CopyFileAtomic(const std::string& from, const std::string& to);
+
+// Whether `filename` is a temporary file name of TempPathFor ("<base>.tmp.<pid>.<n>"); sets
+// *base and *pid.
+bool ParseTempName(const std::string& filename, std::string* base, long* pid);
+
+// Removes the temporary files in `dir` (and below, when recursive) whose writer process no
+// longer runs (its PID is gone), such as those of a run killed with SIGKILL; with `base`
+// non-empty only those of "<base>.tmp.*". Returns the paths removed. Never throws.
+std::vector<std::string> RemoveStaleTempFiles(const std::string& dir,
+                                              bool recursive,
+                                              const std::string& base = "");
+
 }  // namespace ness::io

@@ -1,10 +1,16 @@
 // SPDX-License-Identifier: MIT
-// The hloc-layout HDF5 writer on the HDF5 C API. The whole file is built as "<output>.tmp.*"
-// (a copy of the existing file when resuming) and renamed over <output> by Commit().
+// The hloc-layout HDF5 writer on the HDF5 C API. Images are written into a working file,
+// "<output>.tmp.*" (a copy of the existing output when resuming); Checkpoint() closes it,
+// copies it over <output> (temporary copy, fsync, rename) and reopens it, so that <output> is
+// always a complete, readable file holding every image up to the last checkpoint; Commit()
+// renames the working file over <output>. The output is locked ("<output>.lock") for the
+// writer's lifetime, and working files of runs that ended without cleaning up are removed.
 #include <hdf5.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <set>
 #include <system_error>
 #include <utility>
@@ -14,6 +20,9 @@
 
 #include "libness/src/io/atomic_file.hpp"
 #include "libness/src/io/feature_arrays.hpp"
+#include "libness/src/io/hdf5_util.hpp"
+#include "libness/src/io/output_lock.hpp"
+#include "libness/src/io/output_settings.hpp"
 #include "libness/src/io/writers.hpp"
 
 namespace ness::io {
@@ -22,120 +31,58 @@ namespace {
 
 namespace fs = std::filesystem;
 
-hid_t TypeOf(const std::string& descr) {
-  if (descr == "<f4") return H5T_IEEE_F32LE;
-  if (descr == "<i8") return H5T_STD_I64LE;
-  if (descr == "|u1") return H5T_STD_U8LE;
-  throw InvalidArgument("hdf5 writer: unsupported dtype " + descr);
-}
-
-hid_t NativeTypeOf(const std::string& descr) {
-  if (descr == "<f4") return H5T_NATIVE_FLOAT;
-  if (descr == "<i8") return H5T_NATIVE_INT64;
-  return H5T_NATIVE_UINT8;
-}
-
-// Collects "a/b.jpg" for every group holding a `keypoints` dataset.
-herr_t CollectImageGroup(hid_t, const char* name, const H5O_info_t* info, void* data) {
-  if (info->type != H5O_TYPE_DATASET) return 0;
-  const std::string path = name;
-  const std::string leaf = "keypoints";
-  if (path == leaf) return 0;  // a dataset at the root is no image group
-  if (path.size() > leaf.size() + 1 &&
-      path.compare(path.size() - leaf.size(), leaf.size(), leaf) == 0 &&
-      path[path.size() - leaf.size() - 1] == '/') {
-    static_cast<std::set<std::string>*>(data)->insert(
-        path.substr(0, path.size() - leaf.size() - 1));
-  }
-  return 0;
-}
-
-std::string ReadStringAttribute(hid_t object, const std::string& name) {
-  if (H5Aexists(object, name.c_str()) <= 0) return "";
-  const hid_t attr = H5Aopen(object, name.c_str(), H5P_DEFAULT);
-  const hid_t type = H5Aget_type(attr);
-  std::string value;
-  if (H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type)) {
-    value.resize(H5Tget_size(type));
-    const hid_t mem = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mem, value.size());
-    H5Tset_strpad(mem, H5T_STR_NULLPAD);
-    if (H5Aread(attr, mem, value.data()) < 0) value.clear();
-    H5Tclose(mem);
-    value.resize(value.find('\0') == std::string::npos ? value.size() : value.find('\0'));
-  }
-  H5Tclose(type);
-  H5Aclose(attr);
-  return value;
-}
-
-void WriteStringAttribute(hid_t object, const std::string& name, const std::string& value) {
-  if (H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());
-  const hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, std::max<size_t>(1, value.size()));
-  H5Tset_strpad(type, H5T_STR_NULLPAD);
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t attr = H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t status = attr < 0 ? -1 : H5Awrite(attr, type, value.c_str());
-  if (attr >= 0) H5Aclose(attr);
-  H5Sclose(space);
-  H5Tclose(type);
-  if (status < 0) throw IoError("hdf5: cannot write attribute " + name);
-}
+// The attribute listing the keys of the settings (FeatureWriterOptions::attributes).
+constexpr const char* kSettingsKeys = "ness_settings";
 
 class Hdf5Writer : public FeatureWriter {
  public:
   explicit Hdf5Writer(const FeatureWriterOptions& options) : options_(options) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
-    std::error_code dir_ec;
-    if (fs::is_directory(options_.output, dir_ec)) {
-      throw IoError(options_.output +
+    const std::string& out = options_.output;
+    std::error_code ec;
+    if (fs::is_directory(out, ec)) {
+      throw IoError(out +
                     ": is a directory; --output names the HDF5 file to write (or use --format "
                     "colmap / npz, which write into a directory)");
     }
-    CreateParentDirectories(options_.output);
-    tmp_ = TempPathFor(options_.output);
-    std::error_code ec;
-    const bool exists = fs::exists(options_.output, ec);
-    if (options_.resume && exists) {
-      if (H5Fis_hdf5(options_.output.c_str()) <= 0) {
-        throw IoError(options_.output + ": --resume: not an HDF5 file");
+    lock_ = std::make_unique<OutputLock>(out);
+    const fs::path parent = fs::path(out).parent_path();
+    stale_ = RemoveStaleTempFiles(
+        parent.empty() ? "." : parent.string(), false, fs::path(out).filename().string());
+    tmp_ = TempPathFor(out);
+    if (options_.resume && fs::exists(out, ec)) {
+      if (H5Fis_hdf5(out.c_str()) <= 0) {
+        throw IoError(out + ": --resume: not an HDF5 file (or a damaged one)");
       }
-      fs::copy_file(options_.output, tmp_, fs::copy_options::overwrite_existing, ec);
-      if (ec) throw IoError(options_.output + ": cannot copy for resuming: " + ec.message());
-      file_ = H5Fopen(tmp_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-      if (file_ < 0) {
+      fs::copy_file(out, tmp_, fs::copy_options::overwrite_existing, ec);
+      if (ec) {
         std::remove(tmp_.c_str());
-        throw IoError(options_.output + ": cannot open HDF5 file for resuming");
+        throw IoError(out + ": cannot copy for resuming: " + ec.message());
       }
-      H5Ovisit(file_, H5_INDEX_NAME, H5_ITER_NATIVE, CollectImageGroup, &names_);
-      for (const auto& [key, value] : options_.attributes) {
-        const std::string old = ReadStringAttribute(file_, key);
-        if (!old.empty() && old != value) {
-          H5Fclose(file_);
-          file_ = -1;
-          std::remove(tmp_.c_str());
-          throw InvalidArgument(options_.output + " was written with " + key + " = " + old +
-                                ", this run has " + key + " = " + value +
-                                "; resume only with the same settings (or choose another output)");
-        }
-      }
+      Open();
+      names_ = Hdf5ImageGroups(file_);
+      CheckSettings();
     } else {
       file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-      if (file_ < 0) throw IoError(options_.output + ": cannot create HDF5 file " + tmp_);
+      if (file_ < 0) {
+        throw IoError(out + ": cannot create the HDF5 file " + tmp_ + ": " + Hdf5Reason());
+      }
+    }
+    try {
+      WriteRootAttributes();
+    } catch (...) {
+      Abandon();
+      throw;
     }
   }
 
-  ~Hdf5Writer() override {
-    if (file_ >= 0) {
-      H5Fclose(file_);
-      std::remove(tmp_.c_str());
-    }
-  }
+  ~Hdf5Writer() override { Abandon(); }
 
   bool Contains(const std::string& name) const override { return names_.count(name) > 0; }
 
   std::string PathFor(const std::string&) const override { return options_.output; }
+
+  std::vector<std::string> stale_files_removed() const override { return stale_; }
 
   std::vector<PlannedFile> PlannedFiles(const std::vector<std::string>&) const override {
     return {{options_.output, "", "the output"}};
@@ -187,51 +134,117 @@ class Hdf5Writer : public FeatureWriter {
     const hid_t group = H5Gcreate2(file_, name.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT);
     H5Pclose(lcpl);
     if (group < 0) {
-      throw IoError(options_.output + ": cannot create group '" + name +
-                    "' (does a dataset or image of that name exist?)");
+      throw IoError(options_.output + ": cannot create group '" + name + "': " + Hdf5Reason());
     }
-    bool ok = true;
+    std::string reason;
     for (const auto& a : arrays) {
       std::vector<hsize_t> dims(a.shape.begin(), a.shape.end());
       const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-      const hid_t set = H5Dcreate2(
-          group, a.name.c_str(), TypeOf(a.descr), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      const hid_t set = H5Dcreate2(group,
+                                   a.name.c_str(),
+                                   Hdf5FileType(a.descr),
+                                   space,
+                                   H5P_DEFAULT,
+                                   H5P_DEFAULT,
+                                   H5P_DEFAULT);
       if (set < 0 ||
           (!a.data.empty() &&
-           H5Dwrite(set, NativeTypeOf(a.descr), H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) <
+           H5Dwrite(set, Hdf5NativeType(a.descr), H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) <
                0)) {
-        ok = false;
+        reason = Hdf5Reason();
       }
       if (set >= 0) H5Dclose(set);
       H5Sclose(space);
-      if (!ok) break;
+      if (!reason.empty()) break;
     }
     H5Gclose(group);
-    if (!ok) {
+    if (!reason.empty()) {
       H5Ldelete(file_, name.c_str(), H5P_DEFAULT);
-      throw IoError(options_.output + ": cannot write datasets of '" + name + "'");
+      throw IoError(options_.output + ": cannot write the datasets of '" + name + "': " + reason);
     }
     names_.insert(name);
   }
 
+  void Checkpoint() override {
+    if (file_ < 0) return;
+    Close();
+    CopyFileAtomic(tmp_, options_.output);
+    Open();
+  }
+
   void Commit() override {
     if (file_ < 0) return;
-    for (const auto& [key, value] : options_.attributes) WriteStringAttribute(file_, key, value);
-    WriteStringAttribute(file_,
-                         "keypoint_convention",
-                         "hloc: pixel centres at integer coordinates (x, y); COLMAP = +0.5");
-    const herr_t flushed = H5Fflush(file_, H5F_SCOPE_GLOBAL);
-    const herr_t closed = H5Fclose(file_);
-    file_ = -1;
-    if (flushed < 0 || closed < 0) {
-      std::remove(tmp_.c_str());
-      throw IoError(options_.output + ": cannot finish HDF5 file");
-    }
+    Close();
     RenameFile(tmp_, options_.output);
   }
 
  private:
+  void Open() {
+    file_ = H5Fopen(tmp_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (file_ < 0) {
+      const std::string reason = Hdf5Reason();
+      std::remove(tmp_.c_str());
+      throw IoError(options_.output + ": cannot open the HDF5 file " + tmp_ + ": " + reason);
+    }
+  }
+
+  // Flushes and closes the working file; throws IoError with HDF5's reason (the working file
+  // is then removed; <output> keeps its last checkpoint).
+  void Close() {
+    const herr_t flushed = H5Fflush(file_, H5F_SCOPE_GLOBAL);
+    std::string reason = flushed < 0 ? Hdf5Reason() : "";
+    const herr_t closed = H5Fclose(file_);
+    if (closed < 0 && reason.empty()) reason = Hdf5Reason();
+    file_ = -1;
+    if (flushed < 0 || closed < 0) {
+      std::remove(tmp_.c_str());
+      throw IoError(options_.output + ": cannot finish the HDF5 file: " + reason);
+    }
+  }
+
+  void Abandon() {
+    if (file_ >= 0) {
+      H5Fclose(file_);
+      file_ = -1;
+      std::remove(tmp_.c_str());
+    }
+  }
+
+  // --resume: the file's settings (the keys it lists and this run's) must equal this run's.
+  void CheckSettings() {
+    std::vector<std::string> keys;
+    for (const auto& [key, value] : options_.attributes) {
+      (void)value;
+      keys.push_back(key);
+    }
+    const std::optional<std::string> listed = ReadStringAttribute(file_, kSettingsKeys);
+    if (listed) {
+      for (const auto& key : SplitKeys(*listed)) keys.push_back(key);
+    }
+    std::map<std::string, std::optional<std::string>> recorded;
+    for (const auto& key : keys) recorded[key] = ReadStringAttribute(file_, key);
+    const std::string mismatch =
+        CompareSettings(options_.output, keys, recorded, options_.attributes);
+    if (!mismatch.empty()) {
+      Abandon();
+      throw InvalidArgument(mismatch);
+    }
+  }
+
+  void WriteRootAttributes() {
+    for (const auto& [key, value] : options_.attributes) {
+      WriteStringAttribute(file_, key, value, options_.output);
+    }
+    WriteStringAttribute(file_, kSettingsKeys, JoinKeys(options_.attributes), options_.output);
+    WriteStringAttribute(file_,
+                         "keypoint_convention",
+                         "hloc: pixel centres at integer coordinates (x, y); COLMAP = +0.5",
+                         options_.output);
+  }
+
   FeatureWriterOptions options_;
+  std::unique_ptr<OutputLock> lock_;
+  std::vector<std::string> stale_;
   std::string tmp_;
   hid_t file_ = -1;
   std::set<std::string> names_;

@@ -1,18 +1,27 @@
 // SPDX-License-Identifier: MIT
 // Per-image-file writers: COLMAP feature-import text ("<dir>/<name>.txt") and NumPy
 // ("<dir>/<name>.npz"). Each file is written atomically, so an interrupted run leaves only
-// complete files behind.
+// complete files behind; "<dir>/ness_settings.json" records the settings (checked by
+// --resume), "<dir>.lock" keeps a second writer out, and temporary files of ended runs are
+// removed.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <system_error>
+#include <utility>
+#include <vector>
 
 #include "ness/error.hpp"
 
 #include "libness/src/io/atomic_file.hpp"
 #include "libness/src/io/feature_arrays.hpp"
+#include "libness/src/io/output_lock.hpp"
+#include "libness/src/io/output_settings.hpp"
 #include "libness/src/io/writers.hpp"
 
 namespace ness::io {
@@ -25,13 +34,43 @@ class PerImageWriter : public FeatureWriter {
  public:
   PerImageWriter(const FeatureWriterOptions& options, std::string suffix)
       : options_(options), suffix_(std::move(suffix)) {
+    const std::string& out = options_.output;
     std::error_code ec;
-    if (fs::exists(options_.output, ec) && !fs::is_directory(options_.output, ec)) {
-      throw IoError(options_.output + ": exists and is not a directory (--format " +
-                    ToString(options_.format) + " writes one file per image into a directory)");
+    if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
+      throw IoError(out + ": exists and is not a directory (--format " + ToString(options_.format) +
+                    " writes one file per image into a directory)");
     }
-    fs::create_directories(options_.output, ec);
-    if (ec) throw IoError(options_.output + ": cannot create directory: " + ec.message());
+    lock_ = std::make_unique<OutputLock>(out);
+    stale_ = RemoveStaleTempFiles(out, true);
+    // The settings the folder's files were made with: with --resume they must be this run's;
+    // without it, files of other settings would stay beside the new ones, so that is refused
+    // too (the folder is never emptied by us).
+    const std::optional<Settings> recorded = ReadSettingsFile(SettingsFilePath(out));
+    if (recorded) {
+      std::vector<std::string> keys;
+      std::map<std::string, std::optional<std::string>> values;
+      for (const auto& [key, value] : *recorded) {
+        keys.push_back(key);
+        values[key] = value;
+      }
+      for (const auto& [key, value] : options_.attributes) {
+        (void)value;
+        keys.push_back(key);
+      }
+      const std::string mismatch = CompareSettings(out, keys, values, options_.attributes);
+      if (!mismatch.empty()) {
+        if (options_.resume) throw InvalidArgument(mismatch);
+        throw InvalidArgument(
+            mismatch.substr(0, mismatch.rfind("; resume only")) +
+            "; its feature files would mix two settings: remove the folder or choose another "
+            "output");
+      }
+      settings_written_ = true;
+    } else if (options_.resume && HoldsFeatureFiles()) {
+      throw InvalidArgument(out + " records no settings (" + SettingsFilePath(out) +
+                            " is missing: made by an older ness extract?), so --resume cannot "
+                            "check that its files match this run; choose another output");
+    }
   }
 
   bool Contains(const std::string& name) const override {
@@ -44,9 +83,12 @@ class PerImageWriter : public FeatureWriter {
     return (fs::path(options_.output) / (name + suffix_)).string();
   }
 
+  std::vector<std::string> stale_files_removed() const override { return stale_; }
+
   std::vector<PlannedFile> PlannedFiles(const std::vector<std::string>& names) const override {
     std::vector<PlannedFile> files;
-    files.reserve(names.size());
+    files.reserve(names.size() + 1);
+    files.push_back({SettingsFilePath(options_.output), options_.output, "the settings file"});
     for (const auto& name : names) {
       files.push_back({PathFor(name), options_.output, "the features of '" + name + "'"});
     }
@@ -55,7 +97,13 @@ class PerImageWriter : public FeatureWriter {
 
   void Write(const ImageFeatures& features) override {
     CheckImageName(features.name);
-    WriteFileAtomic(PathFor(features.name), Encode(features));
+    const std::vector<uint8_t> bytes = Encode(features);
+    if (!settings_written_) {
+      // Before the first feature file, so that no file of this run is ever unaccounted for.
+      WriteSettingsFile(SettingsFilePath(options_.output), options_.attributes);
+      settings_written_ = true;
+    }
+    WriteFileAtomic(PathFor(features.name), bytes);
     written_.insert(features.name);
   }
 
@@ -66,7 +114,23 @@ class PerImageWriter : public FeatureWriter {
   FeatureWriterOptions options_;
 
  private:
+  bool HoldsFeatureFiles() const {
+    std::error_code ec;
+    fs::recursive_directory_iterator it(options_.output, ec);
+    for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.size() > suffix_.size() &&
+          name.compare(name.size() - suffix_.size(), suffix_.size(), suffix_) == 0) {
+        return true;
+      }
+    }
+    return false;
+  }
+
   std::string suffix_;
+  std::unique_ptr<OutputLock> lock_;
+  std::vector<std::string> stale_;
+  bool settings_written_ = false;
   std::set<std::string> written_;
 };
 

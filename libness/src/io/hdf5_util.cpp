@@ -1,0 +1,113 @@
+// SPDX-License-Identifier: MIT
+// HDF5 helpers of the feature writer (see hdf5_util.hpp).
+#include "libness/src/io/hdf5_util.hpp"
+
+#include <algorithm>
+#include <vector>
+
+#include "ness/error.hpp"
+
+namespace ness::io {
+
+namespace {
+
+// Collects "a/b.jpg" for every group holding a `keypoints` dataset.
+herr_t CollectImageGroup(hid_t, const char* name, const H5O_info_t* info, void* data) {
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  const std::string path = name;
+  const std::string leaf = "keypoints";
+  if (path == leaf) return 0;  // a dataset at the root is no image group
+  if (path.size() > leaf.size() + 1 &&
+      path.compare(path.size() - leaf.size(), leaf.size(), leaf) == 0 &&
+      path[path.size() - leaf.size() - 1] == '/') {
+    static_cast<std::set<std::string>*>(data)->insert(
+        path.substr(0, path.size() - leaf.size() - 1));
+  }
+  return 0;
+}
+
+herr_t Collect(unsigned, const H5E_error2_t* error, void* data) {
+  if (error->desc != nullptr && *error->desc != '\0') {
+    static_cast<std::vector<std::string>*>(data)->push_back(error->desc);
+  }
+  return 0;
+}
+
+}  // namespace
+
+hid_t Hdf5FileType(const std::string& descr) {
+  if (descr == "<f4") return H5T_IEEE_F32LE;
+  if (descr == "<i8") return H5T_STD_I64LE;
+  if (descr == "|u1") return H5T_STD_U8LE;
+  throw InvalidArgument("hdf5 writer: unsupported dtype " + descr);
+}
+
+hid_t Hdf5NativeType(const std::string& descr) {
+  if (descr == "<f4") return H5T_NATIVE_FLOAT;
+  if (descr == "<i8") return H5T_NATIVE_INT64;
+  return H5T_NATIVE_UINT8;
+}
+
+std::set<std::string> Hdf5ImageGroups(hid_t file) {
+  std::set<std::string> names;
+  H5Ovisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, CollectImageGroup, &names);
+  return names;
+}
+
+std::optional<std::string> ReadStringAttribute(hid_t object, const std::string& name) {
+  if (H5Aexists(object, name.c_str()) <= 0) return std::nullopt;
+  const hid_t attr = H5Aopen(object, name.c_str(), H5P_DEFAULT);
+  if (attr < 0) return std::nullopt;
+  const hid_t type = H5Aget_type(attr);
+  std::optional<std::string> value;
+  if (H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type)) {
+    std::string text(H5Tget_size(type), '\0');
+    const hid_t mem = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mem, text.size());
+    H5Tset_strpad(mem, H5T_STR_NULLPAD);
+    if (H5Aread(attr, mem, text.data()) >= 0) {
+      text.resize(std::min(text.size(), text.find('\0')));
+      value = text;
+    }
+    H5Tclose(mem);
+  }
+  H5Tclose(type);
+  H5Aclose(attr);
+  return value;
+}
+
+void WriteStringAttribute(hid_t object,
+                          const std::string& name,
+                          const std::string& value,
+                          const std::string& file) {
+  if (H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, std::max<size_t>(1, value.size()));
+  H5Tset_strpad(type, H5T_STR_NULLPAD);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t status = attr < 0 ? -1 : H5Awrite(attr, type, value.c_str());
+  const std::string reason = status < 0 ? Hdf5Reason() : "";
+  if (attr >= 0) H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+  if (status < 0) throw IoError(file + ": cannot write the attribute " + name + ": " + reason);
+}
+
+std::string Hdf5Reason() {
+  std::vector<std::string> descriptions;  // outermost (the API call) first
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, Collect, &descriptions);
+  H5Eclear2(H5E_DEFAULT);
+  // File-driver errors carry the system's message: "..., errno = 28, error message = 'No
+  // space left on device', ...".
+  const std::string marker = "error message = '";
+  for (const auto& d : descriptions) {
+    const size_t at = d.find(marker);
+    if (at == std::string::npos) continue;
+    const size_t end = d.find('\'', at + marker.size());
+    if (end != std::string::npos) return d.substr(at + marker.size(), end - at - marker.size());
+  }
+  return descriptions.empty() ? "HDF5 gave no reason" : descriptions.back();
+}
+
+}  // namespace ness::io
