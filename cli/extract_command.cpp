@@ -279,7 +279,13 @@ void RunExtract(const ExtractArgs& args) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   progress.Finish(s.written + s.skipped + s.failed, s.failed, s.seconds);
-  writer->Commit();
+  std::string commit_error;  // after an output error committing may fail the same way
+  try {
+    writer->Commit();
+  } catch (const Error& e) {
+    if (s.output_error.empty()) throw;
+    commit_error = e.what();
+  }
 
   const double rate = s.seconds > 0 ? s.written / s.seconds : 0;
   std::printf(
@@ -295,6 +301,17 @@ void RunExtract(const ExtractArgs& args) {
       rate,
       writer_options.output.c_str());
   std::fflush(stdout);
+  if (!s.output_error.empty()) {
+    const int left = s.total - s.written - s.skipped - s.failed;
+    const std::string kept =
+        commit_error.empty()
+            ? "the output holds the " + std::to_string(s.written + s.skipped) + " finished ones"
+            : "finishing the output failed too (" + commit_error +
+                  "), it keeps its last checkpoint";
+    throw Error("the output cannot take more (" + s.output_error + "); stopped with " +
+                std::to_string(left) + " images left, " + kept +
+                ": fix that (free space, a writable folder) and rerun with --resume");
+  }
   if (s.cancelled) {
     const int left = s.total - s.written - s.skipped - s.failed;
     throw Error("interrupted with " + std::to_string(left) +

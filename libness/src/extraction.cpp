@@ -238,6 +238,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       report();
       continue;
     }
+    bool writing = false;  // an IoError while writing means the outputs cannot take more
     try {
       Detection detection = callbacks.detect(decoded.image, keep_maps);
       ImageFeatures features;
@@ -249,6 +250,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
         if (!std::isnan(k.stability)) features.has_stability = true;
       }
       if (callbacks.describe) callbacks.describe(decoded.image, &features);
+      writing = true;
       if (keep_maps) {
         if (detection.score_map.empty()) {
           throw InvalidArgument("the detector returned no score map for --save-maps");
@@ -266,6 +268,15 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       ++summary.written;
       ++since_checkpoint;
       summary.keypoints += static_cast<long long>(features.keypoints.size());
+    } catch (const IoError& e) {
+      fail(entry.path + ": " + e.what());
+      if (writing) {
+        // A full disk, a read-only or vanished folder: every further image would fail the
+        // same way, so stop (the caller commits what was written and reports it).
+        summary.output_error = e.what();
+        report();
+        break;
+      }
     } catch (const Error& e) {
       fail(entry.path + ": " + e.what());
     } catch (const cv::Exception& e) {

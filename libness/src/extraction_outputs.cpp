@@ -2,7 +2,11 @@
 // Where an extraction run writes (score maps, NeSS maps, drawings) and the check, made before
 // any work, that none of those files or the writer's replaces an input, leaves its folder or
 // collides with another (ness/extraction.hpp: CheckExtractionOutputs).
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -63,6 +67,22 @@ void CheckExtractionOutputs(const std::vector<ImageEntry>& images,
     }
   }
   for (const auto& f : writer.PlannedFiles(names)) checker.AddOutput(f.path, f.folder, f.what);
+  // The folders must be writable (a read-only file system refuses even root): checked on the
+  // nearest folder that exists, so that nothing is created for the check.
+  for (const std::string& dir : {options.save_maps_dir, options.draw_dir}) {
+    if (dir.empty()) continue;
+    std::error_code ec;
+    fs::path existing = fs::absolute(dir, ec);
+    while (!existing.empty() && !fs::exists(existing, ec) && existing != existing.parent_path()) {
+      existing = existing.parent_path();
+    }
+    if (!fs::is_directory(existing, ec)) {
+      problems.push_back(dir + ": " + existing.string() + " is not a directory");
+    } else if (::access(existing.c_str(), W_OK) != 0) {
+      problems.push_back(dir + ": cannot be written (" + existing.string() + ": " +
+                         std::strerror(errno) + ")");
+    }
+  }
   for (auto& p : checker.Problems()) problems.push_back(std::move(p));
   auto source = [&](const std::string& name) {
     const auto it = path_of.find(name);

@@ -397,7 +397,44 @@ def test_hard_stop_keeps_checkpointed_images():
     check(sorted(os.listdir(d)) == ["f.h5", "imgs"], f"nothing left over: {os.listdir(d)}")
 
 
-TESTS = [test_second_writer_is_refused, test_resume_refuses_other_settings,
+def mounted_tmpfs(path, options):
+    """Mounts a tmpfs at path (root in a container that allows it); False when it cannot."""
+    os.makedirs(path, exist_ok=True)
+    if os.environ.get("NESS_TEST_NO_MOUNT") or os.geteuid() != 0:
+        return False
+    return subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", path],
+                          capture_output=True).returncode == 0
+
+
+def test_full_disk_and_read_only():
+    # Full-disk and read-only file-system errors came without the reason, once per image.
+    d, imgs = collection("fs", 8)
+    ro, full = os.path.join(d, "ro"), os.path.join(d, "full")
+    if not (mounted_tmpfs(ro, "ro,size=1m") and mounted_tmpfs(full, "size=2m")):
+        print("   (skipped: cannot mount a tmpfs here)")
+        subprocess.run(["umount", ro], capture_output=True)
+        return
+    try:
+        p = run("-o", os.path.join(ro, "f.h5"), imgs, expect=1)
+        check("Read-only file system" in error_of(p), "read-only output: " + p.stderr)
+        p = run("-o", os.path.join(d, "f.h5"), "--draw", os.path.join(ro, "draw"), imgs,
+                expect=1)
+        check("draw: cannot be written (" + ro + ": Read-only file system)" in p.stderr,
+              "read-only drawing folder, before any work: " + p.stderr)
+        for fmt, out in (("hdf5", os.path.join(full, "f.h5")), ("npz", os.path.join(full, "n"))):
+            p = run("--format", fmt, "--descriptor", "sift", "-o", out, imgs, expect=1)
+            errors = [l for l in p.stderr.splitlines() if "No space left on device" in l]
+            check(len(errors) == 2 and "the output cannot take more" in error_of(p),
+                  f"{fmt}: full disk stops the run with the reason: {p.stderr}")
+            shutil.rmtree(out, ignore_errors=True)
+            if os.path.isfile(out):
+                os.remove(out)
+    finally:
+        subprocess.run(["umount", ro], capture_output=True)
+        subprocess.run(["umount", full], capture_output=True)
+
+
+TESTS = [test_full_disk_and_read_only, test_second_writer_is_refused, test_resume_refuses_other_settings,
          test_hard_stop_keeps_checkpointed_images, test_outputs_never_replace_inputs, test_nested_names, test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
          test_header_size_before_decoding, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
 for test in TESTS:

@@ -289,6 +289,39 @@ TEST(ExtractionTest, OutputsStayInsideTheirFolders) {
   EXPECT_FALSE(fs::exists(dir / "evil.png"));
 }
 
+// Fails every Write from the n-th on, as a full disk does.
+class FullDiskWriter : public MemoryWriter {
+ public:
+  explicit FullDiskWriter(int n) : n_(n) {}
+  void Write(const ImageFeatures& f) override {
+    if (static_cast<int>(written.size()) + 1 >= n_) {
+      throw IoError("out.h5: cannot write the datasets of '" + f.name +
+                    "': No space left on device");
+    }
+    MemoryWriter::Write(f);
+  }
+
+ private:
+  int n_;
+};
+
+TEST(ExtractionTest, AnOutputThatCannotBeWrittenStopsTheRun) {
+  const fs::path dir = test::ScratchDir();
+  const auto images = MakeCollection(dir, 6);
+  FullDiskWriter writer(3);
+  int detections = 0;
+  ExtractionCallbacks cb;
+  cb.detect = [&](const cv::Mat& m, bool keep) {
+    ++detections;
+    return BrightestPixels(m, keep);
+  };
+  const auto s = RunExtraction(images, writer, {}, cb);
+  EXPECT_EQ(s.written, 2);
+  EXPECT_EQ(s.failed, 1);
+  EXPECT_EQ(detections, 3);  // not one image more after the failure
+  EXPECT_THAT(s.output_error, HasSubstr("No space left on device"));
+}
+
 TEST(ExtractionTest, OptionsAreChecked) {
   ExtractionOptions options;
   options.threads = 0;

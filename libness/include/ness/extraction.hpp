@@ -77,6 +77,9 @@ struct ExtractionSummary {
   int skipped = 0;  // already in the output (resume)
   int failed = 0;   // errors (decoding, detection, writing)
   bool cancelled = false;
+  // Non-empty when writing an image's outputs failed with IoError (disk full, read-only file
+  // system): the run stopped there; the message names the file and the reason.
+  std::string output_error;
   double seconds = 0;
   long long keypoints = 0;  // over the written images
   int checkpoints = 0;      // writer.Checkpoint() calls
@@ -105,8 +108,9 @@ std::string NessMapPath(const ExtractionOptions& options, const std::string& nam
 std::string DrawingPath(const ExtractionOptions& options, const std::string& name);
 
 // Runs the pipeline. Per-image errors (ness::Error, cv::Exception) are counted and reported;
-// errors of the options, of CheckExtractionOutputs and of writer.Checkpoint() throw (the
-// output then keeps its last checkpoint). Does not call writer.Commit().
+// an IoError while writing an image's outputs also stops the run (output_error). Errors of
+// the options, of CheckExtractionOutputs and of writer.Checkpoint() throw (the output then
+// keeps its last checkpoint). Does not call writer.Commit().
 ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,
