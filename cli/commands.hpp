@@ -7,8 +7,21 @@
 #include <string>
 
 #include "ness/device.hpp"
+#include "ness/error.hpp"
 
 namespace ness::cli {
+
+// Thrown by a command that ends with its own exit status (an interrupted run: 128 + the signal
+// number, as shells report it) after saying why: main() prints "ness: <message>" and returns
+// status().
+class CommandExit : public Error {
+ public:
+  CommandExit(const std::string& message, int status) : Error(message), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
 
 // Adds --device and --kernel-dir to a subcommand, filling `options`.
 void AddDeviceOptions(CLI::App* command, DeviceOptions* options);

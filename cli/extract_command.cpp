@@ -59,8 +59,10 @@ struct ExtractArgs {
 };
 
 std::atomic<bool> g_cancel{false};
+std::atomic<int> g_signal{0};
 
-extern "C" void OnSignal(int) {
+extern "C" void OnSignal(int signal) {
+  g_signal.store(signal);
   g_cancel.store(true);
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
   std::signal(SIGTERM, SIG_DFL);
@@ -272,6 +274,7 @@ void RunExtract(const ExtractArgs& args) {
     progress.Message("ness extract: error: " + message);
   };
   g_cancel = false;
+  g_signal = 0;
   callbacks.cancel = &g_cancel;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -314,8 +317,11 @@ void RunExtract(const ExtractArgs& args) {
   }
   if (s.cancelled) {
     const int left = s.total - s.written - s.skipped - s.failed;
-    throw Error("interrupted with " + std::to_string(left) +
-                " images left; the output holds the finished ones: rerun with --resume");
+    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
+    throw CommandExit(std::string("interrupted by ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT") +
+                          " with " + std::to_string(left) +
+                          " images left; the output holds the finished ones: rerun with --resume",
+                      128 + signal);
   }
   if (s.failed > 0) {
     throw Error(std::to_string(s.failed) + " of " + std::to_string(s.total) +

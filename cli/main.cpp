@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Entry point of the `ness` command: dispatches to subcommands, prints ness::Error messages to
-// stderr and returns 1 on failure, 0 on success. Running out of memory is reported the same
-// way (std::bad_alloc), never through std::terminate.
+// stderr and returns 1 on failure, 0 on success (an interrupted command: 128 + the signal).
+// Running out of memory is reported the same way (std::bad_alloc), never through
+// std::terminate.
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -31,6 +32,9 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const ness::cli::CommandExit& e) {
+    std::fprintf(stderr, "ness: %s\n", e.what());
+    return e.status();
   } catch (const ness::Error& e) {
     std::fprintf(stderr, "ness: error: %s\n", e.what());
     return 1;

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // `ness train`: every TrainingOptions field as an option with the paper's defaults; SIGINT and
-// SIGTERM set a flag that the training loop polls, so it checkpoints and exits cleanly.
+// SIGTERM set a flag that the training loop polls, so it checkpoints and stops; the command then
+// says so and exits with 128 + the signal (130 for SIGINT), never 0.
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <string>
 
 #include "ness/error.hpp"
 #include "ness/training.hpp"
@@ -91,6 +93,15 @@ void RegisterTrainCommand(CLI::App& app) {
     sigaction(SIGTERM, &sa, nullptr);
     const TrainingSummary s = Train(args->options, [] { return g_stop_signal != 0; });
     std::printf("%s", s.Summary().c_str());
+    std::fflush(stdout);
+    if (s.interrupted) {
+      const int signal = g_stop_signal != 0 ? static_cast<int>(g_stop_signal) : SIGINT;
+      throw CommandExit(std::string("interrupted by ") +
+                            (signal == SIGTERM ? "SIGTERM" : "SIGINT") + " after iteration " +
+                            std::to_string(s.iteration) + "; the checkpoint " + s.checkpoint +
+                            " holds it: continue with --resume",
+                        128 + signal);
+    }
   });
 }
 

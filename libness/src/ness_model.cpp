@@ -3,6 +3,8 @@
 // multiple of 16 and cropping back, on the U-Net engine.
 #include "ness/ness_model.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iterator>
@@ -42,6 +44,34 @@ cv::Mat ToRgbFloat(const cv::Mat& image) {
   return rgb;
 }
 
+// What the weights must satisfy beyond forming a U-Net: RGB in (3 input channels), one NeSS
+// map out, and finite values (one NaN makes every map NaN). Throws IoError naming the tensor.
+void CheckUsableForNess(const host::nn::UNetArch& arch,
+                        const host::nn::TensorFile& file,
+                        const std::string& path) {
+  const std::string where = "U-Net weights '" + path + "': ";
+  if (arch.in_channels != 3) {
+    throw IoError(where + "tensor 'unet.down_layers.0.0.0.weight' takes " +
+                  std::to_string(arch.in_channels) +
+                  " input channels; NeSS-ST feeds RGB images, so it needs 3");
+  }
+  if (arch.out_channels() != 1) {
+    throw IoError(where + "tensor 'unet.up_layers." + std::to_string(arch.levels() - 2) +
+                  ".conv.1.0.weight' gives " + std::to_string(arch.out_channels()) +
+                  " output channels; the NeSS map is one channel");
+  }
+  for (const auto& [name, tensor] : file.tensors) {
+    const auto bad = std::find_if(
+        tensor.f32.begin(), tensor.f32.end(), [](float v) { return !std::isfinite(v); });
+    if (bad == tensor.f32.end()) continue;
+    const auto count = std::count_if(
+        tensor.f32.begin(), tensor.f32.end(), [](float v) { return !std::isfinite(v); });
+    throw IoError(where + "tensor '" + name + "' holds " + (std::isnan(*bad) ? "NaN" : "inf") +
+                  " (at index " + std::to_string(bad - tensor.f32.begin()) + "; " +
+                  std::to_string(count) + " non-finite values in all)");
+  }
+}
+
 class NessModelImpl : public NessModel {
  public:
   NessModelImpl(const std::string& path, std::shared_ptr<host::Runtime> rt)
@@ -52,6 +82,7 @@ class NessModelImpl : public NessModel {
     for (auto it = file.tensors.begin(); it != file.tensors.end();)
       it = it->first.rfind("train.", 0) == 0 ? file.tensors.erase(it) : std::next(it);
     const host::nn::UNetArch arch = host::nn::InferArch(&file, path);
+    CheckUsableForNess(arch, file, path);
     engine_ = std::make_unique<host::nn::UNetEngine<float>>(*rt_, arch);
     engine_->SetWeights(file, path);
   }

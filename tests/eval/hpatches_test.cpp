@@ -100,9 +100,8 @@ TEST(HPatchesFolder, ScanAndListRoundTrip) {
     for (int j = 2; j <= 6; ++j)
       Write(dir / seq / ("H_1_" + std::to_string(j)), "1 0 0 0 1 0 0 0 1");
   }
-  fs::remove(dir / "v_two" / "H_1_4");  // a pair without ground truth is skipped
   const auto pairs = ScanHPatchesFolder(dir.string());
-  ASSERT_EQ(pairs.size(), 9u);
+  ASSERT_EQ(pairs.size(), 10u);
   EXPECT_EQ(pairs[0].scene, "i_one");
   EXPECT_TRUE(pairs[0].illumination);
   WriteHomographyPairList((dir / "l.csv").string(), dir.string(), pairs);
@@ -113,6 +112,14 @@ TEST(HPatchesFolder, ScanAndListRoundTrip) {
     EXPECT_EQ(back[i].illumination, pairs[i].illumination);
   }
   EXPECT_THROW(ScanHPatchesFolder((dir / "v_two").string()), IoError);
+  // A pair without its homography (or image) is an error naming the file, not a pair dropped.
+  fs::remove(dir / "v_two" / "H_1_4");
+  fs::remove(dir / "i_one" / "5.ppm");
+  const std::string e = ErrorOf([&] { ScanHPatchesFolder(dir.string()); });
+  EXPECT_NE(e.find("missing: " + (dir / "i_one" / "5.ppm").string() + ", " +
+                   (dir / "v_two" / "H_1_4").string()),
+            std::string::npos)
+      << e;
 }
 
 TEST(HPatchesList, ShippedSplits) {

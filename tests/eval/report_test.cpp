@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "ness/error.hpp"
 #include "ness/eval_result.hpp"
@@ -86,6 +87,63 @@ TEST(EvalResult, MalformedFilesNameTheFile) {
     EXPECT_NE(std::string(e.what()).find("mma.all"), std::string::npos) << e.what();
   }
   EXPECT_THROW(ReadEvalResult((dir / "missing.json").string()), IoError);
+}
+
+TEST(EvalResult, CountsOutOfRangeAreRefused) {
+  const auto dir = test::ScratchDir();
+  const std::string f = (dir / "r.json").string();
+  auto error = [&](const std::string& counts) -> std::string {
+    std::ofstream(f) << R"({"method":"m","dataset":"d",)" << counts << "}";
+    try {
+      ReadEvalResult(f);
+    } catch (const IoError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // 1e300 failures became -2147483648 in the report.
+  EXPECT_NE(error(R"("num_pairs":10,"num_failures":1e300)")
+                .find(f + ": 'num_failures' = 1e+300 "
+                          "is not a whole number in [0, 10]"),
+            std::string::npos)
+      << error(R"("num_pairs":10,"num_failures":1e300)");
+  EXPECT_NE(error(R"("num_pairs":10,"num_failures":-1)").find("'num_failures'"), std::string::npos);
+  EXPECT_NE(error(R"("num_pairs":10,"num_failures":2.5)").find("'num_failures'"),
+            std::string::npos);
+  EXPECT_NE(error(R"("num_pairs":10,"num_failures":11)").find("'num_failures'"), std::string::npos);
+  EXPECT_NE(error(R"("num_pairs":10000000000000)").find("'num_pairs'"), std::string::npos);
+  EXPECT_NE(error(R"("num_pairs":-3)").find("'num_pairs'"), std::string::npos);
+  EXPECT_EQ(error(R"("num_pairs":10,"num_failures":3.0)"), "");  // pose results write floats
+}
+
+TEST(Report, MarkdownEscapesNames) {
+  EvalResult r = Homography("a|b *bold* _it_ `code` [l](u) <i>", 0.5);
+  r.dataset = "set|x";
+  r.text_parameters["note"] = "p|q\nnext line";
+  const Report rep = MakeReport({r, Homography("plain", 0.4)}, "T|*");
+  const std::string& md = rep.markdown;
+  EXPECT_NE(md.find("| a\\|b \\*bold\\* \\_it\\_ \\`code\\` \\[l\\](u) \\<i\\> |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("## set\\|x (homography"), std::string::npos) << md;
+  EXPECT_NE(md.find("# T\\|\\*"), std::string::npos) << md;
+  EXPECT_NE(md.find("| note | p\\|q next line |"), std::string::npos) << md;
+  // Every table row has as many unescaped '|' as its header.
+  size_t rows = 0;
+  std::istringstream lines(md);
+  std::string line, header;
+  while (std::getline(lines, line)) {
+    if (line.rfind("| method |", 0) == 0) header = line;
+    if (line.rfind("| a", 0) != 0 || header.empty()) continue;
+    auto bars = [](const std::string& l) {
+      size_t n = 0;
+      for (size_t i = 0; i < l.size(); ++i) n += l[i] == '|' && (i == 0 || l[i - 1] != '\\');
+      return n;
+    };
+    EXPECT_EQ(bars(line), bars(header)) << line;
+    ++rows;
+  }
+  EXPECT_GE(rows, 2u);
 }
 
 TEST(Report, TablesBestThreeRankingAndCurves) {

@@ -337,7 +337,8 @@ def test_interruption():
     wait_for_drawings(3, p)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate()
-    check(p.returncode == 1 and "rerun with --resume" in err, f"SIGINT: {p.returncode} {err}")
+    check(p.returncode == 130 and "ness: interrupted by SIGINT" in err and
+          "rerun with --resume" in err, f"SIGINT: {p.returncode} {err}")
     partial = h5_groups(out)
     check(0 < len(partial) < 40, f"SIGINT commits the finished images ({len(partial)})")
     r = run("--resume", "--descriptor", "sift", "-o", out, imgs)

@@ -163,6 +163,49 @@ TEST(NessModelTest, LoadErrorsNameTheFile) {
   EXPECT_THROW(Detector::Create(o), IoError);
 }
 
+// The IoError message of NessModel::Load, or "" when it loads.
+std::string LoadModelError(const std::string& path) {
+  try {
+    NessModel::Load(path);
+  } catch (const IoError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(NessModelTest, ModelsThatCannotGiveANessMapAreRefusedAtLoad) {
+  // Non-finite weights: every map would be NaN.
+  for (const float bad : {std::nanf(""), INFINITY}) {
+    host::nn::TensorFile w = test::RandomUNetWeights(UNetArch::Scaled(4), test::TestSeed());
+    w.tensors.at("unet.down_layers.2.3.0.weight").f32[5] = bad;
+    const std::string path = (test::ScratchDir() / "nan.safetensors").string();
+    host::nn::WriteSafetensors(path, w);
+    EXPECT_THAT(LoadModelError(path),
+                ::testing::HasSubstr(path + "': tensor 'unet.down_layers.2.3.0.weight' holds " +
+                                     (std::isnan(bad) ? "NaN" : "inf") + " (at index 5"));
+  }
+  // Output channels other than 1 (the NeSS map), input channels other than 3 (RGB).
+  for (const int out : {2, 16}) {
+    UNetArch arch = UNetArch::Scaled(4);
+    arch.up_channels.back() = out;
+    const std::string path = (test::ScratchDir() / "out.safetensors").string();
+    host::nn::WriteSafetensors(path, test::RandomUNetWeights(arch, test::TestSeed()));
+    EXPECT_THAT(LoadModelError(path),
+                ::testing::HasSubstr("tensor 'unet.up_layers.3.conv.1.0.weight' gives " +
+                                     std::to_string(out) + " output channels"));
+  }
+  for (const int in : {1, 4}) {
+    UNetArch arch = UNetArch::Scaled(4);
+    arch.in_channels = in;
+    const std::string path = (test::ScratchDir() / "in.safetensors").string();
+    host::nn::WriteSafetensors(path, test::RandomUNetWeights(arch, test::TestSeed()));
+    EXPECT_THAT(LoadModelError(path),
+                ::testing::HasSubstr("tensor 'unet.down_layers.0.0.0.weight' takes " +
+                                     std::to_string(in) + " input channels"));
+  }
+  EXPECT_EQ(LoadModelError(SaveModel("good.safetensors")), "");
+}
+
 TEST(NessStDetectorTest, RanksShiTomasiCandidatesByExpMinusNess) {
   const std::string path = SaveModel("m.safetensors");
   const cv::Mat full = cv::imread(test::SourceDir() + "/data/images/building.jpg");

@@ -18,9 +18,11 @@ struct HomographyPair {
   bool illumination = false;  // scene name starts with 'i'
 };
 
-// Every <seq>/1.<ext> -> <seq>/<j>.<ext>, j = 2..6 with an H_1_<j> file, sequences in name order.
-// ext: ppm, png or jpg (the first present). Throws IoError when root is not a directory or holds
-// no sequence.
+// Every <seq>/1.<ext> -> <seq>/<j>.<ext> with its H_1_<j>, j = 2..6, sequences in name order
+// (a folder without 1.<ext> is no sequence). ext: ppm, png or jpg (the first present). Throws
+// IoError when root is not a directory or holds no sequence, and when a sequence lacks an image
+// <j>.<ext> or a homography H_1_<j> (naming the missing files): a benchmark with pairs silently
+// dropped would give other numbers.
 std::vector<HomographyPair> ScanHPatchesFolder(const std::string& root);
 
 // Reads a pair CSV. The header must name scene_name, image1, image2 and h1 (any order; extra

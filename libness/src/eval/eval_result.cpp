@@ -6,8 +6,10 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <system_error>
@@ -107,12 +109,23 @@ EvalResult ParseEvalResult(const std::string& text, const std::string& source) {
   r.method = str("method", true);
   r.dataset = str("dataset", true);
   r.protocol = str("protocol", false);
-  if (!j.contains("num_pairs") || !j["num_pairs"].is_number_integer())
-    throw IoError(source + ": missing or non-integer 'num_pairs'");
-  r.num_pairs = j["num_pairs"].get<int>();
+  // Counts are whole numbers in range (1e300 failures would wrap around in an int).
+  auto count = [&](const std::string& key, double hi) {
+    const double v = j[key].get<double>();
+    if (!(v >= 0 && v <= hi && v == std::floor(v))) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%g", v);
+      throw IoError(source + ": '" + key + "' = " + buf + " is not a whole number in [0, " +
+                    std::to_string(static_cast<long long>(hi)) + "]");
+    }
+    return static_cast<int>(v);
+  };
+  if (!j.contains("num_pairs") || !j["num_pairs"].is_number())
+    throw IoError(source + ": missing or non-numeric 'num_pairs'");
+  r.num_pairs = count("num_pairs", std::numeric_limits<int>::max());
   if (j.contains("num_failures")) {
     if (!j["num_failures"].is_number()) throw IoError(source + ": 'num_failures' must be a number");
-    r.num_failures = j["num_failures"].get<int>();
+    r.num_failures = count("num_failures", r.num_pairs);
   }
   if (j.contains("parameters")) {
     if (!j["parameters"].is_object()) throw IoError(source + ": 'parameters' must be an object");

@@ -59,6 +59,7 @@ std::vector<HomographyPair> ScanHPatchesFolder(const std::string& root) {
   }
   std::sort(scenes.begin(), scenes.end());
   std::vector<HomographyPair> pairs;
+  std::vector<std::string> missing;
   for (const auto& scene : scenes) {
     const fs::path dir = fs::path(root) / scene;
     std::string ext;
@@ -72,7 +73,10 @@ std::vector<HomographyPair> ScanHPatchesFolder(const std::string& root) {
     for (int j = 2; j <= 6; ++j) {
       const fs::path img = dir / (std::to_string(j) + "." + ext);
       const fs::path h = dir / ("H_1_" + std::to_string(j));
-      if (!fs::exists(img) || !fs::exists(h)) continue;
+      const bool have_img = fs::exists(img), have_h = fs::exists(h);
+      if (!have_img) missing.push_back(img.string());
+      if (!have_h) missing.push_back(h.string());
+      if (!have_img || !have_h) continue;
       HomographyPair p;
       p.scene = scene;
       p.image1 = (dir / ("1." + ext)).string();
@@ -81,6 +85,15 @@ std::vector<HomographyPair> ScanHPatchesFolder(const std::string& root) {
       p.illumination = !scene.empty() && scene[0] == 'i';
       pairs.push_back(p);
     }
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (size_t i = 0; i < missing.size() && i < 5; ++i) list += (i ? ", " : "") + missing[i];
+    if (missing.size() > 5) list += " and " + std::to_string(missing.size() - 5) + " more";
+    throw IoError(root +
+                  ": incomplete HPatches sequences (each needs 1..6.<ext> and H_1_2.."
+                  "H_1_6), missing: " +
+                  list);
   }
   if (pairs.empty()) throw IoError(root + ": no HPatches sequence (<seq>/1.ppm with H_1_<j>)");
   return pairs;

@@ -40,6 +40,38 @@ std::string Esc(const std::string& s) {
   return out;
 }
 
+// Text from result files (method, dataset, parameters) as literal Markdown: table separators,
+// emphasis, code, links and HTML are backslash-escaped, line breaks become spaces (a '|' in a
+// method name would otherwise split its table row).
+std::string Md(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '\\':
+      case '|':
+      case '*':
+      case '_':
+      case '`':
+      case '[':
+      case ']':
+      case '<':
+      case '>':
+      case '#':
+      case '~':
+        out += '\\';
+        out += c;
+        break;
+      case '\n':
+      case '\r':
+        out += ' ';
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
 std::string Fmt(double v, int digits = 3) {
   if (!std::isfinite(v)) return "n/a";
   std::ostringstream s;
@@ -233,7 +265,7 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
     << "<span class=\"r1\">second</span> <span class=\"r2\">third</span>. mAA values in [0, 1]; "
        "LE = localisation error in px (lower is better); time = wall seconds of the whole "
        "run.</p>\n";
-  md << "# " << title
+  md << "# " << Md(title)
      << "\n\nBest three per column in bold, rank in brackets. LE = localisation error in px "
         "(lower is better).\n\n";
   for (const auto& ds : datasets) {
@@ -243,7 +275,8 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
     const char* unit = protocol == "sfm" ? " scenes" : " pairs";
     h << "<h2>" << Esc(ds) << " (" << Esc(protocol) << ", " << rs[0]->num_pairs << unit
       << ")</h2>\n<table><tr><th>method</th>";
-    md << "## " << ds << " (" << protocol << ", " << rs[0]->num_pairs << unit << ")\n\n| method |";
+    md << "## " << Md(ds) << " (" << Md(protocol) << ", " << rs[0]->num_pairs << unit
+       << ")\n\n| method |";
     for (const auto& c : cols) {
       h << "<th>" << Esc(c.title) << "</th>";
       md << " " << c.title << " |";
@@ -260,7 +293,7 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
     }
     for (size_t m = 0; m < rs.size(); ++m) {
       h << "<tr><td class=\"m\">" << Esc(rs[m]->method) << "</td>";
-      md << "| " << rs[m]->method << " |";
+      md << "| " << Md(rs[m]->method) << " |";
       for (size_t c = 0; c < cols.size(); ++c) {
         const double v = cols[c].get(*rs[m]);
         const int rk = ranks[c][m];
@@ -301,7 +334,7 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
         "| method |";
   for (const auto& ds : datasets) {
     h << "<th>" << Esc(ds) << "</th>";
-    md << " " << ds << " |";
+    md << " " << Md(ds) << " |";
   }
   h << "<th>mean rank</th></tr>\n";
   md << " mean rank |\n|---|";
@@ -330,7 +363,7 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
       order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& [mean, m] : order) {
     h << "<tr><td class=\"m\">" << Esc(m) << "</td>";
-    md << "| " << m << " |";
+    md << "| " << Md(m) << " |";
     for (const auto& ds : datasets) {
       const auto it = rank_of[m].find(ds);
       const std::string cell = it == rank_of[m].end() ? "-" : std::to_string(it->second);
@@ -346,7 +379,7 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
     h << "<h3>" << Esc(r.method) << " on " << Esc(r.dataset) << "</h3><p>" << r.num_pairs
       << " pairs, " << r.num_failures
       << " failures.</p><table><tr><th>parameter</th><th>value</th></tr>";
-    md << "### " << r.method << " on " << r.dataset << "\n\n"
+    md << "### " << Md(r.method) << " on " << Md(r.dataset) << "\n\n"
        << r.num_pairs << " pairs, " << r.num_failures << " failures.\n\n";
     std::vector<std::pair<std::string, std::string>> rows;
     for (const auto& [k, v] : r.text_parameters) rows.push_back({k, v});
@@ -362,7 +395,7 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
     md << "| parameter | value |\n|---|---|\n";
     for (const auto& [k, v] : rows) {
       h << "<tr><td class=\"m\">" << Esc(k) << "</td><td class=\"m\">" << Esc(v) << "</td></tr>";
-      md << "| " << k << " | " << v << " |\n";
+      md << "| " << Md(k) << " | " << Md(v) << " |\n";
     }
     h << "</table>\n";
     md << "\n";
