@@ -282,6 +282,9 @@ void RunExtract(const ExtractArgs& args) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   progress.Finish(s.written + s.skipped + s.failed, s.failed, s.seconds);
+  for (const auto& stale : s.stale_files_removed) {
+    std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
+  }
   std::string commit_error;  // after an output error committing may fail the same way
   try {
     writer->Commit();
