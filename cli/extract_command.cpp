@@ -105,7 +105,7 @@ void RunExtract(const ExtractArgs& args) {
   RequireRange("--checkpoint-every", args.checkpoint_every, 0, 1e9);
   RequireRange("--checkpoint-seconds", args.checkpoint_seconds, 0, 1e9);
   if (!(args.descriptor_size > 0 && args.descriptor_size <= kMaxDescriptorKeypointSize)) {
-    throw InvalidArgument("--descriptor-size = " + std::to_string(args.descriptor_size) +
+    throw InvalidArgument("--descriptor-size = " + Decimal(args.descriptor_size) +
                           " is out of range (0, 1024] pixels");
   }
   if (args.max_pixels < 0) {

@@ -392,7 +392,8 @@ TEST(FeatureIoTest, ResumeRefusesOtherSettings) {
   EXPECT_THAT(error_of(fewer), HasSubstr("stability"));
   FeatureWriterOptions more = options;
   more.attributes["model_sha256"] = "abc";
-  EXPECT_THAT(error_of(more), HasSubstr("does not record model_sha256"));
+  EXPECT_THAT(error_of(more),
+              HasSubstr("was made without model_sha256, this run has model_sha256 = abc"));
   // A file of an older ness extract: no list of settings, and fewer of them.
   const std::string old = (dir / "old.h5").string();
   {

@@ -49,6 +49,9 @@ class Hdf5Writer : public FeatureWriter {
     const fs::path parent = fs::path(out).parent_path();
     stale_ = RemoveStaleTempFiles(
         parent.empty() ? "." : parent.string(), false, fs::path(out).filename().string());
+    if (parent.empty()) {
+      for (auto& f : stale_) f = fs::path(f).filename().string();  // "x.h5.tmp.1.0", not "./"
+    }
     tmp_ = TempPathFor(out);
     if (options_.resume && fs::exists(out, ec)) {
       if (H5Fis_hdf5(out.c_str()) <= 0) {
@@ -224,7 +227,7 @@ class Hdf5Writer : public FeatureWriter {
     std::map<std::string, std::optional<std::string>> recorded;
     for (const auto& key : keys) recorded[key] = ReadStringAttribute(file_, key);
     const std::string mismatch =
-        CompareSettings(options_.output, keys, recorded, options_.attributes);
+        CompareSettings(options_.output, keys, recorded, options_.attributes, listed.has_value());
     if (!mismatch.empty()) {
       Abandon();
       throw InvalidArgument(mismatch);

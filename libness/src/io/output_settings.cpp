@@ -17,21 +17,32 @@ namespace ness::io {
 std::string CompareSettings(const std::string& output,
                             const std::vector<std::string>& keys,
                             const std::map<std::string, std::optional<std::string>>& recorded,
-                            const Settings& run) {
-  std::string differences;
+                            const Settings& run,
+                            bool complete_record) {
+  std::vector<std::string> changed, missing;  // values that differ; keys on one side only
   for (const auto& key : std::set<std::string>(keys.begin(), keys.end())) {
     const auto r = recorded.find(key);
     const std::optional<std::string> old = r == recorded.end() ? std::nullopt : r->second;
     const auto now = run.find(key);
-    if (now != run.end() && old && *old == now->second) continue;
-    if (now == run.end() && !old) continue;
-    const std::string was = old ? "was made with " + key + " = " + *old
-                                : "does not record " + key + " (made by an older ness extract?)";
-    const std::string has =
-        now != run.end() ? "this run has " + key + " = " + now->second : "this run has no " + key;
-    differences += (differences.empty() ? "" : "; ") + was + ", " + has;
+    if (now != run.end() && old) {
+      if (*old != now->second) {
+        changed.push_back("was made with " + key + " = " + *old + ", this run has " + key + " = " +
+                          now->second);
+      }
+    } else if (old) {
+      missing.push_back("was made with " + key + " = " + *old + ", this run has no " + key);
+    } else if (now != run.end()) {
+      missing.push_back((complete_record
+                             ? "was made without " + key
+                             : "does not record " + key + " (made by an older ness extract?)") +
+                        ", this run has " + key + " = " + now->second);
+    }
   }
-  if (differences.empty()) return "";
+  if (changed.empty() && missing.empty()) return "";
+  std::string differences;
+  for (const auto* list : {&changed, &missing}) {
+    for (const auto& d : *list) differences += (differences.empty() ? "" : "; ") + d;
+  }
   return output + " " + differences +
          "; resume only with the same settings (or choose another output)";
 }

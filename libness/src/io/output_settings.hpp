@@ -14,12 +14,15 @@ namespace ness::io {
 using Settings = std::map<std::string, std::string>;
 
 // "" when `recorded` (what the output holds; nullopt for a key it lacks) matches `run` on every
-// key of `keys`; else one message naming every differing setting, e.g. "<output> was made
-// with detector = shi-tomasi, this run has detector = harris; resume only with ...".
+// key of `keys`; else one message naming every differing setting, values that differ first,
+// e.g. "<output> was made with detector = shi-tomasi, this run has detector = harris; resume
+// only with ...". complete_record: the output lists all its settings (a key it lacks was not
+// set); otherwise it was made by an older ness extract, which recorded fewer.
 std::string CompareSettings(const std::string& output,
                             const std::vector<std::string>& keys,
                             const std::map<std::string, std::optional<std::string>>& recorded,
-                            const Settings& run);
+                            const Settings& run,
+                            bool complete_record);
 
 // The keys joined by ',' (recorded as the `ness_settings` attribute, so that a later run also
 // sees the settings it does not set itself) and back.

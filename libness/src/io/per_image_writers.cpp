@@ -57,7 +57,7 @@ class PerImageWriter : public FeatureWriter {
         (void)value;
         keys.push_back(key);
       }
-      const std::string mismatch = CompareSettings(out, keys, values, options_.attributes);
+      const std::string mismatch = CompareSettings(out, keys, values, options_.attributes, true);
       if (!mismatch.empty()) {
         if (options_.resume) throw InvalidArgument(mismatch);
         throw InvalidArgument(
