@@ -7,8 +7,21 @@
 #include <string>
 
 #include "ness/device.hpp"
+#include "ness/error.hpp"
 
 namespace ness::cli {
+
+// Thrown by a command that ends with its own exit status (an interrupted run: 128 + the signal
+// number, as shells report it) after saying why: main() prints "ness: <message>" and returns
+// status().
+class CommandExit : public Error {
+ public:
+  CommandExit(const std::string& message, int status) : Error(message), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
 
 // Adds --device and --kernel-dir to a subcommand, filling `options`.
 void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
@@ -37,6 +50,10 @@ void ApplyScoreThreshold(const std::string& detector,
                          float* score_threshold,
                          float* stability_saliency,
                          float* ness_saliency);
+
+// Throws InvalidArgument "<option> = <value> is out of range [lo, hi]" unless lo <= value <= hi
+// (NaN is out of every range). The ranges are stated in each option's --help text.
+void RequireRange(const std::string& option, double value, double lo, double hi);
 
 // The values of a tuned-parameters JSON (`--tune` output): {"lowe_ratio": r, "inlier_threshold_px":
 // t, ...}. Throws IoError naming the file when it is missing, malformed or out of range.

@@ -5,8 +5,11 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -16,6 +19,7 @@
 #include "ness/extraction.hpp"
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
+#include "ness/ness_model.hpp"
 #include "ness/stability.hpp"
 
 #include "cli/commands.hpp"
@@ -38,6 +42,9 @@ struct ExtractArgs {
   std::string draw;
   bool with_stability = false;
   bool resume = false;
+  bool accept_corrupt = false;
+  int checkpoint_every = ExtractionOptions{}.checkpoint_images;
+  double checkpoint_seconds = ExtractionOptions{}.checkpoint_seconds;
   int threads = 2;
   int queue = 0;
   int nms_size = 5;
@@ -52,8 +59,10 @@ struct ExtractArgs {
 };
 
 std::atomic<bool> g_cancel{false};
+std::atomic<int> g_signal{0};
 
-extern "C" void OnSignal(int) {
+extern "C" void OnSignal(int signal) {
+  g_signal.store(signal);
   g_cancel.store(true);
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
   std::signal(SIGTERM, SIG_DFL);
@@ -65,6 +74,17 @@ constexpr long long kDeviceBytesPerPixel = 40;
 long long MaxImagePixels(const DeviceInfo& device) {
   const long long by_memory = device.global_memory_bytes / kDeviceBytesPerPixel;
   return std::min<long long>(by_memory > 0 ? by_memory : (1LL << 31) - 1, (1LL << 31) - 1);
+}
+
+// The shortest decimal that reads back as `v` ("0.003", not std::to_string's "0.003000", which
+// would make 1e-7 and 2e-7 the same setting).
+std::string Decimal(float v) {
+  char buf[32];
+  for (int digits = 6; digits <= 9; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, static_cast<double>(v));
+    if (std::strtof(buf, nullptr) == v) break;
+  }
+  return buf;
 }
 
 std::string DefaultOutput(FeatureFormat format) {
@@ -80,6 +100,18 @@ std::string DefaultOutput(FeatureFormat format) {
 }
 
 void RunExtract(const ExtractArgs& args) {
+  RequireRange("--threads", args.threads, 1, kMaxExtractionThreads);
+  RequireRange("--queue", args.queue, 0, kMaxExtractionQueue);
+  RequireRange("--checkpoint-every", args.checkpoint_every, 0, 1e9);
+  RequireRange("--checkpoint-seconds", args.checkpoint_seconds, 0, 1e9);
+  if (!(args.descriptor_size > 0 && args.descriptor_size <= kMaxDescriptorKeypointSize)) {
+    throw InvalidArgument("--descriptor-size = " + Decimal(args.descriptor_size) +
+                          " is out of range (0, 1024] pixels");
+  }
+  if (args.max_pixels < 0) {
+    throw InvalidArgument("--max-pixels = " + std::to_string(args.max_pixels) +
+                          " must be >= 0 (0: the device limit)");
+  }
   const FeatureFormat format = ParseFeatureFormat(args.format);
   const DescriptorKind descriptor_kind = ParseDescriptorKind(
       args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
@@ -118,6 +150,8 @@ void RunExtract(const ExtractArgs& args) {
   options.resume = args.resume;
   options.save_maps_dir = args.save_maps;
   options.draw_dir = args.draw;
+  options.checkpoint_images = args.checkpoint_every;
+  options.checkpoint_seconds = args.checkpoint_seconds;
   if (!options.Check(&error)) throw InvalidArgument(error);
 
   ImageEnumerationOptions enumeration;
@@ -129,50 +163,75 @@ void RunExtract(const ExtractArgs& args) {
   writer_options.format = format;
   writer_options.output = args.output.empty() ? DefaultOutput(format) : args.output;
   writer_options.resume = args.resume;
-  writer_options.attributes = {
-      {"detector", ToString(detector_options.kind)},
-      {"num_keypoints", std::to_string(detector_options.num_keypoints)},
-      {"nms_size", std::to_string(detector_options.nms_size)},
-      {"border", std::to_string(detector_options.border)},
-      {"score_threshold", std::to_string(detector_options.score_threshold)},
-      {"subpixel", detector_options.subpixel ? args.subpixel_method : "off"},
-      {"descriptor", ToString(descriptor_kind)},
-      {"descriptor_size", std::to_string(descriptor_options.keypoint_size)},
-      {"producer", "ness extract 0.1.0"}};
+  // The settings that shape the keypoints, recorded in the output and compared by --resume.
+  const bool stability_detector =
+      detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
+  auto& settings = writer_options.attributes;
+  settings = {{"detector", ToString(detector_options.kind)},
+              {"num_keypoints", std::to_string(detector_options.num_keypoints)},
+              {"nms_size", std::to_string(detector_options.nms_size)},
+              {"border", std::to_string(detector_options.border)},
+              {"score_threshold", Decimal(detector_options.score_threshold)},
+              {"subpixel", detector_options.subpixel ? args.subpixel_method : "off"},
+              {"descriptor", ToString(descriptor_kind)},
+              {"descriptor_size", Decimal(descriptor_options.keypoint_size)},
+              {"with_stability", args.with_stability || stability_detector ? "on" : "off"},
+              {"producer", "ness extract 0.1.0"}};
+  if (detector_options.subpixel) {
+    settings["subpixel_min_det"] = Decimal(detector_options.subpixel_min_det);
+    settings["subpixel_min_rel_det"] = Decimal(detector_options.subpixel_min_rel_det);
+  }
+  if (detector_options.kind == DetectorKind::kNessSt) {
+    settings["model_sha256"] = ModelFileSha256(model);
+    settings["ness_saliency_threshold"] = Decimal(detector_options.ness_saliency_threshold);
+  }
+  if (stability_detector) {
+    settings["stability_saliency_threshold"] =
+        Decimal(detector_options.stability_saliency_threshold);
+  }
+  if (args.with_stability || stability_detector) {
+    settings["stability_num_homographies"] =
+        std::to_string(detector_options.stability.num_homographies);
+    settings["stability_scale_factor"] = Decimal(detector_options.stability.scale_factor);
+    settings["stability_seed"] = std::to_string(detector_options.stability.seed);
+  }
+
+  // The output first: it is locked and checked (settings when resuming, every path the run
+  // would write) before the detector loads its kernels and model.
+  for (const auto& input : args.inputs) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(input, ec)) options.protected_files.push_back(input);
+  }
+  if (!model.empty()) options.protected_files.push_back(model);
+  auto writer = FeatureWriter::Create(writer_options);
+  CheckExtractionOutputs(images, *writer, options);
+  for (const auto& stale : writer->stale_files_removed()) {
+    std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
+  }
 
   // --with-stability: lambda (spec section 5) of every output keypoint at its integer pixel,
   // with one fixed set of homographies (default StabilityOptions, seed 0) for every image. SS-ST
   // and RS-ST fill it themselves.
-  const bool stability_detector =
-      detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
   std::unique_ptr<StabilityScorer> scorer;
   std::vector<Homography> stability_homographies;
   if (args.with_stability && !stability_detector) {
     scorer = StabilityScorer::Create(detector_options.stability, args.device);
     stability_homographies = HomographySampler(detector_options.stability).Sample();
   }
-  if (stability_detector) {
-    writer_options.attributes["stability_saliency_threshold"] =
-        std::to_string(detector_options.stability_saliency_threshold);
-  }
-  if (detector_options.kind == DetectorKind::kNessSt &&
-      detector_options.ness_saliency_threshold > 0) {
-    writer_options.attributes["ness_saliency_threshold"] =
-        std::to_string(detector_options.ness_saliency_threshold);
-  }
-  if (args.with_stability || stability_detector) {
-    auto& attributes = writer_options.attributes;
-    attributes["stability_num_homographies"] =
-        std::to_string(detector_options.stability.num_homographies);
-    attributes["stability_scale_factor"] = std::to_string(detector_options.stability.scale_factor);
-    attributes["stability_seed"] = std::to_string(detector_options.stability.seed);
-  }
-
   auto detector = Detector::Create(detector_options);
   const long long device_max_pixels = MaxImagePixels(detector->device());
   const long long max_pixels =
       args.max_pixels > 0 ? std::min(args.max_pixels, device_max_pixels) : device_max_pixels;
-  auto writer = FeatureWriter::Create(writer_options);
+  // The decoders refuse images whose header declares more pixels, before decoding them.
+  options.load.max_pixels = max_pixels;
+  options.load.max_pixels_name =
+      max_pixels < device_max_pixels
+          ? "the --max-pixels limit of " + std::to_string(max_pixels) + " pixels"
+          : "the device limit of " + std::to_string(max_pixels) + " pixels (" +
+                detector->device().name + ", " +
+                std::to_string(detector->device().global_memory_bytes >> 20) + " MiB at " +
+                std::to_string(kDeviceBytesPerPixel) + " bytes per pixel, 32-bit indices)";
+  options.load.accept_corrupt = args.accept_corrupt;
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
   std::fprintf(stderr,
@@ -221,6 +280,7 @@ void RunExtract(const ExtractArgs& args) {
     progress.Message("ness extract: error: " + message);
   };
   g_cancel = false;
+  g_signal = 0;
   callbacks.cancel = &g_cancel;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -228,7 +288,16 @@ void RunExtract(const ExtractArgs& args) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   progress.Finish(s.written + s.skipped + s.failed, s.failed, s.seconds);
-  writer->Commit();
+  for (const auto& stale : s.stale_files_removed) {
+    std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
+  }
+  std::string commit_error;  // after an output error committing may fail the same way
+  try {
+    writer->Commit();
+  } catch (const Error& e) {
+    if (s.output_error.empty()) throw;
+    commit_error = e.what();
+  }
 
   const double rate = s.seconds > 0 ? s.written / s.seconds : 0;
   std::printf(
@@ -244,10 +313,24 @@ void RunExtract(const ExtractArgs& args) {
       rate,
       writer_options.output.c_str());
   std::fflush(stdout);
+  if (!s.output_error.empty()) {
+    const int left = s.total - s.written - s.skipped - s.failed;
+    const std::string kept =
+        commit_error.empty()
+            ? "the output holds the " + std::to_string(s.written + s.skipped) + " finished ones"
+            : "finishing the output failed too (" + commit_error +
+                  "), it keeps its last checkpoint";
+    throw Error("the output cannot take more (" + s.output_error + "); stopped with " +
+                std::to_string(left) + " images left, " + kept +
+                ": fix that (free space, a writable folder) and rerun with --resume");
+  }
   if (s.cancelled) {
     const int left = s.total - s.written - s.skipped - s.failed;
-    throw Error("interrupted with " + std::to_string(left) +
-                " images left; the output holds the finished ones: rerun with --resume");
+    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
+    throw CommandExit(std::string("interrupted by ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT") +
+                          " with " + std::to_string(left) +
+                          " images left; the output holds the finished ones: rerun with --resume",
+                      128 + signal);
   }
   if (s.failed > 0) {
     throw Error(std::to_string(s.failed) + " of " + std::to_string(s.total) +
@@ -271,7 +354,7 @@ void RegisterExtractCommand(CLI::App& app) {
                 "none|sift|rootsift (default: sift for --format colmap, none otherwise)");
   c->add_option("--descriptor-size",
                 args->descriptor_size,
-                "cv::KeyPoint::size for SIFT in pixels (the patch is 6x this)")
+                "cv::KeyPoint::size for SIFT in pixels, in (0, 1024] (the patch is 6x this)")
       ->capture_default_str();
   c->add_option("--format", args->format, "hdf5 (hloc layout)|colmap|npz")->capture_default_str();
   c->add_option("--output,-o",
@@ -288,8 +371,23 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
   c->add_flag("--resume", args->resume, "skip images already in the output");
-  c->add_option("--threads", args->threads, "image decoding threads")->capture_default_str();
-  c->add_option("--queue", args->queue, "decoded images buffered ahead (default 2 x threads)");
+  c->add_option("--checkpoint-every",
+                args->checkpoint_every,
+                "hdf5: copy the output into place every N images, so that a hard stop keeps "
+                "them (0: off; at most ~5 % of the time; see --checkpoint-seconds)")
+      ->capture_default_str();
+  c->add_option("--checkpoint-seconds",
+                args->checkpoint_seconds,
+                "hdf5: ... or every T seconds, whichever comes first (0: off)")
+      ->capture_default_str();
+  c->add_flag("--accept-corrupt",
+              args->accept_corrupt,
+              "decode JPEGs with corrupt data as libjpeg does after a warning (damaged blocks "
+              "grey) instead of refusing them");
+  c->add_option("--threads", args->threads, "image decoding threads, in [1, 256]")
+      ->capture_default_str();
+  c->add_option(
+      "--queue", args->queue, "decoded images buffered ahead, in [1, 1024] (default 2 x threads)");
   c->add_option("--nms-size", args->nms_size, "non-maximum suppression window (odd)")
       ->capture_default_str();
   c->add_option("--border", args->border, "no keypoint closer than this to an edge (pixels)")
@@ -303,7 +401,7 @@ void RegisterExtractCommand(CLI::App& app) {
       ->check(CLI::IsMember({"newton", "tensor"}));
   c->add_option("--max-pixels",
                 args->max_pixels,
-                "refuse images with more pixels than this (default: the device limit)");
+                "refuse images with more pixels than this, >= 0 (default 0: the device limit)");
   c->add_option("--progress", args->progress, "auto|bar|lines|none (auto: bar on a terminal)")
       ->capture_default_str();
   AddDeviceOptions(c, &args->device);

@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: MIT
 // Entry point of the `ness` command: dispatches to subcommands, prints ness::Error messages to
-// stderr and returns 1 on failure, 0 on success.
+// stderr and returns 1 on failure, 0 on success (an interrupted command: 128 + the signal).
+// Running out of memory is reported the same way (std::bad_alloc), never through
+// std::terminate.
 #include <cstdio>
 #include <exception>
+#include <new>
 
 #include "ness/error.hpp"
 
@@ -30,8 +33,17 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const ness::cli::CommandExit& e) {
+    std::fprintf(stderr, "ness: %s\n", e.what());
+    return e.status();
   } catch (const ness::Error& e) {
     std::fprintf(stderr, "ness: error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc& e) {
+    std::fprintf(stderr,
+                 "ness: error: out of memory (%s): the options ask for more memory than this "
+                 "system grants; use smaller sizes (crop, batch, image, threads)\n",
+                 e.what());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ness: unexpected error: %s\n", e.what());

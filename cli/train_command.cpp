@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // `ness train`: every TrainingOptions field as an option with the paper's defaults; SIGINT and
-// SIGTERM set a flag that the training loop polls, so it checkpoints and exits cleanly.
+// SIGTERM set a flag that the training loop polls, so it checkpoints and stops; the command then
+// says so and exits with 128 + the signal (130 for SIGINT), never 0.
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <string>
 
 #include "ness/error.hpp"
 #include "ness/training.hpp"
@@ -35,8 +37,10 @@ void RegisterTrainCommand(CLI::App& app) {
   c->add_option("--data-root", o.data_root, "root for relative paths in the lists");
   c->add_option("--output", o.output_dir, "output dir: checkpoints, best model, log.jsonl")
       ->required();
-  c->add_option("--crop", o.crop_size, "random crop size, multiple of 16")->capture_default_str();
-  c->add_option("--batch", o.batch_size, "images per batch")->capture_default_str();
+  c->add_option("--crop", o.crop_size, "random crop size, a multiple of 16 in [16, 4096]")
+      ->capture_default_str();
+  c->add_option("--batch", o.batch_size, "images per batch, in [1, 1024] (crop^2 x batch <= 2^26)")
+      ->capture_default_str();
   c->add_option("--iterations", o.iterations, "total iterations")->capture_default_str();
   c->add_option("--lr", o.learning_rate, "Adam learning rate")->capture_default_str();
   c->add_option("--keypoints", o.num_keypoints, "n: keypoints per image")->capture_default_str();
@@ -89,6 +93,15 @@ void RegisterTrainCommand(CLI::App& app) {
     sigaction(SIGTERM, &sa, nullptr);
     const TrainingSummary s = Train(args->options, [] { return g_stop_signal != 0; });
     std::printf("%s", s.Summary().c_str());
+    std::fflush(stdout);
+    if (s.interrupted) {
+      const int signal = g_stop_signal != 0 ? static_cast<int>(g_stop_signal) : SIGINT;
+      throw CommandExit(std::string("interrupted by ") +
+                            (signal == SIGTERM ? "SIGTERM" : "SIGINT") + " after iteration " +
+                            std::to_string(s.iteration) + "; the checkpoint " + s.checkpoint +
+                            " holds it: continue with --resume",
+                        128 + signal);
+    }
   });
 }
 

@@ -11,9 +11,12 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <system_error>
 #include <thread>
 
 #include "ness/error.hpp"
+
+#include "libness/src/io/atomic_file.hpp"
 
 namespace ness {
 
@@ -26,18 +29,34 @@ struct Decoded {
 
 class DecodeQueue {
  public:
-  DecodeQueue(const std::vector<const ImageEntry*>& jobs, int threads, int capacity)
-      : jobs_(jobs), capacity_(capacity) {
-    for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+  DecodeQueue(const std::vector<const ImageEntry*>& jobs,
+              int threads,
+              int capacity,
+              const ImageLoadOptions& load)
+      : jobs_(jobs), capacity_(capacity), load_(load) {
+    try {
+      for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+    } catch (const std::system_error& e) {
+      // The system refused a thread (memory or process limits): stop the ones started, then
+      // report it (a joinable std::thread destroyed during unwinding would call terminate).
+      const size_t started = workers_.size();
+      Stop();
+      throw Error("cannot start " + std::to_string(threads) + " image decoding threads (" +
+                  std::to_string(started) + " started): " + e.what() +
+                  "; use fewer --threads or raise the memory / process limits");
+    }
   }
 
-  ~DecodeQueue() {
+  ~DecodeQueue() { Stop(); }
+
+  void Stop() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stop_ = true;
     }
     cv_.notify_all();
     for (auto& w : workers_) w.join();
+    workers_.clear();
   }
 
   // The decoded job `index` (blocks until ready). Call with index 0, 1, 2, ...
@@ -64,7 +83,7 @@ class DecodeQueue {
       }
       Decoded d;
       try {
-        d.image = LoadImage(jobs_[index]->path);
+        d.image = LoadImage(jobs_[index]->path, load_);
       } catch (const Error& e) {
         d.error = e.what();
       } catch (const std::exception& e) {
@@ -80,6 +99,7 @@ class DecodeQueue {
 
   const std::vector<const ImageEntry*>& jobs_;
   const size_t capacity_;
+  const ImageLoadOptions load_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<size_t, Decoded> ready_;
@@ -99,8 +119,26 @@ bool ExtractionOptions::Check(std::string* error) const {
     }
     return false;
   };
-  if (threads < 1) return fail("threads", threads, "threads >= 1");
-  if (queue_size < 1) return fail("queue_size", queue_size, "queue_size >= 1");
+  if (threads < 1 || threads > kMaxExtractionThreads)
+    return fail("threads", threads, "threads in [1, 256]");
+  if (queue_size < 1 || queue_size > kMaxExtractionQueue)
+    return fail("queue_size", queue_size, "queue_size in [1, 1024]");
+  if (checkpoint_images < 0) {
+    return fail("checkpoint_images", checkpoint_images, "checkpoint_images >= 0");
+  }
+  if (!(checkpoint_seconds >= 0)) {
+    if (error) {
+      *error =
+          "Invalid ExtractionOptions::checkpoint_seconds = " + std::to_string(checkpoint_seconds) +
+          ". Violated constraint: >= 0";
+    }
+    return false;
+  }
+  std::string load_error;
+  if (!load.Check(&load_error)) {
+    if (error) *error = "Invalid ExtractionOptions::load: " + load_error;
+    return false;
+  }
   return true;
 }
 
@@ -118,6 +156,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
   if (!callbacks.detect) throw InvalidArgument("RunExtraction: callbacks.detect is required");
+  CheckExtractionOutputs(images, writer, options);
   const auto start = std::chrono::steady_clock::now();
   ExtractionSummary summary;
   summary.total = static_cast<int>(images.size());
@@ -149,8 +188,33 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       jobs.push_back(&e);
     }
   }
-  DecodeQueue queue(jobs, options.threads, options.queue_size);
+  for (const std::string& dir : {options.save_maps_dir, options.draw_dir}) {
+    if (dir.empty()) continue;
+    for (auto& f : io::RemoveStaleTempFiles(dir, true)) {
+      summary.stale_files_removed.push_back(std::move(f));
+    }
+  }
+  DecodeQueue queue(jobs, options.threads, options.queue_size, options.load);
   const bool keep_maps = !options.save_maps_dir.empty();
+
+  // Checkpoints: by count or time, never closer than 20 x the last one's duration.
+  auto last_checkpoint = std::chrono::steady_clock::now();
+  double last_checkpoint_seconds = 0;
+  int since_checkpoint = 0;
+  auto maybe_checkpoint = [&] {
+    if (since_checkpoint == 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_checkpoint).count();
+    const bool due =
+        (options.checkpoint_images > 0 && since_checkpoint >= options.checkpoint_images) ||
+        (options.checkpoint_seconds > 0 && since >= options.checkpoint_seconds);
+    if (!due || since < 20 * last_checkpoint_seconds) return;
+    writer.Checkpoint();
+    last_checkpoint = std::chrono::steady_clock::now();
+    last_checkpoint_seconds = std::chrono::duration<double>(last_checkpoint - now).count();
+    since_checkpoint = 0;
+    ++summary.checkpoints;
+  };
 
   for (size_t i = 0; i < images.size(); ++i) {
     if (callbacks.cancel && callbacks.cancel->load()) {
@@ -174,6 +238,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       report();
       continue;
     }
+    bool writing = false;  // an IoError while writing means the outputs cannot take more
     try {
       Detection detection = callbacks.detect(decoded.image, keep_maps);
       ImageFeatures features;
@@ -185,31 +250,40 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
         if (!std::isnan(k.stability)) features.has_stability = true;
       }
       if (callbacks.describe) callbacks.describe(decoded.image, &features);
+      writing = true;
       if (keep_maps) {
         if (detection.score_map.empty()) {
           throw InvalidArgument("the detector returned no score map for --save-maps");
         }
-        WriteNpyMap((std::filesystem::path(options.save_maps_dir) / (entry.name + ".npy")).string(),
-                    detection.score_map);
+        WriteNpyMap(ScoreMapPath(options, entry.name), detection.score_map);
         if (!detection.ness_map.empty()) {
-          WriteNpyMap(
-              (std::filesystem::path(options.save_maps_dir) / (entry.name + ".ness.npy")).string(),
-              detection.ness_map);
+          WriteNpyMap(NessMapPath(options, entry.name), detection.ness_map);
         }
       }
       if (!options.draw_dir.empty()) {
-        WritePng(ReplaceExtension(options.draw_dir, entry.name, ".png"),
+        WritePng(DrawingPath(options, entry.name),
                  DrawKeypoints(decoded.image, features.keypoints));
       }
       writer.Write(features);
       ++summary.written;
+      ++since_checkpoint;
       summary.keypoints += static_cast<long long>(features.keypoints.size());
+    } catch (const IoError& e) {
+      fail(entry.path + ": " + e.what());
+      if (writing) {
+        // A full disk, a read-only or vanished folder: every further image would fail the
+        // same way, so stop (the caller commits what was written and reports it).
+        summary.output_error = e.what();
+        report();
+        break;
+      }
     } catch (const Error& e) {
       fail(entry.path + ": " + e.what());
     } catch (const cv::Exception& e) {
       fail(entry.path + ": OpenCV error: " + e.what());
     }
     report();
+    maybe_checkpoint();  // a failing checkpoint (disk full) throws: the run cannot go on safely
   }
   summary.seconds = elapsed();
   return summary;

@@ -195,7 +195,7 @@ def test_bad_inputs():
     check("extracted 1 of 8 images" in p.stdout, "good image still processed: " + p.stdout)
     check(sorted(h5_groups(out)) == ["good.jpg"], "output holds the good image")
     p = run("--max-pixels", "1000", "-o", os.path.join(d, "small.h5"), BUILDING, expect=1)
-    check("868 x 600 (520800 pixels) is larger than the --max-pixels limit of 1000" in p.stderr,
+    check("declares 868 x 600 (520800 pixels), more than the --max-pixels limit of 1000" in p.stderr,
           "size limit message: " + p.stderr)
 
 
@@ -329,21 +329,21 @@ def test_interruption():
     p.wait()
     check(sorted(h5_groups(out)) == sorted(previous), "SIGKILL leaves the previous output")
     leftovers = [f for f in os.listdir(d) if f.startswith("f.h5") and f != "f.h5"]
-    check(all(f.startswith("f.h5.tmp.") for f in leftovers),
-          f"a killed run leaves only f.h5.tmp.* (git-ignored): {leftovers}")
+    check(all(f.startswith("f.h5.tmp.") or f == "f.h5.lock" for f in leftovers),
+          f"a killed run leaves only f.h5.tmp.* and its lock file: {leftovers}")
     # SIGINT mid-run: the finished images are committed, --resume completes the rest.
     shutil.rmtree(draw)
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for_drawings(3, p)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate()
-    check(p.returncode == 1 and "rerun with --resume" in err, f"SIGINT: {p.returncode} {err}")
+    check(p.returncode == 130 and "ness: interrupted by SIGINT" in err and
+          "rerun with --resume" in err, f"SIGINT: {p.returncode} {err}")
     partial = h5_groups(out)
     check(0 < len(partial) < 40, f"SIGINT commits the finished images ({len(partial)})")
-    for f in os.listdir(d):
-        if ".tmp." in f:
-            os.remove(os.path.join(d, f))  # the SIGKILLed run's temporary file
     r = run("--resume", "--descriptor", "sift", "-o", out, imgs)
+    check(not any(".tmp." in f or f.endswith(".lock") for f in os.listdir(d)),
+          f"the SIGKILLed run's working file is removed: {os.listdir(d)}")
     check(f"{len(partial)} skipped" in r.stdout, r.stdout)
     check(len(h5_groups(out)) == 40, "resume completes the run")
 

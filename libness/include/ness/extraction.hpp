@@ -17,10 +17,16 @@
 
 namespace ness {
 
+// Bounds of ExtractionOptions::threads and queue_size: each decoding thread holds a stack and
+// a decoded image, each queue slot a decoded image.
+constexpr int kMaxExtractionThreads = 256;
+constexpr int kMaxExtractionQueue = 1024;
+
 struct ExtractionOptions {
-  // Decoding threads (>= 1). The detector runs on the calling thread.
+  // Decoding threads, in [1, kMaxExtractionThreads]. The detector runs on the calling thread.
+  // When the system cannot start them all, RunExtraction throws ness::Error.
   int threads = 2;
-  // Decoded images waiting for the detector, at most (>= 1): bounds memory.
+  // Decoded images waiting for the detector, at most, in [1, kMaxExtractionQueue]: bounds memory.
   int queue_size = 4;
   // Skip images the writer already Contains().
   bool resume = false;
@@ -29,6 +35,17 @@ struct ExtractionOptions {
   // "<draw_dir>/<name with its extension replaced by .png>".
   std::string save_maps_dir;
   std::string draw_dir;
+  // How the decoder threads read images (size and pixel limits, corrupt JPEG data).
+  ImageLoadOptions load;
+  // Files besides the images that no output may replace (list files, the model).
+  std::vector<std::string> protected_files;
+  // Durable progress: writer.Checkpoint() after `checkpoint_images` written images or
+  // `checkpoint_seconds` seconds, whichever comes first (0 turns a trigger off), so that a run
+  // killed hard keeps every image finished before the last checkpoint. A checkpoint copies the
+  // whole hdf5 output, so the next one waits at least 20 times as long as the last one took:
+  // checkpoints cost at most about 5 % of the run however large the output grows.
+  int checkpoint_images = 500;
+  double checkpoint_seconds = 120;
 
   bool Check(std::string* error) const;
 };
@@ -60,13 +77,40 @@ struct ExtractionSummary {
   int skipped = 0;  // already in the output (resume)
   int failed = 0;   // errors (decoding, detection, writing)
   bool cancelled = false;
+  // Non-empty when writing an image's outputs failed with IoError (disk full, read-only file
+  // system): the run stopped there; the message names the file and the reason.
+  std::string output_error;
   double seconds = 0;
   long long keypoints = 0;  // over the written images
+  int checkpoints = 0;      // writer.Checkpoint() calls
   std::vector<std::string> errors;
+  // Temporary files of ended runs removed from the score-map and drawing folders.
+  std::vector<std::string> stale_files_removed;
 };
 
+// Checks the files a run would write before any work (RunExtraction calls it first; call it
+// earlier to fail before loading a detector). For every image to be processed (no `error`, not
+// skipped by resume): its name is usable (relative, no '..'), and its score maps, drawing and
+// the writer's PlannedFiles lie inside their folders (symbolic links resolved), replace no
+// input (an image, options.protected_files; compared by device and inode), are not existing
+// directories, and neither coincide nor need a folder where another is a file (the drawings
+// of x.png and x.jpg are both x.png); the writer's NameConflicts are refused too. Throws
+// InvalidArgument listing the problems (the first 10 and a count).
+void CheckExtractionOutputs(const std::vector<ImageEntry>& images,
+                            const FeatureWriter& writer,
+                            const ExtractionOptions& options);
+
+// Where RunExtraction writes the score map, the NeSS map (ness-st) and the drawing of `name`:
+// "<save_maps_dir>/<name>.npy", "<save_maps_dir>/<name>.ness.npy",
+// "<draw_dir>/<name with its extension replaced by .png>".
+std::string ScoreMapPath(const ExtractionOptions& options, const std::string& name);
+std::string NessMapPath(const ExtractionOptions& options, const std::string& name);
+std::string DrawingPath(const ExtractionOptions& options, const std::string& name);
+
 // Runs the pipeline. Per-image errors (ness::Error, cv::Exception) are counted and reported;
-// errors of the writer's Commit() and of the options throw. Does not call writer.Commit().
+// an IoError while writing an image's outputs also stops the run (output_error). Errors of
+// the options, of CheckExtractionOutputs and of writer.Checkpoint() throw (the output then
+// keeps its last checkpoint). Does not call writer.Commit().
 ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,
