@@ -115,9 +115,9 @@ def test_threads_under_memory_limit():
     d = fresh("threads")
     p = run("--threads", "2", "-o", os.path.join(d, "ok.h5"), BUILDING, preexec=limits,
             expect=None)
-    if p.returncode != 0:  # a device driver that needs more address space than the limit
-        print("   (skipped: the limits leave too little even for 2 threads)\n" + p.stderr[-500:])
-        return
+    # A device driver that needs more address space than the limit would fail here: that is a
+    # failure of this test's assumptions, reported as such rather than skipped.
+    check(p.returncode == 0, "2 threads must run under the limits: " + p.stderr[-500:])
     p = run("--threads", "200", "-o", os.path.join(d, "f.h5"), BUILDING, preexec=limits,
             expect=1)
     check("thread" in error_of(p) and "200" in error_of(p), "thread failure message: " + p.stderr)
@@ -404,7 +404,7 @@ def test_hard_stop_keeps_checkpointed_images():
 def mounted_tmpfs(path, options):
     """Mounts a tmpfs at path (root in a container that allows it); False when it cannot."""
     os.makedirs(path, exist_ok=True)
-    if os.environ.get("NESS_TEST_NO_MOUNT") or os.geteuid() != 0:
+    if os.geteuid() != 0:
         return False
     return subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", path],
                           capture_output=True).returncode == 0
@@ -414,9 +414,13 @@ def test_full_disk_and_read_only():
     # Full-disk and read-only file-system errors came without the reason, once per image.
     d, imgs = collection("fs", 8)
     ro, full = os.path.join(d, "ro"), os.path.join(d, "full")
+    if os.environ.get("NESS_TEST_NO_MOUNT"):
+        print("   (left out: NESS_TEST_NO_MOUNT is set)")
+        return
     if not (mounted_tmpfs(ro, "ro,size=1m") and mounted_tmpfs(full, "size=2m")):
-        print("   (skipped: cannot mount a tmpfs here)")
         subprocess.run(["umount", ro], capture_output=True)
+        check(False, "this case mounts a tmpfs (root, and a container that allows mounts); "
+              "set NESS_TEST_NO_MOUNT=1 to leave it out")
         return
     try:
         p = run("-o", os.path.join(ro, "f.h5"), imgs, expect=1)
