@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-format
   python3-torch  # tests/python: the PyTorch cross-check of the U-Net (test-only)
+  clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer, ASan and UBSan of clang
 )
 if [[ "${1:-}" == "--with-dev-tools" ]]; then
   packages+=(clang-tidy)

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -298,9 +300,20 @@ cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
   auto check_pixels = [&](int64_t width, int64_t height, const std::string& source) {
     const double pixels = static_cast<double>(width) * static_cast<double>(height);
     if (pixels > static_cast<double>(options.max_pixels)) {
+      // A header can declare more than 2^63 pixels (two 32-bit sizes): exact in 64 unsigned
+      // bits when both sizes are below 2^32, otherwise printed from the double.
+      char count[32];
+      if (width >= 0 && height >= 0 && width < (int64_t{1} << 32) && height < (int64_t{1} << 32)) {
+        std::snprintf(
+            count,
+            sizeof count,
+            "%llu",
+            static_cast<unsigned long long>(width) * static_cast<unsigned long long>(height));
+      } else {
+        std::snprintf(count, sizeof count, "%.0f", pixels);
+      }
       throw IoError(path + ": " + source + " " + std::to_string(width) + " x " +
-                    std::to_string(height) + " (" + std::to_string(static_cast<long long>(pixels)) +
-                    " pixels), more than " + limit);
+                    std::to_string(height) + " (" + count + " pixels), more than " + limit);
     }
   };
   if (header.has_size) {

@@ -48,9 +48,12 @@ hid_t Hdf5NativeType(const std::string& descr) {
   return H5T_NATIVE_UINT8;
 }
 
-std::set<std::string> Hdf5ImageGroups(hid_t file) {
+std::set<std::string> Hdf5ImageGroups(hid_t file, const std::string& path) {
   std::set<std::string> names;
-  H5Ovisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, CollectImageGroup, &names);
+  if (H5Ovisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, CollectImageGroup, &names) < 0) {
+    throw IoError(path +
+                  ": cannot list the images of the HDF5 file (a damaged file?): " + Hdf5Reason());
+  }
   return names;
 }
 

@@ -16,8 +16,10 @@ namespace ness::io {
 hid_t Hdf5FileType(const std::string& descr);
 hid_t Hdf5NativeType(const std::string& descr);
 
-// "a/b.jpg" for every group of `file` holding a `keypoints` dataset.
-std::set<std::string> Hdf5ImageGroups(hid_t file);
+// "a/b.jpg" for every group of `file` holding a `keypoints` dataset. Throws IoError naming
+// `path` when the file cannot be walked (a damaged object header or link table): a resumed
+// file must list every image it holds.
+std::set<std::string> Hdf5ImageGroups(hid_t file, const std::string& path);
 
 // A fixed-length string attribute of `object`; nullopt when absent or not a string.
 std::optional<std::string> ReadStringAttribute(hid_t object, const std::string& name);

@@ -63,7 +63,12 @@ class Hdf5Writer : public FeatureWriter {
         throw IoError(out + ": cannot copy for resuming: " + ec.message());
       }
       Open();
-      names_ = Hdf5ImageGroups(file_);
+      try {
+        names_ = Hdf5ImageGroups(file_, out);
+      } catch (...) {
+        Abandon();  // the working copy is removed; the output stays as it was
+        throw;
+      }
       CheckSettings();
     } else {
       file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);

@@ -4,10 +4,12 @@
 
 #include <zlib.h>
 
+#include <climits>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 
 #include "ness/error.hpp"
@@ -66,7 +68,8 @@ void Decode(const std::string& raw,
   if (descr.size() < 3) throw IoError(what + ": unsupported dtype '" + descr + "'");
   const char order = descr[0], kind = descr[1];
   const std::string digits = descr.substr(2);
-  if (digits.find_first_not_of("0123456789") != std::string::npos) {
+  // At most 6 digits: no supported item is larger (and std::stoul cannot overflow).
+  if (digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) {
     throw IoError(what + ": unsupported dtype '" + descr + "'");
   }
   const size_t n = std::stoul(digits);
@@ -74,7 +77,7 @@ void Decode(const std::string& raw,
     throw IoError(what + ": big-endian dtype '" + descr + "' is not supported");
   }
   const size_t size = kind == 'U' ? 4 * n : n;
-  if (size == 0 || raw.size() < count * size) throw IoError(what + ": array data is truncated");
+  if (size == 0 || raw.size() / size < count) throw IoError(what + ": array data is truncated");
   out->data.clear();
   out->strings.clear();
   if (kind == 'U' || kind == 'S') {
@@ -146,15 +149,50 @@ struct Obj {
   Ref callable, args, state;              // object built by REDUCE / BUILD
 };
 
-Ref Make(Obj::Kind k) {
+Ref MakeObj(Obj::Kind k) {
   auto o = std::make_shared<Obj>();
   o->kind = k;
   return o;
 }
 
+// A pickle dimension or count: an integer in [0, INT_MAX].
+int Dimension(const Ref& d, const std::string& what) {
+  if (!d || d->kind != Obj::kInt || d->i < 0 || d->i > INT_MAX) {
+    throw IoError(what + ": an array dimension is not an integer in [0, 2^31)");
+  }
+  return static_cast<int>(d->i);
+}
+
+// The product of `shape`, refused when it exceeds `limit` (the elements the data can hold).
+size_t ElementCount(const std::vector<int>& shape, size_t limit, const std::string& what) {
+  size_t count = 1;
+  for (int d : shape) {
+    if (d < 0) throw IoError(what + ": negative array dimension");
+    if (d == 0) return 0;
+    if (count > limit / static_cast<size_t>(d)) {
+      throw IoError(what + ": the array's shape holds more elements than its data");
+    }
+    count *= static_cast<size_t>(d);
+  }
+  return count;
+}
+
 class Unpickler {
  public:
   Unpickler(const std::string& bytes, std::string what) : b_(bytes), what_(std::move(what)) {}
+  Unpickler(const Unpickler&) = delete;
+  Unpickler& operator=(const Unpickler&) = delete;
+  // A pickle can make objects refer to themselves (APPEND a list to itself through the memo):
+  // the links are cut here, so no reference cycle outlives the parse.
+  ~Unpickler() {
+    for (const Ref& o : all_) {
+      o->items.clear();
+      o->dict.clear();
+      o->callable.reset();
+      o->args.reset();
+      o->state.reset();
+    }
+  }
 
   Ref Run() {
     while (true) {
@@ -245,7 +283,8 @@ class Unpickler {
         case 0x86:
         case 0x87: {
           auto t = Make(Obj::kTuple);
-          const int n = op - 0x84;
+          const size_t n = op - 0x84u;
+          if (stack_.size() < n) throw IoError(what_ + ": malformed pickle (stack underflow)");
           t->items.assign(stack_.end() - n, stack_.end());
           stack_.resize(stack_.size() - n);
           Push(t);
@@ -355,6 +394,11 @@ class Unpickler {
     pos_ = end + 1;
     return s;
   }
+  Ref Make(Obj::Kind k) {
+    Ref o = MakeObj(k);
+    all_.push_back(o);
+    return o;
+  }
   void Push(Ref r) { stack_.push_back(std::move(r)); }
   void PushStr(Obj::Kind k, size_t n) {
     auto o = Make(k);
@@ -394,6 +438,7 @@ class Unpickler {
   size_t pos_ = 0;
   std::vector<Ref> stack_;
   std::map<size_t, Ref> memo_;
+  std::vector<Ref> all_;  // every object made, for the destructor
 };
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
@@ -444,6 +489,7 @@ bool ToArray(const Ref& o, const std::string& what, NpyArray* out) {
   if (!dtype || dtype->kind != Obj::kObject || !dtype->args || dtype->args->items.empty()) {
     throw IoError(what + ": ndarray without a dtype");
   }
+  if (dtype->args->items[0]->kind != Obj::kStr) throw IoError(what + ": ndarray without a dtype");
   std::string code = dtype->args->items[0]->s;  // "f8"
   std::string order = "<";
   if (dtype->state && dtype->state->kind == Obj::kTuple && dtype->state->items.size() > 1 &&
@@ -453,25 +499,28 @@ bool ToArray(const Ref& o, const std::string& what, NpyArray* out) {
   if (order == "|" || order == "=") order = "<";
   if (st[3]->kind == Obj::kBool && st[3]->i)
     throw IoError(what + ": Fortran-order arrays are not supported");
-  size_t count = 1;
   out->shape.clear();
-  for (const Ref& d : shape->items) {
-    out->shape.push_back(static_cast<int>(d->i));
-    count *= static_cast<size_t>(d->i);
-  }
+  for (const Ref& d : shape->items) out->shape.push_back(Dimension(d, what));
+  const size_t count = ElementCount(out->shape, raw.size(), what);
   Decode(raw, order + code, count, what, out);
   return true;
 }
 
-// Finds the first dict inside the pickled object (the 0-d object array's element).
-Ref FindDict(const Ref& o, int depth = 0) {
-  if (!o || depth > 8) return nullptr;
+// Finds the first dict inside the pickled object (the 0-d object array's element). Objects
+// shared through the memo are visited once (a pickle of n bytes can nest n^8 paths).
+Ref FindDict(const Ref& o, std::set<const Obj*>* seen, int depth = 0) {
+  if (!o || depth > 8 || !seen->insert(o.get()).second) return nullptr;
   if (o->kind == Obj::kDict) return o;
   for (const Ref& r : o->items) {
-    if (Ref d = FindDict(r, depth + 1)) return d;
+    if (Ref d = FindDict(r, seen, depth + 1)) return d;
   }
-  if (o->state) return FindDict(o->state, depth + 1);
+  if (o->state) return FindDict(o->state, seen, depth + 1);
   return nullptr;
+}
+
+Ref FindDict(const Ref& o) {
+  std::set<const Obj*> seen;
+  return FindDict(o, &seen);
 }
 
 struct NpyHeader {
@@ -499,22 +548,46 @@ NpyHeader ParseHeader(const std::string& b, const std::string& what) {
   const std::string h = b.substr(start, len);
   NpyHeader out;
   out.data_offset = start + len;
-  auto value_after = [&](const std::string& key) {
+  // The header is a Python dict literal, e.g. {'descr': '<f8', 'fortran_order': False,
+  // 'shape': (3, 4), }: each value must have the form NumPy writes.
+  auto value_at = [&](const std::string& key) {
     const size_t k = h.find("'" + key + "'");
     if (k == std::string::npos) throw IoError(what + ": .npy header lacks '" + key + "'");
-    return h.find(':', k) + 1;
+    size_t p = h.find_first_not_of(' ', k + key.size() + 2);
+    if (p == std::string::npos || h[p] != ':') {
+      throw IoError(what + ": malformed .npy header (no ':' after '" + key + "')");
+    }
+    p = h.find_first_not_of(' ', p + 1);
+    if (p == std::string::npos) throw IoError(what + ": malformed .npy header ('" + key + "')");
+    return p;
   };
-  size_t p = h.find('\'', value_after("descr"));
-  out.descr = h.substr(p + 1, h.find('\'', p + 1) - p - 1);
-  p = value_after("fortran_order");
-  out.fortran = h.compare(h.find_first_not_of(' ', p), 4, "True") == 0;
-  p = h.find('(', value_after("shape"));
-  const std::string dims = h.substr(p + 1, h.find(')', p) - p - 1);
+  size_t p = value_at("descr");
+  const size_t close = h[p] == '\'' ? h.find('\'', p + 1) : std::string::npos;
+  if (close == std::string::npos) throw IoError(what + ": unsupported .npy dtype (not a string)");
+  out.descr = h.substr(p + 1, close - p - 1);
+  p = value_at("fortran_order");
+  if (h.compare(p, 4, "True") == 0) {
+    out.fortran = true;
+  } else if (h.compare(p, 5, "False") != 0) {
+    throw IoError(what + ": malformed .npy header ('fortran_order' is not True or False)");
+  }
+  p = value_at("shape");
+  const size_t end = h[p] == '(' ? h.find(')', p) : std::string::npos;
+  if (end == std::string::npos) throw IoError(what + ": malformed .npy header ('shape')");
+  const std::string dims = h.substr(p + 1, end - p - 1);
   std::stringstream ds(dims);
   std::string tok;
   while (std::getline(ds, tok, ',')) {
-    if (tok.find_first_not_of(' ') == std::string::npos) continue;
-    out.shape.push_back(std::stoi(tok));
+    const size_t first = tok.find_first_not_of(' ');
+    if (first == std::string::npos) continue;
+    const size_t last = tok.find_last_not_of(' ');
+    const std::string digits = tok.substr(first, last - first + 1);
+    if (digits.empty() || digits.size() > 10 ||
+        digits.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoll(digits) > INT_MAX) {
+      throw IoError(what + ": .npy shape entry '" + digits + "' is not an integer in [0, 2^31)");
+    }
+    out.shape.push_back(std::stoi(digits));
   }
   return out;
 }
@@ -613,8 +686,8 @@ NpyContent ParseNpy(const std::string& b, const std::string& what) {
   const NpyHeader h = ParseHeader(b, what);
   NpyContent c;
   if (h.fortran) throw IoError(what + ": Fortran-order arrays are not supported");
-  size_t count = 1;
-  for (int d : h.shape) count *= static_cast<size_t>(d);
+  // Every element takes at least one byte of the file.
+  const size_t count = ElementCount(h.shape, b.size(), what);
   if (h.descr.find('O') == std::string::npos) {
     c.array.shape = h.shape;
     std::string descr = h.descr;
@@ -629,7 +702,7 @@ NpyContent ParseNpy(const std::string& b, const std::string& what) {
     throw IoError(what + ": the pickle is not an object array");
   }
   c.is_object = true;
-  for (const Ref& d : root->state->items[1]->items) c.shape.push_back(static_cast<int>(d->i));
+  for (const Ref& d : root->state->items[1]->items) c.shape.push_back(Dimension(d, what));
   for (const Ref& r : root->state->items[4]->items) c.objects.push_back(ToValue(r, what));
   if (c.objects.size() != count) {
     throw IoError(what + ": object array holds " + std::to_string(c.objects.size()) +
@@ -710,6 +783,9 @@ std::map<std::string, std::string> ReadNpzEntries(const std::string& path) {
     if (method == 0) {
       raw = packed;
     } else if (method == 8) {
+      // Deflate expands at most 1032-fold: a larger stated size is corrupt, and is not
+      // allocated.
+      if (usize / 1032 > csize + 1) throw IoError(where + ": corrupt sizes");
       raw = Inflate(packed, usize, where);
     } else {
       throw IoError(where + ": unsupported zip compression method " + std::to_string(method));

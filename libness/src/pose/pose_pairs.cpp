@@ -121,8 +121,9 @@ std::vector<PosePair> LoadPairsText(const std::string& path) {
     if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1])) {
       throw IoError(Where(path, line_no) + ": rot0/rot1 must be integers (quarter turns)");
     }
-    p.rot0 = ((static_cast<int>(v[0]) % 4) + 4) % 4;
-    p.rot1 = ((static_cast<int>(v[1]) % 4) + 4) % 4;
+    // Reduced modulo 4 as doubles: an integer such as 1e300 does not fit an int.
+    p.rot0 = static_cast<int>(std::fmod(std::fmod(v[0], 4.0) + 4.0, 4.0));
+    p.rot1 = static_cast<int>(std::fmod(std::fmod(v[1], 4.0) + 4.0, 4.0));
     for (int k = 0; k < 9; ++k) {
       p.K0.val[k] = v[2 + k];
       p.K1.val[k] = v[11 + k];

@@ -1,0 +1,14 @@
+// SPDX-License-Identifier: MIT
+// Fuzzes the .npy reader (numeric, string and pickled object arrays): any bytes parse or throw
+// ness::Error.
+#include <cstdint>
+#include <string>
+
+#include "fuzz/fuzz_util.hpp"
+#include "libness/src/pose/npy_reader.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string bytes(reinterpret_cast<const char*>(data), size);
+  ness::fuzz::Parses([&] { (void)ness::pose_internal::ParseNpy(bytes, "fuzz.npy"); });
+  return 0;
+}
