@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ness/error.hpp"
+#include "ness/eval_result.hpp"
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
 #include "ness/pose_pairs.hpp"
@@ -190,6 +191,43 @@ TEST(PosePairsRegressionTest, HugeQuarterTurnIsReducedModuloFour) {
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(pairs[0].rot0, 0);  // 1e300 = 2^2 * ..., divisible by 4
   EXPECT_EQ(pairs[0].rot1, 3);  // -5 = -2 * 4 + 3
+}
+
+// A progressive JPEG frame header (64072 x 65496) behind a few extraneous bytes: the header
+// reader stopped at them, libjpeg skips them, and with --accept-corrupt it allocated the
+// frame's coefficients (over 2 GiB) before the pixel limit was ever checked.
+TEST(ImageRegressionTest, JpegFrameHeaderBehindExtraneousBytesIsChecked) {
+  const fs::path source =
+      fs::path(test::SourceDir()) / "fuzz/corpus/image/crash-jpeg-bytes-before-sof";
+  ASSERT_TRUE(fs::is_regular_file(source)) << source;
+  ImageLoadOptions options;
+  options.accept_corrupt = true;
+  EXPECT_NE(ErrorOf([&] {
+              LoadImage(source.string(), options);
+            }).find("the JPEG header declares 64072 x 65496 (4196459712 pixels), more than"),
+            std::string::npos);
+}
+
+// A CSV header naming a column twice: the row's field count was checked against the distinct
+// names (5), and the last column's index (7) then read past the row.
+TEST(PosePairsRegressionTest, RepeatedHeaderColumnIsRefused) {
+  const fs::path path = test::ScratchDir() / "pairs.csv";
+  WriteBytes(path,
+             "scene_name,image1,image2,calib1,image1,image2,calib1,calib2\n"
+             "s,a.jpg,b.jpg,c.npz,c.npz\n");
+  EXPECT_NE(ErrorOf([&] {
+              LoadPosePairs(path.string(), "", PoseLayout::kMegaDepth);
+            }).find("pairs.csv:1: header repeats column 'image1'"),
+            std::string::npos);
+}
+
+// A number beyond double: nlohmann::json threw its out_of_range (406), not a parse_error, and
+// the exception left the reader.
+TEST(EvalResultRegressionTest, NumberBeyondDoubleIsAnIoError) {
+  EXPECT_NE(ErrorOf([&] {
+              ParseEvalResult("{\"num_pairs\": 22222222222222222222E2222}", "r.json");
+            }).find("r.json: not valid JSON"),
+            std::string::npos);
 }
 
 // An HDF5 file whose object header is damaged: H5Ovisit failed, its status was not checked, and

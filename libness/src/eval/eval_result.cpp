@@ -93,7 +93,8 @@ EvalResult ParseEvalResult(const std::string& text, const std::string& source) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double ("1E400").
     throw IoError(source + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) throw IoError(source + ": a result file must hold a JSON object");

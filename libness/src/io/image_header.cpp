@@ -42,7 +42,12 @@ void Set(ImageHeader* h, int64_t width, int64_t height) {
 void ReadJpeg(const Bytes& b, ImageHeader* h) {
   size_t i = 2;
   while (b.Has(i, 4)) {
-    if (b[i] != 0xFF) return;
+    if (b[i] != 0xFF || b[i + 1] == 0x00) {
+      // Extraneous bytes before a marker: libjpeg skips them (with a warning) and reads the
+      // frame header behind them, so this reader does too.
+      ++i;
+      continue;
+    }
     const uint8_t marker = b[i + 1];
     if (marker == 0xFF) {  // fill byte
       ++i;

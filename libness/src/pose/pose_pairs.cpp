@@ -64,7 +64,12 @@ CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& requir
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     auto cells = SplitCsv(line);
     if (t.columns.empty()) {
-      for (size_t i = 0; i < cells.size(); ++i) t.columns[cells[i]] = i;
+      for (size_t i = 0; i < cells.size(); ++i) {
+        // Every row must have one field per header cell, and each column one index.
+        if (!t.columns.emplace(cells[i], i).second) {
+          throw IoError(Where(path, line_no) + ": header repeats column '" + cells[i] + "'");
+        }
+      }
       for (const auto& r : required) {
         if (!t.columns.count(r))
           throw IoError(Where(path, line_no) + ": header lacks column '" + r + "'");
