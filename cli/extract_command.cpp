@@ -68,12 +68,63 @@ extern "C" void OnSignal(int signal) {
   std::signal(SIGTERM, SIG_DFL);
 }
 
-// Pixels the device can take in one piece: 2^31 - 1 (32-bit indices in the kernels) and about
-// 40 bytes of device memory per pixel (input up to 16 B, grey, score and NMS maps).
+// The device's pixel limit for one image, by detector: the memory model of
+// docs/reliability.md (section Memory of NeSS-ST), checked against the size an image's header
+// declares, before its pixels are decoded.
+struct PixelLimit {
+  long long pixels = 0;
+  std::string reason;  // "pthread-haswell, 22057 MiB at 40 bytes per pixel"
+};
+
+// The classical detectors: about 40 bytes of device memory per pixel (input up to 16 B, grey,
+// score and NMS maps), 32-bit indices.
 constexpr long long kDeviceBytesPerPixel = 40;
-long long MaxImagePixels(const DeviceInfo& device) {
-  const long long by_memory = device.global_memory_bytes / kDeviceBytesPerPixel;
-  return std::min<long long>(by_memory > 0 ? by_memory : (1LL << 31) - 1, (1LL << 31) - 1);
+// NeSS-ST adds the U-Net. Its map is computed in tiles of at most 1280 x 1280 pixels (1024 map
+// pixels and a 128-pixel halo; NessModel::ComputeMap), so the activations of one tile, about
+// 1.45 KB per tile pixel (2.4 GB), come on top of buffers of the image's size (the float RGB
+// image and the map on the host, the classical maps): measured with /usr/bin/time -v, the table
+// of docs/reliability.md (section Memory of NeSS-ST).
+constexpr long long kNessStTileBytes = 1450LL * 1280 * 1280;
+constexpr long long kNessStBytesPerPixel = 150;
+// The widest tensors of a tile (80 channels x 4 bytes, halo included) must fit in one buffer.
+constexpr long long kNessStWidestTileBytes = 80LL * 4 * 1282 * 1298;
+
+PixelLimit MaxImagePixels(const DeviceInfo& device, DetectorKind kind) {
+  const long long int_limit = (1LL << 31) - 1;
+  const long long mib = device.global_memory_bytes >> 20;
+  PixelLimit limit;
+  if (kind != DetectorKind::kNessSt) {
+    const long long by_memory = device.global_memory_bytes / kDeviceBytesPerPixel;
+    limit.pixels = std::min<long long>(by_memory > 0 ? by_memory : int_limit, int_limit);
+    limit.reason = device.name + ", " + std::to_string(mib) + " MiB at " +
+                   std::to_string(kDeviceBytesPerPixel) + " bytes per pixel, 32-bit indices";
+    return limit;
+  }
+  limit.pixels = int_limit;
+  limit.reason = "NeSS-ST on " + device.name + ": 32-bit indices";
+  if (device.max_alloc_bytes > 0 && device.max_alloc_bytes < kNessStWidestTileBytes) {
+    // The device cannot hold a whole tile: only images of one smaller tile fit, at
+    // 80 x 4 bytes per pixel in its widest buffer.
+    limit.pixels = device.max_alloc_bytes / (80 * 4 + 8);
+    limit.reason = "NeSS-ST on " + device.name + ": its largest buffer of " +
+                   std::to_string(device.max_alloc_bytes >> 20) + " MiB holds the U-Net's " +
+                   "80-channel tensors of " + std::to_string(limit.pixels) + " pixels";
+    return limit;
+  }
+  const long long room = device.global_memory_bytes - kNessStTileBytes;
+  if (device.global_memory_bytes > 0 && room <= 0) {
+    // Less memory than a whole tile: images of one smaller tile, untiled.
+    limit.pixels = device.global_memory_bytes / 1450;
+    limit.reason = "NeSS-ST on " + device.name + ", " + std::to_string(mib) + " MiB at 1450 " +
+                   "bytes per pixel (less than a whole U-Net tile)";
+  } else if (device.global_memory_bytes > 0 && room / kNessStBytesPerPixel < limit.pixels) {
+    limit.pixels = room / kNessStBytesPerPixel;
+    limit.reason = "NeSS-ST on " + device.name + ", " + std::to_string(mib) +
+                   " MiB: " + std::to_string(kNessStTileBytes >> 20) +
+                   " MiB for a U-Net tile and " + std::to_string(kNessStBytesPerPixel) +
+                   " bytes per pixel";
+  }
+  return limit;
 }
 
 // The shortest decimal that reads back as `v` ("0.003", not std::to_string's "0.003000", which
@@ -219,7 +270,8 @@ void RunExtract(const ExtractArgs& args) {
     stability_homographies = HomographySampler(detector_options.stability).Sample();
   }
   auto detector = Detector::Create(detector_options);
-  const long long device_max_pixels = MaxImagePixels(detector->device());
+  const PixelLimit device_limit = MaxImagePixels(detector->device(), detector_options.kind);
+  const long long device_max_pixels = device_limit.pixels;
   const long long max_pixels =
       args.max_pixels > 0 ? std::min(args.max_pixels, device_max_pixels) : device_max_pixels;
   // The decoders refuse images whose header declares more pixels, before decoding them.
@@ -228,9 +280,7 @@ void RunExtract(const ExtractArgs& args) {
       max_pixels < device_max_pixels
           ? "the --max-pixels limit of " + std::to_string(max_pixels) + " pixels"
           : "the device limit of " + std::to_string(max_pixels) + " pixels (" +
-                detector->device().name + ", " +
-                std::to_string(detector->device().global_memory_bytes >> 20) + " MiB at " +
-                std::to_string(kDeviceBytesPerPixel) + " bytes per pixel, 32-bit indices)";
+                device_limit.reason + ")";
   options.load.accept_corrupt = args.accept_corrupt;
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
@@ -254,10 +304,7 @@ void RunExtract(const ExtractArgs& args) {
                               " pixels; downscale it or raise the limit");
       }
       throw InvalidArgument(size + "the device limit of " + std::to_string(max_pixels) +
-                            " pixels (" + detector->device().name + ", " +
-                            std::to_string(detector->device().global_memory_bytes >> 20) +
-                            " MiB at " + std::to_string(kDeviceBytesPerPixel) +
-                            " bytes per pixel, 32-bit indices); downscale it");
+                            " pixels (" + device_limit.reason + "); downscale it");
     }
     DetectOptions detect_options;
     detect_options.keep_maps = keep_maps;

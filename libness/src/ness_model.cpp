@@ -87,22 +87,49 @@ class NessModelImpl : public NessModel {
     engine_->SetWeights(file, path);
   }
 
+  // The map in one piece when the padded image fits one tile, else in overlapping tiles
+  // (docs/reliability.md, section Memory of NeSS-ST): tile origins and sizes are multiples of
+  // the size multiple, so every pooling window of a tile is one of the whole image, and each
+  // tile reaches NessTileHalo() pixels beyond the part of the map it gives, which covers the
+  // network's receptive field: that part is the untiled map (the zero padding of a cut edge only
+  // reaches into the halo). Device memory then follows the tile, not the image.
   cv::Mat ComputeMap(const cv::Mat& image) override {
     const cv::Mat rgb = ToRgbFloat(image);
     const int m = engine_->arch().size_multiple();
     const int h = (rgb.rows + m - 1) / m * m, w = (rgb.cols + m - 1) / m * m;
-    std::vector<float> nchw(size_t(3) * h * w, 0.0f);  // zero padding right / bottom
-    for (int y = 0; y < rgb.rows; ++y) {
-      const float* row = rgb.ptr<float>(y);
-      for (int x = 0; x < rgb.cols; ++x)
-        for (int c = 0; c < 3; ++c) nchw[(size_t(c) * h + y) * w + x] = row[3 * x + c];
-    }
-    const std::vector<float> out = engine_->Run(nchw, 1, h, w, false);
+    const int halo = NessTileHalo(engine_->arch());
+    const int span = tile_interior_ + 2 * halo;  // the largest tile
     cv::Mat map(rgb.rows, rgb.cols, CV_32FC1);
-    for (int y = 0; y < rgb.rows; ++y)
-      std::copy(
-          out.begin() + size_t(y) * w, out.begin() + size_t(y) * w + rgb.cols, map.ptr<float>(y));
+    if (h <= span && w <= span) {
+      Tile(rgb, 0, 0, h, w, 0, 0, rgb.rows, rgb.cols, &map);
+      return map;
+    }
+    for (int ty = 0; ty < h; ty += tile_interior_) {
+      for (int tx = 0; tx < w; tx += tile_interior_) {
+        const int y0 = std::max(0, ty - halo), y1 = std::min(h, ty + tile_interior_ + halo);
+        const int x0 = std::max(0, tx - halo), x1 = std::min(w, tx + tile_interior_ + halo);
+        Tile(rgb,
+             y0,
+             x0,
+             y1 - y0,
+             x1 - x0,
+             ty,
+             tx,
+             std::min(rgb.rows, ty + tile_interior_),
+             std::min(rgb.cols, tx + tile_interior_),
+             &map);
+      }
+    }
     return map;
+  }
+
+  void set_tile_interior(int pixels) {
+    const int m = engine_->arch().size_multiple();
+    if (pixels < m || pixels % m != 0) {
+      throw InvalidArgument("NeSS tile interior " + std::to_string(pixels) +
+                            " must be a positive multiple of " + std::to_string(m));
+    }
+    tile_interior_ = pixels;
   }
 
   const std::string& path() const override { return path_; }
@@ -117,7 +144,54 @@ class NessModelImpl : public NessModel {
   std::string path_;
   std::shared_ptr<host::Runtime> rt_;
   std::unique_ptr<host::nn::UNetEngine<float>> engine_;
+  int tile_interior_ = kNessTileInterior;
+
+  // Runs the network on rows [y0, y0 + th) x columns [x0, x0 + tw) of the zero-padded image and
+  // copies its map rows [my0, my1) x columns [mx0, mx1) (image coordinates) into *map.
+  void Tile(const cv::Mat& rgb,
+            int y0,
+            int x0,
+            int th,
+            int tw,
+            int my0,
+            int mx0,
+            int my1,
+            int mx1,
+            cv::Mat* map) {
+    std::vector<float> nchw(size_t(3) * th * tw, 0.0f);  // zero padding right / bottom
+    const int rows = std::min(th, rgb.rows - y0), cols = std::min(tw, rgb.cols - x0);
+    for (int y = 0; y < rows; ++y) {
+      const float* row = rgb.ptr<float>(y0 + y) + 3 * size_t(x0);
+      for (int x = 0; x < cols; ++x)
+        for (int c = 0; c < 3; ++c) nchw[(size_t(c) * th + y) * tw + x] = row[3 * x + c];
+    }
+    const std::vector<float> out = engine_->Run(nchw, 1, th, tw, false);
+    for (int y = my0; y < my1; ++y) {
+      const auto from = out.begin() + size_t(y - y0) * tw + (mx0 - x0);
+      std::copy(from, from + (mx1 - mx0), map->ptr<float>(y) + mx0);
+    }
+  }
 };
+
+int NessTileHalo(const host::nn::UNetArch& arch) {
+  // The receptive field's reach from an output pixel, in image pixels: per level l (scale 2^l)
+  // two 3x3 convolutions on the way down (2 * 2^l), the 2x2 max pooling below it (2^l), and
+  // on the way up the 2x2 transposed convolution into it (2^l) and two 3x3 convolutions
+  // (2 * 2^l). 122 for the 5 levels of NeSS-ST; rounded up to the size multiple (128).
+  int reach = 0;
+  for (int l = 0; l < arch.levels(); ++l) {
+    reach += 2 << l;
+    if (l + 1 < arch.levels()) reach += (1 << l) + (1 << l) + (2 << l);
+  }
+  const int m = arch.size_multiple();
+  return (reach + m - 1) / m * m;
+}
+
+void SetNessTileInterior(NessModel* model, int pixels) {
+  auto* impl = dynamic_cast<NessModelImpl*>(model);
+  if (impl == nullptr) throw InvalidArgument("SetNessTileInterior: not a NeSS model of libness");
+  impl->set_tile_interior(pixels);
+}
 
 std::unique_ptr<NessModel> LoadNessModel(const std::string& path,
                                          std::shared_ptr<host::Runtime> runtime) {

@@ -6,7 +6,9 @@
 # `ness: error: ...` naming the file and the problem (rc 1), never a crash, a hang or data loss.
 # Usage: extract_reliability_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR [TEST_NAME...]
 import hashlib
+import math
 import os
+import re
 import resource
 import shutil
 import signal
@@ -156,6 +158,42 @@ def test_header_size_before_decoding():
     p = run("--max-pixels", "1000", "-o", os.path.join(d, "f.h5"), BUILDING, expect=1)
     check("building.jpg: the JPEG header declares 868 x 600 (520800 pixels), more than the "
           "--max-pixels limit of 1000 pixels" in p.stderr, "--max-pixels message: " + p.stderr)
+
+
+def test_ness_st_memory_model():
+    # NeSS-ST needs more memory per pixel than the classical detectors (docs/reliability.md,
+    # section Memory of NeSS-ST): a 4000 x 4000 image ran 15 s and 7.2 GB into the U-Net, then
+    # failed with "Conv3x3Forward: index 2306304576 exceeds the kernels' int range". The U-Net
+    # now runs in tiles, and the pixel limit of NeSS-ST is the device's memory less one tile
+    # (2.4 GB) at 150 bytes per pixel, against 40 for the others; an image between the two
+    # limits is refused from its header for NeSS-ST alone, and the run's other image is
+    # still written.
+    devices = subprocess.run([NESS, "devices"], capture_output=True, text=True).stdout
+    mib = int(re.search(r"^\* .*?(\d+) MiB;", devices, re.M).group(1))
+    memory = mib << 20
+    ness_limit = min((memory - 1450 * 1280 * 1280) // 150, (1 << 31) - 1)
+    classic_limit = min(memory // 40, (1 << 31) - 1)
+    side = int(math.sqrt(ness_limit * 1.01)) + 1  # `ness devices` rounds down to MiB
+    check(side * side < classic_limit and side < 65536,
+          f"a device ({mib} MiB) where the two limits differ: {ness_limit} / {classic_limit}")
+    d = fresh("ness_limit")
+    huge = bytearray(_png(32, 32))
+    huge[16:24] = side.to_bytes(4, "big") * 2
+    with open(os.path.join(d, "huge.png"), "wb") as f:
+        f.write(bytes(huge))
+    img = os.path.join(d, "small.ppm")
+    small_image(img)
+    out = os.path.join(d, "n.h5")
+    p = run("--detector", "ness-st", "-k", "50", "-o", out, os.path.join(d, "huge.png"), img,
+            expect=1)
+    check(f"huge.png: the PNG header declares {side} x {side} ({side * side} pixels), more than "
+          "the device limit of" in p.stderr and "(NeSS-ST on" in p.stderr,
+          "NeSS-ST limit message: " + p.stderr)
+    check(list(h5_images(out)) == ["small.ppm"], "the other image is written: " + p.stderr)
+    # The classical detectors decode the same header (and find the file truncated).
+    p = run("-o", os.path.join(d, "s.h5"), os.path.join(d, "huge.png"), expect=1)
+    check("more than the device limit" not in p.stderr and "huge.png" in p.stderr,
+          "shi-tomasi limit: " + p.stderr)
 
 
 def _png(w, h):
@@ -444,7 +482,7 @@ def test_full_disk_and_read_only():
 
 TESTS = [test_full_disk_and_read_only, test_second_writer_is_refused, test_resume_refuses_other_settings,
          test_hard_stop_keeps_checkpointed_images, test_outputs_never_replace_inputs, test_nested_names, test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
-         test_header_size_before_decoding, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
+         test_header_size_before_decoding, test_ness_st_memory_model, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
 for test in TESTS:
     if ONLY and test.__name__ not in ONLY:
         continue

@@ -18,6 +18,7 @@
 #include "ness/error.hpp"
 
 #include "host/nn/safetensors.hpp"
+#include "libness/src/ness_model_internal.hpp"
 #include "tests/host/nn/unet_test_util.hpp"
 #include "tests/test_util.hpp"
 
@@ -95,6 +96,30 @@ TEST(NessModelTest, AnySizeIsZeroPaddedRightBottomAndCropped) {
     const int ph = (rows + 15) / 16 * 16, pw = (cols + 15) / 16 * 16;
     EXPECT_LE(MapError(map, ReferenceMap(path, bgr, ph, pw)), 1e-5) << rows << "x" << cols;
   }
+}
+
+// Large images are computed in tiles whose halo covers the receptive field
+// (docs/reliability.md, section Memory of NeSS-ST): the map is the untiled one within float
+// rounding (the kernels' summation order depends on the tensor width; 2.4e-7 seen, one ulp of
+// values near 2, where a halo short of the receptive field changes values by far more), and the
+// device holds a tile's activations instead of the image's.
+TEST(NessModelTest, TiledMapEqualsTheUntiledMap) {
+  const std::string path = SaveModel("m.safetensors");
+  auto whole = NessModel::Load(path);
+  auto tiled = NessModel::Load(path);
+  host::nn::TensorFile file = host::nn::ReadSafetensors(path);
+  EXPECT_EQ(internal::NessTileHalo(host::nn::InferArch(&file, path)), 128);
+  internal::SetNessTileInterior(tiled.get(), 112);  // tiles of up to 112 + 2 * 128 pixels
+  for (auto [rows, cols] : {std::pair{400, 420}, std::pair{50, 700}, std::pair{371, 385}}) {
+    const cv::Mat bgr = RandomBgr(rows, cols, test::TestSeed() + rows);
+    const cv::Mat a = whole->ComputeMap(bgr);
+    const cv::Mat b = tiled->ComputeMap(bgr);
+    ASSERT_EQ(b.size(), bgr.size());
+    EXPECT_GT(cv::norm(a, cv::NORM_INF), 0.0);
+    EXPECT_LE(cv::norm(a, b, cv::NORM_INF), 1e-5) << rows << "x" << cols;
+  }
+  EXPECT_LT(tiled->peak_device_bytes(), whole->peak_device_bytes());
+  EXPECT_THROW(internal::SetNessTileInterior(tiled.get(), 24), InvalidArgument);
 }
 
 TEST(NessModelTest, InputFormatsAgree) {
