@@ -60,6 +60,13 @@ void RegisterTrainCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--target", args->target, "stability (NeSS) or repeatability (NeRS)")
       ->capture_default_str();
+  c->add_option("--weak-weight",
+                o.weak_weight,
+                "loss weight of candidates with s <= t_Shi, in [0, 1] (0: the paper's mask)")
+      ->capture_default_str();
+  c->add_option("--photometric", o.photometric, "photometric augmentation strength in [0, 1]")
+      ->capture_default_str();
+  c->add_option("--init-model", o.init_model, "start from this model's weights (fine-tuning)");
   c->add_option("--width", o.network_width, "U-Net base width (paper 16)")->capture_default_str();
   c->add_option("--seed", o.seed, "seed: order, crops, homographies, weights")
       ->capture_default_str();

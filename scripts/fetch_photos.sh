@@ -4,14 +4,15 @@
 # packages (apt-get download + dpkg -x, no root needed for the extraction) into the gitignored
 # data/debian/, then copies the photos listed in data_lists/photos/benchmark_photos.txt into
 # data/photos/. Packages: opencv-doc (examples/data: graf1/graf3, H1to3p), python3-skimage
-# (skimage/data), plasma-workspace-wallpapers (KDE wallpapers, photographic ones).
+# (skimage/data), plasma-workspace-wallpapers (KDE wallpapers, photographic ones); for training
+# only: mate-backgrounds (nature photos), gnome-backgrounds (rendered 3D scenes).
 # Also checks the training/validation photos of data_lists/training/ (used in place).
 # Usage: scripts/fetch_photos.sh [--opencv-doc-only]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=data/debian
 mkdir -p "$root/deb" "$root/root" data/photos
-packages=(opencv-doc python3-skimage plasma-workspace-wallpapers)
+packages=(opencv-doc python3-skimage plasma-workspace-wallpapers mate-backgrounds gnome-backgrounds)
 [[ "${1:-}" == "--opencv-doc-only" ]] && packages=(opencv-doc)
 for pkg in "${packages[@]}"; do
   if ! ls "$root/deb/${pkg}"_*.deb >/dev/null 2>&1; then

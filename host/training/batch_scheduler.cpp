@@ -3,6 +3,7 @@
 // (see batch_scheduler.hpp for the threading contract and the determinism rule).
 #include "host/training/batch_scheduler.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <new>
@@ -38,6 +39,9 @@ bool BatchSchedulerOptions::Check(std::string* error) const {
     return fail("queue_capacity = " + std::to_string(queue_capacity) + " (must be >= 1)");
   }
   if (first_iteration < 0) return fail("first_iteration < 0");
+  if (!(photometric >= 0 && photometric <= 1)) {
+    return fail("photometric = " + std::to_string(photometric) + " (must be in [0, 1])");
+  }
   if (end_iteration >= 0 && end_iteration < first_iteration) {
     return fail("end_iteration < first_iteration");
   }
@@ -82,6 +86,17 @@ std::shared_ptr<const std::vector<int>> BatchScheduler::EpochPermutation(long lo
   permutations_[epoch] = perm;
   while (permutations_.size() > 4) permutations_.erase(permutations_.begin());
   return perm;
+}
+
+PhotometricJitter PhotometricJitter::Draw(float strength, uint64_t seed, long long sample) {
+  CounterRng rng(DeriveSeed(seed, RngStream::kPhotometric, static_cast<uint64_t>(sample), 0));
+  auto sym = [&](double half) { return static_cast<float>((2 * rng.Uniform() - 1) * half); };
+  PhotometricJitter j;
+  j.gain = std::exp(sym(0.5 * strength));
+  j.gamma = std::exp(sym(0.4 * strength));
+  j.bias = sym(0.1 * strength);
+  j.sigma = static_cast<float>(rng.Uniform() * 0.02 * strength);
+  return j;
 }
 
 int BatchScheduler::ImageIndexFor(long long iteration, int slot, int attempt) {
@@ -143,14 +158,29 @@ void BatchScheduler::BuildSample(long long iteration, int slot, TrainingBatch* b
     const uint8_t* row = bgr.ptr<uint8_t>(origin.y0 + y) + 3 * origin.x0;
     for (int x = 0; x < crop; ++x) {
       const size_t o = static_cast<size_t>(y) * crop + x;
-      const float bv = row[3 * x] * kInv255, gv = row[3 * x + 1] * kInv255,
-                  rv = row[3 * x + 2] * kInv255;
-      r[o] = rv;
-      gch[o] = gv;
-      b[o] = bv;
-      grey[o] = 0.299f * rv + 0.587f * gv + 0.114f * bv;
+      r[o] = row[3 * x + 2] * kInv255;
+      gch[o] = row[3 * x + 1] * kInv255;
+      b[o] = row[3 * x] * kInv255;
     }
   }
+  if (options_.photometric > 0) {
+    const PhotometricJitter j = PhotometricJitter::Draw(options_.photometric, options_.seed, g);
+    CounterRng noise(
+        DeriveSeed(options_.seed, RngStream::kPhotometric, static_cast<uint64_t>(g), 1));
+    for (float* c : {r, gch, b}) {
+      for (size_t o = 0; o < plane; ++o) {
+        float v = j.gain * std::pow(c[o], j.gamma) + j.bias;
+        if (j.sigma > 0) {
+          // Box-Muller on two uniforms in (0, 1].
+          const double u1 = 1.0 - noise.Uniform(), u2 = noise.Uniform();
+          v += j.sigma * static_cast<float>(std::sqrt(-2.0 * std::log(u1)) *
+                                            std::cos(6.283185307179586 * u2));
+        }
+        c[o] = std::min(1.0f, std::max(0.0f, v));
+      }
+    }
+  }
+  for (size_t o = 0; o < plane; ++o) grey[o] = 0.299f * r[o] + 0.587f * gch[o] + 0.114f * b[o];
   batch->origins[slot] = origin;
 }
 

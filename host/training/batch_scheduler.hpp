@@ -55,8 +55,20 @@ struct BatchSchedulerOptions {
   long long end_iteration = -1;   // exclusive; workers prefetch nothing beyond it (-1: unbounded)
   SmallImagePolicy small_images = SmallImagePolicy::kUpscale;
   bool skip_bad_images = false;
+  // Photometric augmentation strength in [0, 1] (0: off): per crop a gain, bias and gamma and
+  // per pixel Gaussian noise, drawn from (seed, sample); see PhotometricJitter.
+  float photometric = 0.0f;
 
   bool Check(std::string* error) const;
+};
+
+// The photometric change of one sample at strength s in [0, 1]: v' = clamp(gain * v^gamma +
+// bias + noise, 0, 1) on each RGB channel in [0, 1], with ln gain ~ U(-0.5 s, 0.5 s),
+// ln gamma ~ U(-0.4 s, 0.4 s), bias ~ U(-0.1 s, 0.1 s) and noise ~ N(0, sigma^2) per pixel and
+// channel, sigma ~ U(0, 0.02 s). A pure function of (seed, global sample index).
+struct PhotometricJitter {
+  float gain = 1, gamma = 1, bias = 0, sigma = 0;
+  static PhotometricJitter Draw(float strength, uint64_t seed, long long sample);
 };
 
 // Where one sample of a batch came from.

@@ -14,10 +14,11 @@ namespace ness::host::training {
 
 // Independent streams of one seed.
 enum class RngStream : uint64_t {
-  kOrder = 1,       // per-epoch permutation of the image list
-  kCrop = 2,        // crop position of one sample
-  kHomography = 3,  // the stability score's homographies of one iteration
-  kInit = 4,        // network initialisation
+  kOrder = 1,        // per-epoch permutation of the image list
+  kCrop = 2,         // crop position of one sample
+  kHomography = 3,   // the stability score's homographies of one iteration
+  kInit = 4,         // network initialisation
+  kPhotometric = 5,  // photometric augmentation of one sample
 };
 
 inline uint64_t SplitMix64(uint64_t x) {

@@ -108,7 +108,7 @@ BatchTargets OnlineTargets::Compute(const TrainingBatch& batch,
                          ? results[i].lambda[j]
                          : 1.0f - results[i].repeatability[j];
       t.base_scores[o] = c.score;
-      t.mask[o] = c.score > options_.shi_threshold ? 1.0f : 0.0f;
+      t.mask[o] = c.score > options_.shi_threshold ? 1.0f : options_.weak_weight;
       t.masked += c.score > options_.shi_threshold;
     }
   }

@@ -8,6 +8,7 @@
 #include "ness/error.hpp"
 
 #include "host/cl/opencl.hpp"
+#include "host/nn/safetensors.hpp"
 #include "host/training/counter_rng.hpp"
 
 namespace ness::host::training {
@@ -37,6 +38,9 @@ UNetTrainer<T>::UNetTrainer(std::shared_ptr<Runtime> runtime, const TrainingOpti
   if (!options_.Check(&error)) throw InvalidArgument(error);
   engine_ = std::make_unique<nn::UNetEngine<T>>(
       *runtime_, TrainingArch(options_), DeriveSeed(options_.seed, RngStream::kInit, 0));
+  if (!options_.init_model.empty()) {
+    engine_->SetWeights(nn::ReadSafetensors(options_.init_model), options_.init_model);
+  }
   targets_ = std::make_unique<OnlineTargets>(runtime_, options_);
   adam_.lr = options_.learning_rate;
   if (!adam_.Check(&error)) throw InvalidArgument(error);

@@ -42,6 +42,7 @@ TrainingSummary Train(const TrainingOptions& options, const std::function<bool()
   lo.scheduler.num_workers = options.workers;
   lo.scheduler.queue_capacity = options.queue_capacity;
   lo.scheduler.skip_bad_images = options.skip_bad_images;
+  lo.scheduler.photometric = options.photometric;
 
   std::unique_ptr<internal::TrainingValidator> validator;
   host::training::Validator validate;

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ness/error.hpp"
+#include "ness/ness_model.hpp"
 #include "ness/training.hpp"
 
 namespace ness {
@@ -43,6 +44,10 @@ std::string TrainingOptions::TrajectoryConfig() const {
                       {"target", ToString(target)},
                       {"network_width", network_width},
                       {"skip_bad_images", skip_bad_images}};
+  // Options added later enter only when set, so that older checkpoints still resume.
+  if (weak_weight != 0.0f) j["weak_weight"] = weak_weight;
+  if (photometric != 0.0f) j["photometric"] = photometric;
+  if (!init_model.empty()) j["init_model_sha256"] = ModelFileSha256(init_model);
   return j.dump();  // keys sorted: canonical
 }
 
@@ -95,6 +100,12 @@ bool TrainingOptions::Check(std::string* error) const {
     return fail("border", s(EffectiveBorder()), "2 * border < crop_size");
   }
   if (!(max_ness > min_ness)) return fail("max_ness", s(max_ness), "max_ness > min_ness");
+  if (!(weak_weight >= 0 && weak_weight <= 1)) {
+    return fail("weak_weight", s(weak_weight), "weak_weight in [0, 1]");
+  }
+  if (!(photometric >= 0 && photometric <= 1)) {
+    return fail("photometric", s(photometric), "photometric in [0, 1]");
+  }
   if (base_detector != DetectorKind::kShiTomasi && base_detector != DetectorKind::kHarris &&
       base_detector != DetectorKind::kDoH && base_detector != DetectorKind::kLoG) {
     return fail("base_detector", ToString(base_detector), "one of shi-tomasi, harris, doh, log");

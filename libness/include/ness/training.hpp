@@ -60,6 +60,16 @@ struct TrainingOptions {
   float max_ness = 32.0f;
   DetectorKind base_detector = DetectorKind::kShiTomasi;  // harris/doh/log: NeSS-Harris etc.
   TrainingTarget target = TrainingTarget::kStability;     // repeatability: NeRS-ST
+  // Loss weight, in [0, 1], of the selected candidates with s_i <= t_Shi, with their measured
+  // lambda as the target (0: the paper's mask, which never shows them to the loss although
+  // inference ranks them with the others; see docs/training.md).
+  float weak_weight = 0.0f;
+  // Photometric augmentation strength in [0, 1] (0: off): every crop gets a random gain, bias,
+  // gamma and Gaussian noise, drawn from the seed and the sample (docs/training.md).
+  float photometric = 0.0f;
+  // Initial weights from a model file (safetensors of the same width) instead of the seeded
+  // initialisation: fine-tuning. Empty: from the seed. Recorded by sha256 in the trajectory.
+  std::string init_model;
 
   // Network: base width w of the U-Net (paper 16; smaller for quick runs; a multiple of 4 in
   // [4, 256]), weights seed.

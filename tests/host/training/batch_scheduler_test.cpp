@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <future>
 #include <map>
 #include <thread>
@@ -98,6 +100,62 @@ TEST(BatchScheduler, DeterministicAcrossWorkerCounts) {
   o.seed = 99;
   auto other = Collect(images, o, 2);
   EXPECT_NE(other[0].rgb, ref[0].rgb);
+}
+
+// Photometric augmentation: every crop is the clean crop under its drawn gain / gamma / bias
+// (plus noise of the drawn sigma), clamped to [0, 1]; grey follows the changed RGB; the same
+// seed gives the same batches for any worker count; strength 0 leaves the crops unchanged.
+TEST(BatchScheduler, PhotometricJitterIsSeededAndMatchesItsFormula) {
+  auto dir = test::ScratchDir();
+  auto images = test::WriteSyntheticImages(dir, 5, 60);
+  const auto clean = Collect(images, SmallOptions(1), 3);
+  auto o = SmallOptions(1);
+  o.photometric = 0.8f;
+  const auto jittered = Collect(images, o, 3);
+  o.num_workers = 3;
+  const auto again = Collect(images, o, 3);
+  const size_t plane = 48 * 48;
+  int noisy_samples = 0;
+  for (int b = 0; b < 3; ++b) {
+    ExpectSameBatch(jittered[b], again[b]);
+    ASSERT_NE(jittered[b].rgb, clean[b].rgb);
+    for (int s = 0; s < 3; ++s) {
+      const long long g = b * 3LL + s;
+      const PhotometricJitter j = PhotometricJitter::Draw(0.8f, o.seed, g);
+      EXPECT_GE(j.gain, std::exp(-0.4f) - 1e-6f);
+      EXPECT_LE(j.gain, std::exp(0.4f) + 1e-6f);
+      EXPECT_LE(std::abs(j.bias), 0.08f + 1e-6f);
+      EXPECT_LE(j.sigma, 0.016f + 1e-6f);
+      double err2 = 0;
+      for (size_t i = 0; i < 3 * plane; ++i) {
+        const size_t e = s * 3 * plane + i;
+        const float v = jittered[b].rgb[e];
+        ASSERT_GE(v, 0.0f);
+        ASSERT_LE(v, 1.0f);
+        const double expect = std::min(
+            1.0, std::max(0.0, j.gain * std::pow(double(clean[b].rgb[e]), j.gamma) + j.bias));
+        if (expect > 0.05 && expect < 0.95) err2 += (v - expect) * (v - expect);
+      }
+      // The residual is the noise: its RMS is sigma (within sampling error and clamping).
+      const double rms = std::sqrt(err2 / (3 * plane));
+      EXPECT_LE(rms, j.sigma * 1.2 + 1e-5);
+      if (j.sigma > 0.004) {
+        EXPECT_GE(rms, j.sigma * 0.5);
+        ++noisy_samples;
+      }
+      for (size_t i = 0; i < plane; i += 97) {
+        const float* rgb = jittered[b].rgb.data() + s * 3 * plane;
+        EXPECT_NEAR(jittered[b].grey[s * plane + i],
+                    0.299 * rgb[i] + 0.587 * rgb[plane + i] + 0.114 * rgb[2 * plane + i],
+                    1e-6);
+      }
+    }
+  }
+  EXPECT_GT(noisy_samples, 0);
+  o.photometric = 1.5f;
+  std::string error;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("photometric"), std::string::npos);
 }
 
 TEST(BatchScheduler, ResumeAtIterationGivesTheSameBatches) {

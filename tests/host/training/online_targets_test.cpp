@@ -126,6 +126,40 @@ TEST(OnlineTargets, MatchesIndependentSelectionAndScorer) {
   EXPECT_NE(other.targets, t.targets);
 }
 
+// --weak-weight: the selected candidates at or below t_Shi enter the loss with that weight (and
+// their measured lambda); the others keep weight 1, the padding 0; targets do not change.
+TEST(OnlineTargets, WeakWeightMasksLowSaliencyCandidates) {
+  TrainingOptions o = SmallOptions();
+  auto runtime = host::Runtime::Create(DeviceOptions{}, "");
+  TrainingBatch batch = SyntheticBatch(2, 96);
+  auto rng = test::TestRng();
+  const std::vector<float> ness = test::RandomFloats(96 * 96 * 2, rng, 0.0f, 8.0f);
+  const BatchTargets paper = OnlineTargets(runtime, o).Compute(batch, ness, 9);
+  o.weak_weight = 0.25f;
+  const BatchTargets weak = OnlineTargets(runtime, o).Compute(batch, ness, 9);
+  ASSERT_EQ(weak.keypoints, paper.keypoints);
+  EXPECT_EQ(weak.targets, paper.targets);
+  EXPECT_EQ(weak.masked, paper.masked);
+  int weak_seen = 0;
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 40; ++j) {
+      const size_t e = i * 40 + j;
+      if (j >= weak.selected[i]) {
+        EXPECT_EQ(weak.mask[e], 0.0f);
+      } else if (weak.base_scores[e] > o.shi_threshold) {
+        EXPECT_EQ(weak.mask[e], 1.0f);
+      } else {
+        EXPECT_EQ(paper.mask[e], 0.0f);
+        EXPECT_EQ(weak.mask[e], 0.25f);
+        ++weak_seen;
+      }
+    }
+  }
+  EXPECT_GT(weak_seen, 0);  // the synthetic images have weak candidates among the 40
+  o.weak_weight = 1.5f;
+  EXPECT_THROW(OnlineTargets(runtime, o), InvalidArgument);
+}
+
 TEST(OnlineTargets, RepeatabilityTargetIsOneMinusRs) {
   TrainingOptions o = SmallOptions();
   o.target = TrainingTarget::kRepeatability;

@@ -13,6 +13,7 @@
 
 #include "ness/error.hpp"
 
+#include "host/nn/safetensors.hpp"
 #include "host/training/counter_rng.hpp"
 #include "tests/host/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
@@ -219,6 +220,27 @@ TEST_F(UNetTrainerTest, LossIsTheMaskedLossAtTheSelectedPixels) {
   EXPECT_GT(e.loss, 0);
   // EvaluateLoss changes nothing: the same call gives the same value.
   EXPECT_EQ(t.EvaluateLoss(batches[0], 7).loss, e.loss);
+}
+
+// --init-model: the trainer starts from the model file's weights (not the seeded ones), the
+// trajectory records the file's sha256, and a model of another width is refused.
+TEST_F(UNetTrainerTest, InitModelStartsFromTheFilesWeights) {
+  TrainingOptions donor_options = SmallOptions();
+  donor_options.seed = 41;
+  UNetTrainer<float> donor(SharedRuntime(), donor_options);
+  const std::string path = (dir_ / "donor.safetensors").string();
+  nn::WriteSafetensors(path, donor.engine().GetWeights());
+
+  TrainingOptions o = SmallOptions();
+  UNetTrainer<float> seeded(SharedRuntime(), o);
+  o.init_model = path;
+  UNetTrainer<float> tuned(SharedRuntime(), o);
+  EXPECT_EQ(tuned.engine().GetParameterArray(), donor.engine().GetParameterArray());
+  EXPECT_NE(tuned.engine().GetParameterArray(), seeded.engine().GetParameterArray());
+  EXPECT_NE(o.TrajectoryConfig().find("init_model_sha256"), std::string::npos);
+  EXPECT_EQ(SmallOptions().TrajectoryConfig().find("init_model"), std::string::npos);
+  o.network_width = 8;
+  EXPECT_THROW(UNetTrainer<float>(SharedRuntime(), o), IoError);
 }
 
 TEST_F(UNetTrainerTest, LoadRejectsAnotherArchitecture) {
