@@ -21,6 +21,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(FindDependencies)
 include(NessHelpers)
 
+add_subdirectory(base)
 add_subdirectory(kernels)
 add_subdirectory(host)
 add_subdirectory(libness)

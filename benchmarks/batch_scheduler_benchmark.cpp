@@ -11,8 +11,8 @@
 
 #include "ness/error.hpp"
 
-#include "host/training/batch_scheduler.hpp"
-#include "host/training/image_list.hpp"
+#include "libness/src/training/batch_scheduler.hpp"
+#include "libness/src/training/image_list.hpp"
 
 namespace {
 
@@ -23,7 +23,7 @@ std::vector<std::string> Photos() {
   const std::string data = root + "/data/debian/root";
   if (!std::filesystem::exists(data)) return {};
   try {
-    return ness::host::training::LoadImageList(list, data);
+    return ness::training::LoadImageList(list, data);
   } catch (const ness::Error& e) {  // e.g. only the opencv-doc part was fetched
     std::fprintf(stderr, "batch_scheduler_benchmark: %s\n", e.what());
     return {};
@@ -36,12 +36,12 @@ void BM_BatchScheduler(benchmark::State& state) {
     state.SkipWithError("training photos missing: run scripts/fetch_photos.sh (all packages)");
     return;
   }
-  ness::host::training::BatchSchedulerOptions o;
+  ness::training::BatchSchedulerOptions o;
   o.crop_size = static_cast<int>(state.range(0));
   o.batch_size = static_cast<int>(state.range(1));
   o.num_workers = static_cast<int>(state.range(2));
   o.seed = 1;
-  ness::host::training::BatchScheduler s(photos, o);
+  ness::training::BatchScheduler s(photos, o);
   for (auto _ : state) benchmark::DoNotOptimize(s.Next().rgb.data());
   const auto st = s.stats();
   state.counters["batches_per_s"] =

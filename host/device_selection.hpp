@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "ness/device.hpp"
+#include "ness/device_info.hpp"
 
 #include "host/cl/opencl.hpp"
 

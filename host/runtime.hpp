@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "ness/device.hpp"
+#include "ness/device_info.hpp"
 
 #include "host/cl/opencl.hpp"
 #include "host/program_cache.hpp"

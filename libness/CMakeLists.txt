@@ -13,11 +13,12 @@ target_compile_definitions(ness PRIVATE
   NESS_INSTALLED_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/ness/ness-st.safetensors")
 target_include_directories(ness PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/base/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(ness PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ness
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d
-  PRIVATE OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
+  PRIVATE $<BUILD_INTERFACE:ness_base> OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
           opengv nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG SQLite::SQLite3)
 
 # ness_internal: for tests and benchmarks, libness plus the internal host headers.

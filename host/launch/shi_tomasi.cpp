@@ -21,20 +21,10 @@ float BitsToFloat(uint32_t bits) {
   return f;
 }
 
-int KindIndex(DetectorKind kind) {
-  switch (kind) {
-    case DetectorKind::kShiTomasi:
-      return 0;
-    case DetectorKind::kHarris:
-      return 1;
-    case DetectorKind::kDoH:
-      return 2;
-    case DetectorKind::kLoG:
-      return 3;
-    default:
-      throw InvalidArgument("ShiTomasiPipeline: detector '" + ToString(kind) +
-                            "' has no base score map (use shi-tomasi, harris, doh or log)");
-  }
+int KindIndex(BaseScore kind) {
+  const int index = static_cast<int>(kind);
+  if (index < 0 || index > 3) throw InvalidArgument("ShiTomasiPipeline: unknown base score");
+  return index;
 }
 
 // Candidates are at least nms radius + 1 apart (Chebyshev), so each (r+1) x (r+1) block holds

@@ -17,8 +17,6 @@
 #include <string>
 #include <vector>
 
-#include "ness/detector.hpp"
-
 #include "host/buffer.hpp"
 #include "host/launch/launch_util.hpp"
 #include "host/runtime.hpp"
@@ -64,9 +62,13 @@ struct CandidateRecord {
 // (DetectorOptions::select_on_device), slower on PoCL (see ness/detector.hpp).
 void SelectTopK(std::vector<CandidateRecord>* records, int k);
 
+// The dense base score maps score.cl computes (its -DKIND values, in this order); the public
+// DetectorKind names the same four plus the detectors built on them.
+enum class BaseScore { kShiTomasi = 0, kHarris = 1, kDoH = 2, kLoG = 3 };
+
 struct ShiTomasiConfig {
-  DetectorKind kind = DetectorKind::kShiTomasi;  // kShiTomasi, kHarris, kDoH or kLoG
-  int nms_size = 5;                              // odd, 1..31
+  BaseScore kind = BaseScore::kShiTomasi;
+  int nms_size = 5;  // odd, 1..31
   float harris_k = 0.04f;
   // The Newton step is taken only at a maximum of the quadratic model with
   // det H > subpixel_min_det and det H > subpixel_min_rel_det * S^2 (DetectorOptions).

@@ -25,7 +25,7 @@ class BaseDetector : public Detector {
  public:
   explicit BaseDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
-    config_.kind = options.kind;
+    config_.kind = BaseScoreOf(options.kind);
     config_.nms_size = options.nms_size;
     config_.harris_k = options.harris_k;
     config_.subpixel_min_det = options.subpixel_min_det;
@@ -186,6 +186,22 @@ class BaseDetector : public Detector {
 };
 
 }  // namespace
+
+host::BaseScore BaseScoreOf(DetectorKind kind) {
+  switch (kind) {
+    case DetectorKind::kShiTomasi:
+      return host::BaseScore::kShiTomasi;
+    case DetectorKind::kHarris:
+      return host::BaseScore::kHarris;
+    case DetectorKind::kDoH:
+      return host::BaseScore::kDoH;
+    case DetectorKind::kLoG:
+      return host::BaseScore::kLoG;
+    default:
+      throw InvalidArgument("ShiTomasiPipeline: detector '" + ToString(kind) +
+                            "' has no base score map (use shi-tomasi, harris, doh or log)");
+  }
+}
 
 void ApplySubpixelPolicy(SubpixelOutlier policy, float* dx, float* dy) {
   const bool outlier = !(std::abs(*dx) <= 0.5f && std::abs(*dy) <= 0.5f);

@@ -21,7 +21,7 @@ class NessStDetector : public Detector {
   explicit NessStDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
     host::ShiTomasiConfig config;
-    config.kind = DetectorKind::kShiTomasi;
+    config.kind = host::BaseScore::kShiTomasi;
     config.nms_size = options.nms_size;
     config.subpixel_min_det = options.subpixel_min_det;
     config.subpixel_min_rel_det = options.subpixel_min_rel_det;

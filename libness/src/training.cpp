@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// ness::Train: options and data checks, then the resumable loop of host/training with the
-// device U-Net train step (host/training/unet_trainer) and, when a validation list is given,
+// ness::Train: options and data checks, then the resumable loop of libness/src/training with the
+// device U-Net train step (libness/src/training/unet_trainer) and, when a validation list is given,
 // the homography-mAA validator (libness/src/training/training_validation).
 #include "ness/training.hpp"
 
@@ -10,25 +10,24 @@
 #include "ness/error.hpp"
 
 #include "host/runtime.hpp"
-#include "host/training/image_list.hpp"
-#include "host/training/training_loop.hpp"
-#include "host/training/unet_trainer.hpp"
+#include "libness/src/training/image_list.hpp"
+#include "libness/src/training/training_loop.hpp"
 #include "libness/src/training/training_validation.hpp"
+#include "libness/src/training/unet_trainer.hpp"
 
 namespace ness {
 
 TrainingSummary Train(const TrainingOptions& options, const std::function<bool()>& stop_requested) {
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
-  const auto train = host::training::LoadImageList(options.train_list, options.data_root);
+  const auto train = training::LoadImageList(options.train_list, options.data_root);
   std::vector<std::string> val;
-  if (!options.val_list.empty())
-    val = host::training::LoadImageList(options.val_list, options.data_root);
+  if (!options.val_list.empty()) val = training::LoadImageList(options.val_list, options.data_root);
 
   auto runtime = host::Runtime::Create(options.device);
-  host::training::UNetTrainer<float> trainer(runtime, options);
+  training::UNetTrainer<float> trainer(runtime, options);
 
-  host::training::LoopOptions lo;
+  training::LoopOptions lo;
   lo.iterations = options.iterations;
   lo.checkpoint_every = options.checkpoint_every;
   lo.validate_every = options.validate_every;
@@ -44,13 +43,13 @@ TrainingSummary Train(const TrainingOptions& options, const std::function<bool()
   lo.scheduler.skip_bad_images = options.skip_bad_images;
 
   std::unique_ptr<internal::TrainingValidator> validator;
-  host::training::Validator validate;
+  training::Validator validate;
   if (!val.empty() && options.validate_every > 0) {
     validator = std::make_unique<internal::TrainingValidator>(options, val);
-    validate = [&](host::training::TrainModel&) { return validator->Run(trainer); };
+    validate = [&](training::TrainModel&) { return validator->Run(trainer); };
   }
-  const host::training::LoopSummary s =
-      host::training::RunTrainingLoop(trainer, train, lo, validate, stop_requested);
+  const training::LoopSummary s =
+      training::RunTrainingLoop(trainer, train, lo, validate, stop_requested);
 
   TrainingSummary out;
   out.first_iteration = s.first_iteration;

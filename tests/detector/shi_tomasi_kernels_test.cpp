@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "host/launch/shi_tomasi.hpp"
+#include "libness/src/base_detector.hpp"
 #include "tests/detector/detector_test_util.hpp"
 #include "tests/test_util.hpp"
 
@@ -47,7 +48,7 @@ uint32_t Bits(float f) {
 
 std::unique_ptr<ShiTomasiPipeline> MakePipeline(DetectorKind kind, int nms_size = 5) {
   ShiTomasiConfig config;
-  config.kind = kind;
+  config.kind = internal::BaseScoreOf(kind);
   config.nms_size = nms_size;
   config.guard = 64;
   return std::make_unique<ShiTomasiPipeline>(test::DetectorRuntime(), config);

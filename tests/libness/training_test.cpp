@@ -14,7 +14,7 @@
 #include "ness/error.hpp"
 #include "ness/ness_model.hpp"
 
-#include "tests/host/training/training_test_util.hpp"
+#include "tests/libness/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {

@@ -35,7 +35,7 @@ class StabilityDetector : public Detector {
                   options.stability.scaled_patch_size()},
         launcher_(*runtime_, geometry_) {
     host::ShiTomasiConfig config;
-    config.kind = DetectorKind::kShiTomasi;
+    config.kind = host::BaseScore::kShiTomasi;
     config.nms_size = options.nms_size;
     config.subpixel_min_det = options.subpixel_min_det;
     config.subpixel_min_rel_det = options.subpixel_min_rel_det;

@@ -13,12 +13,12 @@
 #include "ness/homography_eval.hpp"
 
 #include "host/nn/safetensors.hpp"
-#include "host/training/counter_rng.hpp"
+#include "libness/src/training/counter_rng.hpp"
 
 namespace ness::internal {
 namespace fs = std::filesystem;
-using host::training::DeriveSeed;
-using host::training::RngStream;
+using training::DeriveSeed;
+using training::RngStream;
 
 namespace {
 
@@ -91,26 +91,25 @@ TrainingValidator::TrainingValidator(const TrainingOptions& options,
 
   // Fixed loss crops: every photo val_crops_per_image times (one pass per "epoch" of the
   // scheduler's permutation), the same crops at every validation.
-  host::training::BatchSchedulerOptions so;
+  training::BatchSchedulerOptions so;
   so.crop_size = options.crop_size;
   so.batch_size = options.batch_size;
   so.num_workers = 1;
   so.seed = ValidationSeed(options.seed);
   const long long samples = static_cast<long long>(val_images.size()) * options.val_crops_per_image;
   so.end_iteration = (samples + so.batch_size - 1) / so.batch_size;
-  host::training::BatchScheduler scheduler(val_images, so);
+  training::BatchScheduler scheduler(val_images, so);
   for (long long i = 0; i < so.end_iteration; ++i) loss_batches_.push_back(scheduler.Next());
 }
 
-host::training::ValidationResult TrainingValidator::Run(
-    host::training::UNetTrainer<float>& trainer) {
-  host::training::ValidationResult r;
+training::ValidationResult TrainingValidator::Run(training::UNetTrainer<float>& trainer) {
+  training::ValidationResult r;
   r.metric = "h_maa";
   r.higher_is_better = true;
   double loss = 0;
   long long counted = 0;
   for (size_t b = 0; b < loss_batches_.size(); ++b) {
-    const host::training::StepStats s = trainer.EvaluateLoss(
+    const training::StepStats s = trainer.EvaluateLoss(
         loss_batches_[b], DeriveSeed(ValidationSeed(options_.seed), RngStream::kHomography, b));
     loss += s.loss * s.images_counted;
     counted += s.images_counted;

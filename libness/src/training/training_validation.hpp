@@ -13,9 +13,9 @@
 #include "ness/hpatches.hpp"
 #include "ness/training.hpp"
 
-#include "host/training/batch_scheduler.hpp"
-#include "host/training/training_loop.hpp"
-#include "host/training/unet_trainer.hpp"
+#include "libness/src/training/batch_scheduler.hpp"
+#include "libness/src/training/training_loop.hpp"
+#include "libness/src/training/unet_trainer.hpp"
 
 namespace ness::internal {
 
@@ -27,7 +27,7 @@ class TrainingValidator {
   TrainingValidator(const TrainingOptions& options, const std::vector<std::string>& val_images);
 
   // Scores the trainer's current weights; changes no training state.
-  host::training::ValidationResult Run(host::training::UNetTrainer<float>& trainer);
+  training::ValidationResult Run(training::UNetTrainer<float>& trainer);
 
   const std::vector<HomographyPair>& pairs() const { return pairs_; }
 
@@ -35,7 +35,7 @@ class TrainingValidator {
   TrainingOptions options_;
   std::string dir_;
   std::vector<HomographyPair> pairs_;
-  std::vector<host::training::TrainingBatch> loss_batches_;
+  std::vector<training::TrainingBatch> loss_batches_;
   double shi_tomasi_maa_ = -1;
 };
 

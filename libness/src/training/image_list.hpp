@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace ness::host::training {
+namespace ness::training {
 
 // `list`: a text file or a folder. `root`: prefix for relative paths in a text file; empty means
 // the text file's own folder. Returns absolute or root-joined paths in list order (folders:
@@ -18,4 +18,4 @@ std::vector<std::string> LoadImageList(const std::string& list, const std::strin
 // True for the file extensions a folder scan picks up (case-insensitive).
 bool HasImageExtension(const std::string& path);
 
-}  // namespace ness::host::training
+}  // namespace ness::training

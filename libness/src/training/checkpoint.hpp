@@ -23,7 +23,7 @@
 
 #include "host/nn/safetensors.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 
 struct TrainingState {
   long long iteration = 0;  // completed iterations
@@ -33,8 +33,8 @@ struct TrainingState {
   long long best_iteration = -1;
   std::string config;  // canonical options JSON
   std::map<std::string, std::string> extra;
-  std::map<std::string, nn::HostTensor> model;      // network tensors by name
-  std::map<std::string, nn::HostTensor> optimizer;  // keys without the "train." prefix
+  std::map<std::string, host::nn::HostTensor> model;      // network tensors by name
+  std::map<std::string, host::nn::HostTensor> optimizer;  // keys without the "train." prefix
 };
 
 // Throws IoError / InvalidArgument (see WriteSafetensors).
@@ -42,6 +42,6 @@ void WriteCheckpoint(const std::string& path, const TrainingState& state);
 // Throws IoError naming the file when it is missing, truncated, corrupt or not a checkpoint.
 TrainingState ReadCheckpoint(const std::string& path);
 // The network part of a checkpoint, as a model file's TensorFile.
-nn::TensorFile ExtractModel(const TrainingState& state);
+host::nn::TensorFile ExtractModel(const TrainingState& state);
 
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -9,17 +9,17 @@
 
 #include "ness/error.hpp"
 
-#include "host/training/counter_rng.hpp"
-#include "host/training/training_loop.hpp"
+#include "libness/src/training/counter_rng.hpp"
+#include "libness/src/training/training_loop.hpp"
 
 namespace ness::test {
 
-class ToyTrainModel : public host::training::TrainModel {
+class ToyTrainModel : public training::TrainModel {
  public:
   static constexpr int kParams = 4;
 
-  host::training::StepStats Step(const host::training::TrainingBatch& b, uint64_t seed) override {
-    host::training::CounterRng rng(seed);
+  training::StepStats Step(const training::TrainingBatch& b, uint64_t seed) override {
+    training::CounterRng rng(seed);
     float grad[kParams] = {0, 0, 0, 0};
     double loss = 0;
     const int samples = 64;
@@ -48,14 +48,14 @@ class ToyTrainModel : public host::training::TrainModel {
       const float vh = v_[p] / (1 - std::pow(b2, float(step_)));
       w_[p] -= lr * mh / (std::sqrt(vh) + 1e-8f);
     }
-    host::training::StepStats s;
+    training::StepStats s;
     s.loss = loss / (samples * b.batch_size);
     s.images_counted = b.batch_size;
     s.masked_keypoints = samples * b.batch_size;
     return s;
   }
 
-  void Save(host::training::TrainingState* st) const override {
+  void Save(training::TrainingState* st) const override {
     using host::nn::HostTensor;
     st->model["toy.weight"] = HostTensor::F32({kParams}, {w_, w_ + kParams});
     st->model["toy.num_batches_tracked"] = HostTensor::I64({}, {count_});
@@ -64,7 +64,7 @@ class ToyTrainModel : public host::training::TrainModel {
     st->adam_step = step_;
   }
 
-  void Load(const host::training::TrainingState& st) override {
+  void Load(const training::TrainingState& st) override {
     auto get = [&](const std::map<std::string, host::nn::HostTensor>& m, const std::string& k) {
       auto it = m.find(k);
       if (it == m.end() || it->second.f32.size() != size_t(kParams)) {

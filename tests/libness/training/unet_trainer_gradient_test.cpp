@@ -9,11 +9,11 @@
 
 #include <cmath>
 
-#include "host/training/unet_trainer.hpp"
-#include "tests/host/training/training_test_util.hpp"
+#include "libness/src/training/unet_trainer.hpp"
+#include "tests/libness/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
@@ -36,9 +36,9 @@ TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
   o.num_homographies = 8;
   o.network_width = 4;
   o.seed = 3;
-  UNetTrainer<double> trainer(Runtime::Create(DeviceOptions{}, ""), o);
+  UNetTrainer<double> trainer(host::Runtime::Create(DeviceOptions{}, ""), o);
   // Move the output inside the clamp range, so that every selected sample carries gradient.
-  nn::TensorFile w = trainer.engine().GetWeights();
+  host::nn::TensorFile w = trainer.engine().GetWeights();
   const std::string last_bias = "unet.up_layers.3.conv.1.0.bias";
   w.tensors.at(last_bias).f32.assign(1, 2.5f);
   trainer.engine().SetWeights(w);
@@ -47,7 +47,7 @@ TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
   BatchTargets base_targets;
   const StepStats base = trainer.ComputeGradients(batch, seed, &base_targets);
   ASSERT_GT(base.masked_keypoints, 10);
-  const nn::TensorFile grads = trainer.engine().GetGradients();
+  const host::nn::TensorFile grads = trainer.engine().GetGradients();
   const std::vector<double> params = trainer.engine().GetParameterArray();
 
   struct Probe {
@@ -85,4 +85,4 @@ TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

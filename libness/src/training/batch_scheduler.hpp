@@ -39,9 +39,9 @@
 #include <thread>
 #include <vector>
 
-#include "host/training/job_queue.hpp"
+#include "libness/src/training/job_queue.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 
 enum class SmallImagePolicy { kUpscale, kError };
 
@@ -141,4 +141,4 @@ class BatchScheduler {
   std::map<long long, std::shared_ptr<const std::vector<int>>> permutations_;  // recent epochs
 };
 
-}  // namespace ness::host::training
+}  // namespace ness::training

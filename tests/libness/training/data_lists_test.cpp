@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "host/training/image_list.hpp"
+#include "libness/src/training/image_list.hpp"
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 std::vector<std::string> Entries(const std::string& rel, int column = 0) {
@@ -68,4 +68,4 @@ TEST(DataLists, TrainValAndBenchmarkAreDisjoint) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

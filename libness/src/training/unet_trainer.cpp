@@ -1,16 +1,16 @@
 // SPDX-License-Identifier: MIT
 // UNetTrainer: the U-Net train step of `ness train` on the device engine, and its checkpoint
 // state (see unet_trainer.hpp).
-#include "host/training/unet_trainer.hpp"
+#include "libness/src/training/unet_trainer.hpp"
 
 #include <chrono>
 
 #include "ness/error.hpp"
 
 #include "host/cl/opencl.hpp"
-#include "host/training/counter_rng.hpp"
+#include "libness/src/training/counter_rng.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -23,19 +23,19 @@ const char kAdamV[] = "adam.v.";
 
 }  // namespace
 
-nn::UNetArch TrainingArch(const TrainingOptions& options) {
-  nn::UNetArch arch = nn::UNetArch::Scaled(options.network_width);
+host::nn::UNetArch TrainingArch(const TrainingOptions& options) {
+  host::nn::UNetArch arch = host::nn::UNetArch::Scaled(options.network_width);
   arch.min_output = options.min_ness;
   arch.max_output = options.max_ness;
   return arch;
 }
 
 template <typename T>
-UNetTrainer<T>::UNetTrainer(std::shared_ptr<Runtime> runtime, const TrainingOptions& options)
+UNetTrainer<T>::UNetTrainer(std::shared_ptr<host::Runtime> runtime, const TrainingOptions& options)
     : options_(options), runtime_(std::move(runtime)) {
   std::string error;
   if (!options_.Check(&error)) throw InvalidArgument(error);
-  engine_ = std::make_unique<nn::UNetEngine<T>>(
+  engine_ = std::make_unique<host::nn::UNetEngine<T>>(
       *runtime_, TrainingArch(options_), DeriveSeed(options_.seed, RngStream::kInit, 0));
   targets_ = std::make_unique<OnlineTargets>(runtime_, options_);
   adam_.lr = options_.learning_rate;
@@ -60,12 +60,12 @@ BatchTargets UNetTrainer<T>::ForwardAndTargets(const TrainingBatch& batch,
                                                bool training) {
   auto t0 = Clock::now();
   const std::vector<T> input = Input(batch);
-  nn::Tensor<T> x(runtime_->context(),
-                  engine_->context().queue(),
-                  batch.batch_size,
-                  3,
-                  batch.height,
-                  batch.width);
+  host::nn::Tensor<T> x(runtime_->context(),
+                        engine_->context().queue(),
+                        batch.batch_size,
+                        3,
+                        batch.height,
+                        batch.width);
   x.Upload(engine_->context().queue(), input);
   engine_->Forward(x.view(), training);
   // The selection uses the current output (no gradient flows through it).
@@ -84,7 +84,7 @@ StepStats UNetTrainer<T>::Backward(const BatchTargets& t, bool adam_update) {
   const std::vector<T> kp(t.keypoints.begin(), t.keypoints.end());
   const std::vector<T> target(t.targets.begin(), t.targets.end());
   const std::vector<T> mask(t.mask.begin(), t.mask.end());
-  const nn::SpanView loss = engine_->LossAndBackward(kp, target, mask, t.keypoints_per_image);
+  const host::nn::SpanView loss = engine_->LossAndBackward(kp, target, mask, t.keypoints_per_image);
   if (adam_update) engine_->AdamUpdate(adam_);
   T result[2];
   // The step's last synchronisation: the loss (after Adam when it runs).
@@ -151,18 +151,18 @@ StepStats UNetTrainer<T>::EvaluateLoss(const TrainingBatch& batch, uint64_t homo
 
 template <typename T>
 void UNetTrainer<T>::Save(TrainingState* state) const {
-  nn::TensorFile weights = engine_->GetWeights();
+  host::nn::TensorFile weights = engine_->GetWeights();
   state->model = std::move(weights.tensors);
   std::vector<T> m, v;
   engine_->GetAdamState(&m, &v);
   state->optimizer.clear();
-  for (const auto& spec : nn::ParamSpecs(engine_->arch())) {
+  for (const auto& spec : host::nn::ParamSpecs(engine_->arch())) {
     if (!spec.trainable()) continue;
     const size_t off = engine_->ParameterOffset(spec.name);
-    const size_t count = static_cast<size_t>(nn::HostTensor::F32(spec.shape).NumElements());
-    state->optimizer[kAdamM + spec.name] = nn::HostTensor::F32(
+    const size_t count = static_cast<size_t>(host::nn::HostTensor::F32(spec.shape).NumElements());
+    state->optimizer[kAdamM + spec.name] = host::nn::HostTensor::F32(
         spec.shape, std::vector<float>(m.begin() + off, m.begin() + off + count));
-    state->optimizer[kAdamV + spec.name] = nn::HostTensor::F32(
+    state->optimizer[kAdamV + spec.name] = host::nn::HostTensor::F32(
         spec.shape, std::vector<float>(v.begin() + off, v.begin() + off + count));
   }
   state->adam_step = engine_->adam_steps();
@@ -170,21 +170,22 @@ void UNetTrainer<T>::Save(TrainingState* state) const {
 
 template <typename T>
 void UNetTrainer<T>::Load(const TrainingState& state) {
-  nn::TensorFile weights;
+  host::nn::TensorFile weights;
   weights.tensors = state.model;
   engine_->SetWeights(weights, "checkpoint");  // validates names and shapes (IoError)
   const size_t n = engine_->GetParameterArray().size();
   std::vector<T> m(n, T(0)), v(n, T(0));
-  for (const auto& spec : nn::ParamSpecs(engine_->arch())) {
+  for (const auto& spec : host::nn::ParamSpecs(engine_->arch())) {
     if (!spec.trainable()) continue;
     const size_t off = engine_->ParameterOffset(spec.name);
     for (const char* prefix : {kAdamM, kAdamV}) {
       auto it = state.optimizer.find(prefix + spec.name);
-      const int64_t count = nn::HostTensor::F32(spec.shape).NumElements();
-      if (it == state.optimizer.end() || it->second.dtype != nn::DType::kF32 ||
+      const int64_t count = host::nn::HostTensor::F32(spec.shape).NumElements();
+      if (it == state.optimizer.end() || it->second.dtype != host::nn::DType::kF32 ||
           it->second.shape != spec.shape || int64_t(it->second.f32.size()) != count)
         throw IoError("checkpoint: optimiser tensor 'train." + std::string(prefix) + spec.name +
-                      "' is missing or not F32 " + nn::HostTensor::F32(spec.shape).ShapeString());
+                      "' is missing or not F32 " +
+                      host::nn::HostTensor::F32(spec.shape).ShapeString());
       std::vector<T>& dst = prefix == kAdamM ? m : v;
       for (int64_t i = 0; i < count; ++i) dst[off + i] = static_cast<T>(it->second.f32[i]);
     }
@@ -196,4 +197,4 @@ void UNetTrainer<T>::Load(const TrainingState& state) {
 template class UNetTrainer<float>;
 template class UNetTrainer<double>;
 
-}  // namespace ness::host::training
+}  // namespace ness::training

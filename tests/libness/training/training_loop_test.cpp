@@ -2,7 +2,7 @@
 // Tests of the training loop with a small host model (toy_train_model.hpp): same seed => same
 // loss curve; interrupted (stop request or crash) + resumed == uninterrupted, bitwise; resume
 // refuses other options; best checkpoint by validation; JSONL log contents.
-#include "host/training/training_loop.hpp"
+#include "libness/src/training/training_loop.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,11 +12,11 @@
 
 #include "ness/error.hpp"
 
-#include "tests/host/training/toy_train_model.hpp"
-#include "tests/host/training/training_test_util.hpp"
+#include "tests/libness/training/toy_train_model.hpp"
+#include "tests/libness/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 LoopOptions Options(const std::filesystem::path& dir, long long iterations) {
@@ -207,4 +207,4 @@ TEST_F(TrainingLoop, KeepsTheBestCheckpointByValidation) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The training batch scheduler: ordered, bounded, deterministic prefetching of random crops
 // (see batch_scheduler.hpp for the threading contract and the determinism rule).
-#include "host/training/batch_scheduler.hpp"
+#include "libness/src/training/batch_scheduler.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -12,9 +12,9 @@
 
 #include "ness/error.hpp"
 
-#include "host/training/counter_rng.hpp"
+#include "libness/src/training/counter_rng.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -247,4 +247,4 @@ std::vector<std::string> BatchScheduler::bad_images() const {
   return {bad_images_.begin(), bad_images_.end()};
 }
 
-}  // namespace ness::host::training
+}  // namespace ness::training

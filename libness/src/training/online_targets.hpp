@@ -16,9 +16,9 @@
 #include "ness/training.hpp"
 
 #include "host/launch/shi_tomasi.hpp"
-#include "host/training/batch_scheduler.hpp"
+#include "libness/src/training/batch_scheduler.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 
 // Fixed-size arrays for the loss (K = num_keypoints per image; images with fewer candidates
 // get padding entries with mask 0, which the loss ignores: no fake keypoint is ever counted).
@@ -35,15 +35,15 @@ struct BatchTargets {
 
 // Selects up to k candidates by exp(-ness(x, y)) descending, ties by raster index (y * width +
 // x) ascending. ness: CV_32FC1 map of the image. Candidates must lie inside the map.
-std::vector<Candidate> SelectByNess(const std::vector<Candidate>& candidates,
-                                    const cv::Mat& ness,
-                                    int k);
+std::vector<host::Candidate> SelectByNess(const std::vector<host::Candidate>& candidates,
+                                          const cv::Mat& ness,
+                                          int k);
 
 class OnlineTargets {
  public:
   // options: the training options (num_keypoints, nms_size, border, t_Shi, m, d, base
   // detector, target). Throws InvalidArgument when they fail Check.
-  OnlineTargets(std::shared_ptr<Runtime> runtime, const TrainingOptions& options);
+  OnlineTargets(std::shared_ptr<host::Runtime> runtime, const TrainingOptions& options);
 
   // ness: the network output of the batch, [n][y][x] (N x H x W floats, host). Draws the
   // iteration's m homographies from homography_seed.
@@ -54,8 +54,8 @@ class OnlineTargets {
  private:
   TrainingOptions options_;
   StabilityOptions stability_;
-  ShiTomasiPipeline pipeline_;
+  host::ShiTomasiPipeline pipeline_;
   std::unique_ptr<StabilityScorer> scorer_;
 };
 
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -2,17 +2,17 @@
 // Tests of the online ground truth (spec section 7 steps 2-4) on the device: selection by the
 // current NeSS against an independent host ordering, border and count rules, targets equal to a
 // separate StabilityScorer call with the same homographies, the t_Shi mask, determinism.
-#include "host/training/online_targets.hpp"
+#include "libness/src/training/online_targets.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "tests/host/training/training_test_util.hpp"
+#include "tests/libness/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 TrainingBatch SyntheticBatch(int n, int size) {
@@ -39,7 +39,7 @@ TrainingOptions SmallOptions() {
 }
 
 TEST(SelectByNess, OrdersByExpMinusNessThenRaster) {
-  std::vector<Candidate> cands;
+  std::vector<host::Candidate> cands;
   cv::Mat ness(4, 5, CV_32FC1);
   std::mt19937 rng(1);
   for (int y = 0; y < 4; ++y) {
@@ -74,7 +74,7 @@ TEST(OnlineTargets, MatchesIndependentSelectionAndScorer) {
   BatchTargets t = targets.Compute(batch, ness, 77);
   ASSERT_EQ(t.keypoints.size(), 2u * 40 * 2);
 
-  ShiTomasiPipeline pipeline(runtime, ShiTomasiConfig{});
+  host::ShiTomasiPipeline pipeline(runtime, host::ShiTomasiConfig{});
   std::vector<cv::Mat> greys;
   std::vector<std::vector<cv::Point>> pixels;
   for (int i = 0; i < 2; ++i) {
@@ -83,7 +83,7 @@ TEST(OnlineTargets, MatchesIndependentSelectionAndScorer) {
     pipeline.ComputeMaps(greys.back());
     auto cands = pipeline.Candidates(27, 0.0f);
     // Independent ordering: sort all candidates by (NeSS ascending, raster) and keep 40.
-    std::sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) {
+    std::sort(cands.begin(), cands.end(), [&](const host::Candidate& a, const host::Candidate& b) {
       const float na = ness[plane * i + a.y * 96 + a.x], nb = ness[plane * i + b.y * 96 + b.x];
       return na != nb ? na < nb : a.y * 96 + a.x < b.y * 96 + b.x;
     });
@@ -158,4 +158,4 @@ TEST(OnlineTargets, FlatImageGivesNoKeypointsAndNoMask) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

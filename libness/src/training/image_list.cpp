@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Image lists: data_lists/ text files and folder scans (see image_list.hpp).
-#include "host/training/image_list.hpp"
+#include "libness/src/training/image_list.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -9,7 +9,7 @@
 
 #include "ness/error.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace fs = std::filesystem;
 
 bool HasImageExtension(const std::string& path) {
@@ -76,4 +76,4 @@ std::vector<std::string> LoadImageList(const std::string& list, const std::strin
   return images;
 }
 
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Tests of the bounded JobQueue: FIFO order, Push blocking when full, Stop waking blocked
 // producers and consumers (no deadlock), invalid Jobs after Stop.
-#include "host/training/job_queue.hpp"
+#include "libness/src/training/job_queue.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <chrono>
 #include <thread>
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 using namespace std::chrono_literals;
@@ -68,4 +68,4 @@ TEST(JobQueue, StopWakesBlockedPushAndPop) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

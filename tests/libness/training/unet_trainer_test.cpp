@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: MIT
-// Tests of the U-Net train step (host/training/unet_trainer) on the PoCL device, small configs
-// (width 4, 96 x 96 crops, batch 2, few keypoints and homographies): same seed => bitwise the same
-// loss curve and weights (another seed differs); stop + resume == uninterrupted, bitwise (weights,
-// BatchNorm statistics, Adam state, loss curve); the loss falls on a fixed batch; the loss is the
-// spec's masked loss of the NeSS map at the selected pixels; Load rejects foreign tensors.
-#include "host/training/unet_trainer.hpp"
+// Tests of the U-Net train step (libness/src/training/unet_trainer) on the PoCL device, small
+// configs (width 4, 96 x 96 crops, batch 2, few keypoints and homographies): same seed => bitwise
+// the same loss curve and weights (another seed differs); stop + resume == uninterrupted, bitwise
+// (weights, BatchNorm statistics, Adam state, loss curve); the loss falls on a fixed batch; the
+// loss is the spec's masked loss of the NeSS map at the selected pixels; Load rejects foreign
+// tensors.
+#include "libness/src/training/unet_trainer.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,11 +14,11 @@
 
 #include "ness/error.hpp"
 
-#include "host/training/counter_rng.hpp"
-#include "tests/host/training/training_test_util.hpp"
+#include "libness/src/training/counter_rng.hpp"
+#include "tests/libness/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 TrainingOptions SmallOptions() {
@@ -34,8 +35,8 @@ TrainingOptions SmallOptions() {
   return o;
 }
 
-std::shared_ptr<Runtime> SharedRuntime() {
-  static std::shared_ptr<Runtime> rt = Runtime::Create(DeviceOptions{}, "");
+std::shared_ptr<host::Runtime> SharedRuntime() {
+  static std::shared_ptr<host::Runtime> rt = host::Runtime::Create(DeviceOptions{}, "");
   return rt;
 }
 
@@ -104,8 +105,8 @@ TEST_F(UNetTrainerTest, SameSeedGivesBitwiseTheSameLossCurve) {
   EXPECT_NE(Curve(c, batches, o.seed), la);
 }
 
-bool SameTensors(const std::map<std::string, nn::HostTensor>& a,
-                 const std::map<std::string, nn::HostTensor>& b) {
+bool SameTensors(const std::map<std::string, host::nn::HostTensor>& a,
+                 const std::map<std::string, host::nn::HostTensor>& b) {
   if (a.size() != b.size()) return false;
   for (const auto& [name, t] : a) {
     auto it = b.find(name);
@@ -156,9 +157,9 @@ TEST_F(UNetTrainerTest, InterruptedAndResumedRunEqualsUninterruptedBitwise) {
   EXPECT_TRUE(SameTensors(a.model, b.model));          // weights, BN statistics and counts
   EXPECT_TRUE(SameTensors(a.optimizer, b.optimizer));  // Adam m and v
   EXPECT_EQ(a.model.at("unet.down_layers.1.0.num_batches_tracked").i64.at(0), 5);
-  const auto specs = nn::ParamSpecs(TrainingArch(o));
+  const auto specs = host::nn::ParamSpecs(TrainingArch(o));
   const size_t trainable = std::count_if(
-      specs.begin(), specs.end(), [](const nn::ParamSpec& p) { return p.trainable(); });
+      specs.begin(), specs.end(), [](const host::nn::ParamSpec& p) { return p.trainable(); });
   EXPECT_EQ(a.optimizer.size(), 2 * trainable);
 }
 
@@ -236,4 +237,4 @@ TEST_F(UNetTrainerTest, LoadRejectsAnotherArchitecture) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace ness::host::training {
+namespace ness::training {
 
 // Independent streams of one seed.
 enum class RngStream : uint64_t {
@@ -72,4 +72,4 @@ inline std::vector<int> Permutation(int n, CounterRng& rng) {
   return p;
 }
 
-}  // namespace ness::host::training
+}  // namespace ness::training

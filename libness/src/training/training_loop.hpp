@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "host/training/batch_scheduler.hpp"
-#include "host/training/checkpoint.hpp"
+#include "libness/src/training/batch_scheduler.hpp"
+#include "libness/src/training/checkpoint.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 
 struct StepStats {
   double loss = 0;                 // the batch loss L (spec section 7)
@@ -100,4 +100,4 @@ std::string BestCheckpointPath(const std::string& output_dir);
 std::string BestModelPath(const std::string& output_dir);
 std::string LogPath(const std::string& output_dir);
 
-}  // namespace ness::host::training
+}  // namespace ness::training

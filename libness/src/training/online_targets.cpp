@@ -1,28 +1,30 @@
 // SPDX-License-Identifier: MIT
 // Online ground truth for training: candidates, selection by the current NeSS, lambda / RS
 // targets and the t_Shi mask (see online_targets.hpp).
-#include "host/training/online_targets.hpp"
+#include "libness/src/training/online_targets.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "ness/error.hpp"
 
-namespace ness::host::training {
+#include "libness/src/base_detector.hpp"
+
+namespace ness::training {
 namespace {
 
-ShiTomasiConfig PipelineConfig(const TrainingOptions& o) {
-  ShiTomasiConfig c;
-  c.kind = o.base_detector;
+host::ShiTomasiConfig PipelineConfig(const TrainingOptions& o) {
+  host::ShiTomasiConfig c;
+  c.kind = internal::BaseScoreOf(o.base_detector);
   c.nms_size = o.nms_size;
   return c;
 }
 
 }  // namespace
 
-std::vector<Candidate> SelectByNess(const std::vector<Candidate>& candidates,
-                                    const cv::Mat& ness,
-                                    int k) {
+std::vector<host::Candidate> SelectByNess(const std::vector<host::Candidate>& candidates,
+                                          const cv::Mat& ness,
+                                          int k) {
   struct Keyed {
     float score;
     long long raster;
@@ -31,7 +33,7 @@ std::vector<Candidate> SelectByNess(const std::vector<Candidate>& candidates,
   std::vector<Keyed> keyed;
   keyed.reserve(candidates.size());
   for (size_t i = 0; i < candidates.size(); ++i) {
-    const Candidate& c = candidates[i];
+    const host::Candidate& c = candidates[i];
     if (c.x < 0 || c.y < 0 || c.x >= ness.cols || c.y >= ness.rows) {
       throw InvalidArgument("SelectByNess: candidate outside the NeSS map");
     }
@@ -42,13 +44,13 @@ std::vector<Candidate> SelectByNess(const std::vector<Candidate>& candidates,
       keyed.begin(), keyed.begin() + keep, keyed.end(), [](const Keyed& a, const Keyed& b) {
         return a.score != b.score ? a.score > b.score : a.raster < b.raster;
       });
-  std::vector<Candidate> out;
+  std::vector<host::Candidate> out;
   out.reserve(keep);
   for (size_t i = 0; i < keep; ++i) out.push_back(candidates[keyed[i].index]);
   return out;
 }
 
-OnlineTargets::OnlineTargets(std::shared_ptr<Runtime> runtime, const TrainingOptions& options)
+OnlineTargets::OnlineTargets(std::shared_ptr<host::Runtime> runtime, const TrainingOptions& options)
     : options_(options), pipeline_(runtime, PipelineConfig(options)) {
   std::string error;
   if (!options_.Check(&error)) throw InvalidArgument(error);
@@ -81,16 +83,16 @@ BatchTargets OnlineTargets::Compute(const TrainingBatch& batch,
 
   std::vector<cv::Mat> greys(n);
   std::vector<std::vector<cv::Point>> pixels(n);
-  std::vector<std::vector<Candidate>> chosen(n);
+  std::vector<std::vector<host::Candidate>> chosen(n);
   for (int i = 0; i < n; ++i) {
     // The grey image of the batch (the same [0, 1] conversion), not a re-conversion on device.
     cv::Mat grey(h, w, CV_32FC1, const_cast<float*>(batch.grey.data() + plane * i));
     greys[i] = grey.clone();
     pipeline_.ComputeMaps(greys[i]);
-    std::vector<Candidate> all = pipeline_.Candidates(options_.EffectiveBorder(), 0.0f);
+    std::vector<host::Candidate> all = pipeline_.Candidates(options_.EffectiveBorder(), 0.0f);
     cv::Mat map(h, w, CV_32FC1, const_cast<float*>(ness.data() + plane * i));
     chosen[i] = SelectByNess(all, map, k);
-    for (const Candidate& c : chosen[i]) pixels[i].emplace_back(c.x, c.y);
+    for (const host::Candidate& c : chosen[i]) pixels[i].emplace_back(c.x, c.y);
     t.selected[i] = static_cast<int>(chosen[i].size());
   }
   StabilityOptions so = stability_;
@@ -101,7 +103,7 @@ BatchTargets OnlineTargets::Compute(const TrainingBatch& batch,
   for (int i = 0; i < n; ++i) {
     for (size_t j = 0; j < chosen[i].size(); ++j) {
       const size_t o = static_cast<size_t>(i) * k + j;
-      const Candidate& c = chosen[i][j];
+      const host::Candidate& c = chosen[i][j];
       t.keypoints[2 * o] = c.x + 0.5f;
       t.keypoints[2 * o + 1] = c.y + 0.5f;
       t.targets[o] = options_.target == TrainingTarget::kStability
@@ -115,4 +117,4 @@ BatchTargets OnlineTargets::Compute(const TrainingBatch& batch,
   return t;
 }
 
-}  // namespace ness::host::training
+}  // namespace ness::training

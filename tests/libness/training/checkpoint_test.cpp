@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Tests of training checkpoints: bitwise round trip of every part, model extraction, clear
 // errors for truncated / corrupt / foreign files, and a failed write leaving the previous file.
-#include "host/training/checkpoint.hpp"
+#include "libness/src/training/checkpoint.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 TrainingState SampleState() {
@@ -26,12 +26,12 @@ TrainingState SampleState() {
   s.config = R"({"batch":7,"crop":560})";
   s.extra["arch"] = "down 16,32 up 16,1 in 3";
   s.model["unet.down_layers.0.0.0.weight"] =
-      nn::HostTensor::F32({4, 3, 3, 3}, test::RandomFloats(108, rng));
-  s.model["unet.down_layers.1.0.num_batches_tracked"] = nn::HostTensor::I64({}, {77});
+      host::nn::HostTensor::F32({4, 3, 3, 3}, test::RandomFloats(108, rng));
+  s.model["unet.down_layers.1.0.num_batches_tracked"] = host::nn::HostTensor::I64({}, {77});
   s.optimizer["adam.m.unet.down_layers.0.0.0.weight"] =
-      nn::HostTensor::F32({4, 3, 3, 3}, test::RandomFloats(108, rng));
+      host::nn::HostTensor::F32({4, 3, 3, 3}, test::RandomFloats(108, rng));
   s.optimizer["adam.v.unet.down_layers.0.0.0.weight"] =
-      nn::HostTensor::F32({4, 3, 3, 3}, test::RandomFloats(108, rng, 0, 1));
+      host::nn::HostTensor::F32({4, 3, 3, 3}, test::RandomFloats(108, rng, 0, 1));
   return s;
 }
 
@@ -86,10 +86,10 @@ TEST(Checkpoint, TruncatedOrCorruptFilesGiveClearErrors) {
   EXPECT_THROW(ReadCheckpoint(garbage), IoError);
   EXPECT_THROW(ReadCheckpoint((dir / "missing.safetensors").string()), IoError);
   // A valid safetensors file that is not a checkpoint.
-  nn::TensorFile plain;
-  plain.tensors["w"] = nn::HostTensor::F32({2}, {1, 2});
+  host::nn::TensorFile plain;
+  plain.tensors["w"] = host::nn::HostTensor::F32({2}, {1, 2});
   const std::string foreign = (dir / "model.safetensors").string();
-  nn::WriteSafetensors(foreign, plain);
+  host::nn::WriteSafetensors(foreign, plain);
   try {
     ReadCheckpoint(foreign);
     FAIL() << "expected IoError";
@@ -105,10 +105,10 @@ TEST(Checkpoint, FailedWriteKeepsThePreviousCheckpoint) {
   WriteCheckpoint(path, good);
   TrainingState bad = SampleState();
   bad.iteration = 9999;
-  bad.model["broken"] = nn::HostTensor::F32({5}, {1, 2});  // values do not match the shape
+  bad.model["broken"] = host::nn::HostTensor::F32({5}, {1, 2});  // values do not match the shape
   EXPECT_ANY_THROW(WriteCheckpoint(path, bad));
   bad.model.erase("broken");
-  bad.model["train.reserved"] = nn::HostTensor::F32({1}, {1});
+  bad.model["train.reserved"] = host::nn::HostTensor::F32({1}, {1});
   EXPECT_THROW(WriteCheckpoint(path, bad), InvalidArgument);
   EXPECT_EQ(ReadCheckpoint(path).iteration, good.iteration);
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
@@ -118,4 +118,4 @@ TEST(Checkpoint, FailedWriteKeepsThePreviousCheckpoint) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

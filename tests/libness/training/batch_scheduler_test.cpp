@@ -2,7 +2,7 @@
 // Tests of the training batch scheduler: crop content and colour conversion against OpenCV,
 // determinism across worker counts and resume points, epoch coverage, bounded memory, stop /
 // shutdown without deadlock, small-image policy, bad images reported clearly, wait measurement.
-#include "host/training/batch_scheduler.hpp"
+#include "libness/src/training/batch_scheduler.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,11 +13,11 @@
 
 #include "ness/error.hpp"
 
-#include "host/training/image_list.hpp"
-#include "tests/host/training/training_test_util.hpp"
+#include "libness/src/training/image_list.hpp"
+#include "tests/libness/training/training_test_util.hpp"
 #include "tests/test_util.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 using namespace std::chrono_literals;
@@ -284,4 +284,4 @@ TEST(ImageList, TextFileAndFolder) {
 }
 
 }  // namespace
-}  // namespace ness::host::training
+}  // namespace ness::training

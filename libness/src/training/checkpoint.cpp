@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
 // Checkpoint files of `ness train` on safetensors (format in checkpoint.hpp).
-#include "host/training/checkpoint.hpp"
+#include "libness/src/training/checkpoint.hpp"
 
 #include <cstdio>
 #include <cstdlib>
 
 #include "ness/error.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace {
 
 constexpr const char* kFormat = "ness-train-checkpoint";
@@ -38,7 +38,7 @@ long long ParseInt(const std::map<std::string, std::string>& meta,
 }  // namespace
 
 void WriteCheckpoint(const std::string& path, const TrainingState& state) {
-  nn::TensorFile file;
+  host::nn::TensorFile file;
   for (const auto& [name, t] : state.model) {
     if (name.rfind(kTrainPrefix, 0) == 0) {
       throw InvalidArgument("model tensor '" + name + "' uses the reserved prefix 'train.'");
@@ -57,11 +57,11 @@ void WriteCheckpoint(const std::string& path, const TrainingState& state) {
   file.metadata["best_metric"] = DoubleString(state.best_metric);
   file.metadata["best_iteration"] = std::to_string(state.best_iteration);
   file.metadata["config"] = state.config;
-  nn::WriteSafetensors(path, file);
+  host::nn::WriteSafetensors(path, file);
 }
 
 TrainingState ReadCheckpoint(const std::string& path) {
-  nn::TensorFile file = nn::ReadSafetensors(path);
+  host::nn::TensorFile file = host::nn::ReadSafetensors(path);
   auto& meta = file.metadata;
   auto format = meta.find("format");
   if (format == meta.end() || format->second != kFormat) {
@@ -109,11 +109,11 @@ TrainingState ReadCheckpoint(const std::string& path) {
   return state;
 }
 
-nn::TensorFile ExtractModel(const TrainingState& state) {
-  nn::TensorFile file;
+host::nn::TensorFile ExtractModel(const TrainingState& state) {
+  host::nn::TensorFile file;
   file.tensors = state.model;
   file.metadata["source"] = "ness train, iteration " + std::to_string(state.iteration);
   return file;
 }
 
-}  // namespace ness::host::training
+}  // namespace ness::training

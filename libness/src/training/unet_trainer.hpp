@@ -17,10 +17,10 @@
 
 #include "host/nn/unet.hpp"
 #include "host/runtime.hpp"
-#include "host/training/online_targets.hpp"
-#include "host/training/training_loop.hpp"
+#include "libness/src/training/online_targets.hpp"
+#include "libness/src/training/training_loop.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 
 // Wall time of the parts of the last step, seconds.
 struct StepTimings {
@@ -30,14 +30,14 @@ struct StepTimings {
 };
 
 // The network of `options`: UNetArch::Scaled(network_width) with the clamp [min_ness, max_ness].
-nn::UNetArch TrainingArch(const TrainingOptions& options);
+host::nn::UNetArch TrainingArch(const TrainingOptions& options);
 
 template <typename T>
 class UNetTrainer : public TrainModel {
  public:
   // Weights start at InitialWeights(TrainingArch(options), DeriveSeed(seed, kInit, 0)).
   // Throws InvalidArgument for bad options.
-  UNetTrainer(std::shared_ptr<Runtime> runtime, const TrainingOptions& options);
+  UNetTrainer(std::shared_ptr<host::Runtime> runtime, const TrainingOptions& options);
   ~UNetTrainer() override;
 
   StepStats Step(const TrainingBatch& batch, uint64_t homography_seed) override;
@@ -53,7 +53,7 @@ class UNetTrainer : public TrainModel {
   // the NeSS map at the selected pixels. Changes no state: the validation loss.
   StepStats EvaluateLoss(const TrainingBatch& batch, uint64_t homography_seed);
 
-  nn::UNetEngine<T>& engine() { return *engine_; }
+  host::nn::UNetEngine<T>& engine() { return *engine_; }
   const StepTimings& last_timings() const { return timings_; }
 
  private:
@@ -64,10 +64,10 @@ class UNetTrainer : public TrainModel {
   StepStats Backward(const BatchTargets& t, bool adam_update);
 
   TrainingOptions options_;
-  std::shared_ptr<Runtime> runtime_;
-  std::unique_ptr<nn::UNetEngine<T>> engine_;
+  std::shared_ptr<host::Runtime> runtime_;
+  std::unique_ptr<host::nn::UNetEngine<T>> engine_;
   std::unique_ptr<OnlineTargets> targets_;
-  nn::AdamOptions adam_;
+  host::nn::AdamOptions adam_;
   StepTimings timings_;
   std::vector<T> last_map_;  // NeSS map of the last forward, plain NCHW
 };
@@ -75,4 +75,4 @@ class UNetTrainer : public TrainModel {
 extern template class UNetTrainer<float>;
 extern template class UNetTrainer<double>;
 
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -11,7 +11,7 @@
 #include <optional>
 #include <utility>
 
-namespace ness::host::training {
+namespace ness::training {
 
 // The result of JobQueue::Pop: a value, or nothing once the queue was stopped.
 template <typename T>
@@ -82,4 +82,4 @@ class JobQueue {
   bool stopped_ = false;
 };
 
-}  // namespace ness::host::training
+}  // namespace ness::training

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The outer training loop: scheduling, stepping, validating, checkpointing, logging
 // (contract in training_loop.hpp).
-#include "host/training/training_loop.hpp"
+#include "libness/src/training/training_loop.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -12,9 +12,9 @@
 
 #include "ness/error.hpp"
 
-#include "host/training/counter_rng.hpp"
+#include "libness/src/training/counter_rng.hpp"
 
-namespace ness::host::training {
+namespace ness::training {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
@@ -147,7 +147,7 @@ LoopSummary RunTrainingLoop(TrainModel& model,
       state.iteration = it;
       model.Save(&state);
       WriteCheckpoint(BestCheckpointPath(options.output_dir), state);
-      nn::WriteSafetensors(BestModelPath(options.output_dir), ExtractModel(state));
+      host::nn::WriteSafetensors(BestModelPath(options.output_dir), ExtractModel(state));
     }
     j["best"] = better;
     log << j.dump() << "\n" << std::flush;
@@ -239,4 +239,4 @@ LoopSummary RunTrainingLoop(TrainModel& model,
   return summary;
 }
 
-}  // namespace ness::host::training
+}  // namespace ness::training
