@@ -30,7 +30,7 @@ cv::Mat Image(int width, int height) {
   return out;
 }
 
-// method 0: SubpixelMethod::kNewton (spec section 4), 1: kTensor (the default).
+// method 0: SubpixelMethod::kNewton (docs/algorithm.md section 4), 1: kTensor (the default).
 // device_select: DetectorOptions::select_on_device.
 ness::Detector& Det(int method, int device_select) {
   static std::unique_ptr<ness::Detector> det[2][2];

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Per-layer throughput of the U-Net kernels (kernels/nn) at 640 x 480, batch 1: every 3x3 conv
-// shape of the paper's U-Net (algorithm.md section 6) forward, backward-data and
+// shape of the paper's U-Net (docs/algorithm.md section 6) forward, backward-data and
 // backward-weights, plus BN (train), max-pool and transposed conv. Counter GFLOPs = 2 * MACs /
-// wall time of enqueue + finish; compare with the ~400 GFLOP/s fp32 peak (engine.md 1.1).
+// wall time of enqueue + finish; compare with the ~400 GFLOP/s fp32 peak (docs/engine.md
+// section 1.1).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -179,7 +180,7 @@ BENCHMARK(BM_Conv3x3Winograd)
     ->Unit(benchmark::kMillisecond);
 
 // Both kernel profiles of one source on the same device in the same run (on PoCL the GPU
-// profile's __local tiles and barriers are expected to be far slower: engine.md 1.2).
+// profile's __local tiles and barriers are expected to be far slower: docs/engine.md section 1.2).
 BENCHMARK(BM_Conv3x3)
     ->Name("BM_Conv3x3Profiles")
     ->ArgsProduct({{32}, {32}, {60}, {80}, {0, 1, 2}, {1, 2}})

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Stability score engine (spec section 5): lambda for 1024 keypoints x 100 homographies on one
-// 560 x 560 image (goal <= 50 ms on the 2-core PoCL CPU), per lane width, with device time per
-// kernel (KernelTimer) and the arithmetic rate of the displacement kernel.
+// Stability score engine (docs/algorithm.md section 5): lambda for 1024 keypoints x 100
+// homographies on one 560 x 560 image (goal <= 50 ms on the 2-core PoCL CPU), per lane width, with
+// device time per kernel (KernelTimer) and the arithmetic rate of the displacement kernel.
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgcodecs.hpp>

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-// The NeSS U-Net engine on the selected OpenCL device (the paper's network, spec section 6):
-// inference forward at 640x480 and 1920x1080 (padded to 1088 rows), one training step (forward,
-// loss on 1024 keypoints per image, backward, Adam) at 256x256 and 560x560 crops, batch 1 and 7.
-// Counters: GFLOP/s (2 FLOP per multiply-add of the convolutions), peak device memory (MiB). The
-// PyTorch CPU baseline of the same cases: benchmarks/unet_torch_benchmark.py (scripts/bench_unet.sh
-// runs both in one go).
+// The NeSS U-Net engine on the selected OpenCL device (the paper's network, docs/algorithm.md
+// section 6): inference forward at 640x480 and 1920x1080 (padded to 1088 rows), one training step
+// (forward, loss on 1024 keypoints per image, backward, Adam) at 256x256 and 560x560 crops, batch 1
+// and 7. Counters: GFLOP/s (2 FLOP per multiply-add of the convolutions), peak device memory (MiB).
+// The PyTorch CPU baseline of the same cases: benchmarks/unet_torch_benchmark.py
+// (scripts/bench_unet.sh runs both in one go).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>

@@ -128,7 +128,8 @@ void RunEvalPose(const EvalPoseArgs& a) {
   PoseEvalOptions opt;
   opt.estimator = ParsePoseEstimator(a.estimator);
   const bool essential = opt.estimator == PoseEstimator::kEssential;
-  // Spec defaults (NeSS-ST tuned values): IMC-PT F 0.99 / 0.6 px, ScanNet E 0.90 / 2.2 px.
+  // The defaults of docs/evaluation.md sections 5.2 and 7.2 (NeSS-ST tuned values): IMC-PT F 0.99 /
+  // 0.6 px, ScanNet E 0.90 / 2.2 px.
   opt.match.ratio = a.ratio > 0 ? a.ratio : (essential ? 0.90 : 0.99);
   opt.fundamental.threshold_px = a.threshold > 0 ? a.threshold : 0.6;
   opt.essential.threshold_px = a.threshold > 0 ? a.threshold : 2.2;
@@ -303,7 +304,8 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--cache", a->cache, "HDF5 feature cache (resumes when present)");
   c->add_flag("--tune",
               a->tune,
-              "sweep the Lowe ratio, then the inlier threshold (spec grids), on these (validation) "
+              "sweep the Lowe ratio, then the inlier threshold (docs/evaluation.md section 8), on "
+              "these (validation) "
               "pairs, objective R-mAA + t-mAA; --output receives the chosen values");
   c->add_option("--params", a->params, "tuned parameters JSON written by --tune");
   c->add_flag("--quiet", a->quiet, "no progress on stderr");

@@ -209,9 +209,9 @@ void RunExtract(const ExtractArgs& args) {
     std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
   }
 
-  // --with-stability: lambda (spec section 5) of every output keypoint at its integer pixel,
-  // with one fixed set of homographies (default StabilityOptions, seed 0) for every image. SS-ST
-  // and RS-ST fill it themselves.
+  // --with-stability: lambda (docs/algorithm.md section 5) of every output keypoint at its integer
+  // pixel, with one fixed set of homographies (default StabilityOptions, seed 0) for every image.
+  // SS-ST and RS-ST fill it themselves.
   std::unique_ptr<StabilityScorer> scorer;
   std::vector<Homography> stability_homographies;
   if (args.with_stability && !stability_detector) {
@@ -394,10 +394,11 @@ void RegisterExtractCommand(CLI::App& app) {
       ->capture_default_str();
   AddScoreThresholdOption(c, &args->score_threshold);
   c->add_flag("--no-subpixel", args->no_subpixel, "keep keypoints at pixel centres");
-  c->add_option("--subpixel",
-                args->subpixel_method,
-                "newton (spec section 4, default) | tensor (structure-tensor search, more "
-                "accurate, slower; shi-tomasi and harris)")
+  c->add_option(
+       "--subpixel",
+       args->subpixel_method,
+       "newton (docs/algorithm.md section 4, default) | tensor (structure-tensor search, more "
+       "accurate, slower; shi-tomasi and harris)")
       ->check(CLI::IsMember({"newton", "tensor"}));
   c->add_option("--max-pixels",
                 args->max_pixels,

@@ -29,8 +29,8 @@ struct TrainArgs {
 void RegisterTrainCommand(CLI::App& app) {
   auto args = std::make_shared<TrainArgs>();
   TrainingOptions& o = args->options;
-  CLI::App* c =
-      app.add_subcommand("train", "Train the NeSS regressor from images (spec section 7)");
+  CLI::App* c = app.add_subcommand(
+      "train", "Train the NeSS regressor from images (docs/algorithm.md section 7)");
   c->add_option("--train-list", o.train_list, "training images: data_lists/ file or folder")
       ->required();
   c->add_option("--val-list", o.val_list, "held-out validation images (list or folder)");

@@ -2,8 +2,8 @@
 # U-Net engine benchmark and the PyTorch CPU baselines in the same run (same machine, same
 # moment): build/bin/unet_benchmark, then benchmarks/unet_torch_benchmark.py with Debian's
 # python3-torch and, when present, the newest PyTorch of build/torch-venv
-# (scripts/setup_torch_venv.sh), each with 2 threads and the glibc malloc tuning of engine.md
-# section 1.7 (without it PyTorch is several times slower).
+# (scripts/setup_torch_venv.sh), each with 2 threads and the glibc malloc tuning of docs/engine.md
+# section 1.3 (without it PyTorch is several times slower).
 # Usage: scripts/bench_unet.sh [benchmark filter regex]   (needs a built build/)
 # Env: NESS_TORCH_CASES (e.g. "fwd640x480 train560x1"), NESS_TORCH_VENV, NESS_BENCH_REPS.
 set -euo pipefail

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Launcher of the Shi-Tomasi family kernels (kernels/detector/: grey.cl, score.cl, nms.cl):
-// device grey conversion, dense base score map S (spec section 2), 5x5 NMS with threshold and
-// border, and the sub-pixel Newton step (section 4), plus exact top-k selection on the host.
-// INTERNAL (ness::host): libness's Detector uses it, and so can SS-ST / NeSS-ST code that needs
-// the NMS candidates and the grey image. Not thread-safe: one pipeline per thread.
+// device grey conversion, dense base score map S (docs/algorithm.md section 2), 5x5 NMS with
+// threshold and border, and the sub-pixel Newton step (docs/algorithm.md section 4), plus exact
+// top-k selection on the host. INTERNAL (ness::host): libness's Detector uses it, and so can SS-ST
+// / NeSS-ST code that needs the NMS candidates and the grey image. Not thread-safe: one pipeline
+// per thread.
 //
 // Device layouts (row-major float, padded so that the kernels never bounds-check):
 //   grey:  PaddedLayout{pad = 2}, grey(x, y) at [(y + 2) * pitch + x + 2], 0 outside the image.
@@ -37,7 +38,8 @@ struct PaddedLayout {
 };
 
 // One NMS survivor. (x, y): integer pixel (its centre is (x + 0.5, y + 0.5)); score: S there;
-// (dx, dy): the raw, unbounded Newton offset of spec section 4 (0, 0 when det H <= min det).
+// (dx, dy): the raw, unbounded Newton offset of docs/algorithm.md section 4 (0, 0 when det H <= min
+// det).
 struct Candidate {
   int x = 0;
   int y = 0;

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
-// Launcher of kernels/stability/stability.cl (spec section 5). The keypoint-independent part
-// of each homography (the back-projected sample grid, its bilinear weights, the sub-pixel
-// offset of the warped centre and the displacement H^-1 l - c of each of the NMS^2 possible
-// re-detections) is computed on the host in double: since keypoints sit at pixel centres, the
-// keypoint only translates the grid by whole pixels. The device does the per-keypoint work.
+// Launcher of kernels/stability/stability.cl (docs/algorithm.md section 5). The
+// keypoint-independent part of each homography (the back-projected sample grid, its bilinear
+// weights, the sub-pixel offset of the warped centre and the displacement H^-1 l - c of each of the
+// NMS^2 possible re-detections) is computed on the host in double: since keypoints sit at pixel
+// centres, the keypoint only translates the grid by whole pixels. The device does the per-keypoint
+// work.
 #pragma once
 
 #include <cstdint>

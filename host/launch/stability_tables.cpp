@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Host-side, keypoint-independent geometry of each homography for the stability kernels
-// (spec section 5 steps 1-3 and 5), in double, rounded to float once at the end.
+// (docs/algorithm.md section 5 steps 1-3 and 5), in double, rounded to float once at the end.
 #include <cmath>
 #include <string>
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Device tensors of the NeSS U-Net (spec algorithm.md section 6, engine.md section 5.1): a
+// Device tensors of the NeSS U-Net (docs/algorithm.md section 6, docs/engine.md section 2): a
 // channel-blocked NCHW[c] layout with a physical zero halo, views for channel slices (free
 // concatenation), 1-D parameter spans, and conversion to and from plain NCHW on the host.
 #pragma once

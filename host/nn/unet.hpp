@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The NeSS U-Net engine on the device (algorithm.md sections 6-7): parameters in one device
+// The NeSS U-Net engine on the device (docs/algorithm.md sections 6-7): parameters in one device
 // array (canonical PyTorch layouts, what Adam updates) plus packed copies for the kernels, the
 // forward graph in inference mode (running statistics) or training mode (batch statistics),
 // backward through every layer, the masked keypoint loss and Adam. Activations come from a
@@ -71,10 +71,10 @@ class UNetEngine {
   // gradients. Asynchronous.
   void Backward(const TensorView& d_output);
 
-  // The masked loss of spec section 7 on the output of the last Forward sampled at keypoints
-  // (N*K*2 values [n][k][{x, y}], pixel-centre convention), with targets and mask (N*K), then
-  // its backward into the gradients (asynchronous). Returns the device span [L, images counted,
-  // L_0, ..., L_{N-1}].
+  // The masked loss of docs/algorithm.md section 7 on the output of the last Forward sampled at
+  // keypoints (N*K*2 values [n][k][{x, y}], pixel-centre convention), with targets and mask (N*K),
+  // then its backward into the gradients (asynchronous). Returns the device span [L, images
+  // counted, L_0, ..., L_{N-1}].
   SpanView LossAndBackward(const std::vector<T>& keypoints,
                            const std::vector<T>& targets,
                            const std::vector<T>& mask,

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The NeSS U-Net architecture (spec section 6) as data: channel widths per level, the parameter
-// list with the authors' PyTorch tensor names, shapes and fan-ins, PyTorch-default initialisation,
-// and validation of a loaded weight file (names, shapes, dtypes) with clear errors.
+// The NeSS U-Net architecture (docs/algorithm.md section 6) as data: channel widths per level, the
+// parameter list with the authors' PyTorch tensor names, shapes and fan-ins, PyTorch-default
+// initialisation, and validation of a loaded weight file (names, shapes, dtypes) with clear errors.
 #pragma once
 
 #include <cstdint>
@@ -21,8 +21,8 @@ struct UNetArch {
   int in_channels = 3;
   std::vector<int> down_channels = {16, 32, 64, 64, 64};
   std::vector<int> up_channels = {64, 64, 64, 1};
-  float min_output = 0.0f;   // spec: min_ness 0
-  float max_output = 32.0f;  // spec: max_ness 32
+  float min_output = 0.0f;   // the authors' min_ness 0
+  float max_output = 32.0f;  // the authors' max_ness 32
 
   // The paper's network (the defaults above).
   static UNetArch Paper();

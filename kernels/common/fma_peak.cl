@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Device fp32 peak probe for benchmarks (engine.md section 1.1): each work-item runs 8
+// Device fp32 peak probe for benchmarks (docs/engine.md section 1.1): each work-item runs 8
 // independent float16 FMA chains of `iters` steps and stores their sum to out[gid] (float16),
 // so a benchmark can report kernel GFLOP/s as a fraction of what the device delivers now.
 __kernel void fma_peak(__global float16* out_gm, const int iters, const float a) {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Base-detector score maps (spec section 2), selected by KIND:
+// Base-detector score maps (docs/algorithm.md section 2), selected by KIND:
 //   0 Shi-Tomasi: smallest eigenvalue of the Gaussian-windowed structure tensor [[A, B], [B, C]].
 //   1 Harris:     (A C - B^2) - harris_k (A + C)^2.
 //   2 DoH:        Ixx Iyy - Ixy^2 (determinant of the Hessian; blobs are positive maxima).

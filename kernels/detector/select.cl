@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Device top-k selection (spec section 3): one step (k, j) of a bitonic sorting network over the
-// NMS candidate records, best first: score descending, then raster index ascending (the same
-// strict total order as the host's SelectTopK, so the results are identical). The host pads
-// the n records to a power of two with sentinels (score -INFINITY, index 0xffffffff) and runs
+// Device top-k selection (docs/algorithm.md section 3): one step (k, j) of a bitonic sorting
+// network over the NMS candidate records, best first: score descending, then raster index ascending
+// (the same strict total order as the host's SelectTopK, so the results are identical). The host
+// pads the n records to a power of two with sentinels (score -INFINITY, index 0xffffffff) and runs
 // every step, k = 2, 4, .., n, j = k / 2, .., 1; the first min(k, count) records are the top-k.
 // rec: rec_gm[i] = (as_uint(S), y * width + x, as_uint(dx), as_uint(dy)), i < n.
 // A work-item handles PAIRS consecutive compare-exchange pairs (no __local, no barriers).

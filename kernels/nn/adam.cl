@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Adam, PyTorch semantics (algorithm.md section 7): per element i of flat arrays
+// Adam, PyTorch semantics (docs/algorithm.md section 7): per element i of flat arrays
 // p[p_off + i], g[g_off + i], m[m_off + i], v[v_off + i]:
 //   g += wd * p; m = b1 m + (1 - b1) g; v = b2 v + (1 - b2) g^2;
 //   p -= step_size * m / (sqrt(v) / bc2_sqrt + eps), step_size = lr / (1 - b1^t),

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// BatchNorm2d (+ optional ReLU) over blocked tensors (algorithm.md section 6; PyTorch
+// BatchNorm2d (+ optional ReLU) over blocked tensors (docs/algorithm.md section 6; PyTorch
 // semantics): per-row mean/M2 partials, a fixed-order Chan combination per channel, the
 // normalisation pass, and the backward (row partials of sum g and sum g*xhat, then dx).
 // Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l]. Row partials:

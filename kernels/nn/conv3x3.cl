@@ -1,15 +1,15 @@
 // SPDX-License-Identifier: MIT
-// 3x3 convolution, stride 1, zero padding 1 (the U-Net conv, algorithm.md section 6), CPU
-// profile (engine.md 5.2): one work-item = OWB output pixels of one row x 16 output channels,
-// OWB float16 accumulators, scalar broadcast x float16 weight FMAs, no __local, no barriers.
-// Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l], plane = (H+2)*PITCH(W)*16.
-// Forward weights wf[(((ocb*C + c)*3 + ky)*3 + kx)*16 + l]; the same kernel computes bwd-data
-// with the flipped, transposed packing. Backward weights: row-split partials + fixed-order sum.
-// -DUSE_LOCAL=1 selects the GPU profile of conv3x3_fwd and conv3x3_bwd_weights_partial (same
-// arguments, same layouts, same partials): work-group tiles staged in __local memory with
-// barriers (engine.md 5.3), tile sizes as -D parameters below. The OC == 1 kernels have one
-// (register-tiled) body for both profiles. Layers with many channels use conv3x3_winograd.cl
-// instead in the CPU profile (same layouts and partials).
+// 3x3 convolution, stride 1, zero padding 1 (the U-Net conv, docs/algorithm.md section 6), CPU
+// profile (docs/engine.md section 3): one work-item = OWB output pixels of one row x 16 output
+// channels, OWB float16 accumulators, scalar broadcast x float16 weight FMAs, no __local, no
+// barriers. Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l], plane =
+// (H+2)*PITCH(W)*16. Forward weights wf[(((ocb*C + c)*3 + ky)*3 + kx)*16 + l]; the same kernel
+// computes bwd-data with the flipped, transposed packing. Backward weights: row-split partials +
+// fixed-order sum. -DUSE_LOCAL=1 selects the GPU profile of conv3x3_fwd and
+// conv3x3_bwd_weights_partial (same arguments, same layouts, same partials): work-group tiles
+// staged in __local memory with barriers (docs/engine.md section 4), tile sizes as -D parameters
+// below. The OC == 1 kernels have one (register-tiled) body for both profiles. Layers with many
+// channels use conv3x3_winograd.cl instead in the CPU profile (same layouts and partials).
 #include "nn/real.clh"
 
 #ifndef USE_LOCAL

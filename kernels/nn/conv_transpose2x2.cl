@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Transposed convolution 2x2, stride 2 (U-Net up-sampling, algorithm.md section 6), CPU
+// Transposed convolution 2x2, stride 2 (U-Net up-sampling, docs/algorithm.md section 6), CPU
 // profile: y[n][oc][2i+a][2j+b] = bias[oc] + sum_c x[n][c][i][j] * w[c][oc][a][b].
 // Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l] (input H x W, output
 // 2H x 2W). Packed forward weights wf[((ocb*C + c)*4 + a*2 + b)*16 + l], backward-data

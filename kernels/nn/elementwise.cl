@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Elementwise operations on blocked tensors (ReLU, the output clamp [0, 32] of algorithm.md
+// Elementwise operations on blocked tensors (ReLU, the output clamp [0, 32] of docs/algorithm.md
 // section 6, their gradients, accumulation, zeroing), interior elements only; padded channel
 // lanes are written 0. Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l].
 // op: 0 out = max(a, 0); 1 out = a > 0 ? b : 0; 2 out = clamp(a, lo, hi);

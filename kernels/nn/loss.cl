@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Masked regression loss of algorithm.md section 7 and its gradient, in one work-item (fixed
+// Masked regression loss of docs/algorithm.md section 7 and its gradient, in one work-item (fixed
 // order): L_n = 0.5 sum_i m_i (v_i - t_i)^2 / sum_i m_i over images with sum_i m_i > 0,
 // L = mean of those L_n. v, t, m, dv: [off + n*K + k]; loss: [L, counted, L_0 .. L_{N-1}].
 #include "nn/real.clh"

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Max-pool 2x2, stride 2, floor (algorithm.md section 6), with the window argmax k = 2*dy + dx
+// Max-pool 2x2, stride 2, floor (docs/algorithm.md section 6), with the window argmax k = 2*dy + dx
 // (first maximum on ties) and its backward as a gather (no atomics, every dx element written).
 // Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l]; argmax (uchar):
 // am[am_off + (((n*cbs + cb)*Ho + yo)*Wo + xo)*16 + l].

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Bilinear sampling of a 1-channel map at keypoints and its transpose (NeSS(k_i),
-// algorithm.md sections 1 and 7). Pixel (col i, row j) is the point (i + 0.5, j + 0.5); the
+// docs/algorithm.md sections 1 and 7). Pixel (col i, row j) is the point (i + 0.5, j + 0.5); the
 // map is 0 outside the image. map: m[off + n*img + ((y+1)*PITCH(W) + x+1)*16] (lane 0);
 // keypoints kp[kp_off + (n*K + k)*2 + {0: x, 1: y}]; values v[v_off + n*K + k].
 #include "nn/real.clh"

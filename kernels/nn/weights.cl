@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Weight repacking and the fixed-order reduction of row-split weight-gradient partials, shared
 // by the 3x3 convolution (T = 9 taps, canonical w[((oc*C + c)*9 + t)]) and the 2x2 transposed
-// convolution (T = 4 taps, canonical w[((c*OC + oc)*4 + t)]) (algorithm.md section 6).
+// convolution (T = 4 taps, canonical w[((c*OC + oc)*4 + t)]) (docs/algorithm.md section 6).
 // Packed forward:  p[((ocb*C + c)*T + t)*16 + l] = w(oc = 16*ocb + l, c, t), 0 for oc >= OC.
 // Packed backward: p[((cb*OC + oc)*T + t)*16 + l] = w(oc, c = 16*cb + l, flip ? T-1-t : t).
 #include "nn/real.clh"

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Stability score SS (lambda) and repeatability RS of keypoints under m homographies (spec
-// section 5). Keypoints are processed VEC at a time in vector lanes ("slots"), so every lane of
-// a work-item applies the same homography with the same (broadcast) weights.
+// Stability score SS (lambda) and repeatability RS of keypoints under m homographies
+// (docs/algorithm.md section 5). Keypoints are processed VEC at a time in vector lanes ("slots"),
+// so every lane of a work-item applies the same homography with the same (broadcast) weights.
 // windows:  [((block * WIN + y) * WIN + x) * VEC + lane]   keypoint-centred image windows
 // tables:   sample offsets [j * Q2 + i] (pixels in a window), weights float4 [j * Q2 + i],
 //           fractions float2 [j], displacements float4 (ex, ey, repeated, 0) [j * NMS2 + idx]
@@ -86,9 +86,9 @@ __kernel void stability_extract_windows(__global const float* pixels_gm,
 // homography: stage 1 samples the Q x Q grid points (the (p + 2)-grid around floor(H c) + 0.5
 // mapped back by H^-1; offsets and bilinear weights are per-homography tables), stage 2
 // resamples it at the fractional offset H c - floor(H c) - 0.5 to the p x p patch, then the
-// Shi-Tomasi score (spec section 2) of the central NMS x NMS pixels, their argmax (strict >,
-// raster order: the first maximum wins) and the displacement table entry of that position.
-// Global (num_blocks, num_chunks).
+// Shi-Tomasi score (docs/algorithm.md section 2) of the central NMS x NMS pixels, their argmax
+// (strict >, raster order: the first maximum wins) and the displacement table entry of that
+// position. Global (num_blocks, num_chunks).
 __kernel void stability_displacements(__global const float* windows_gm,
                                       const int radius,
                                       __global const int* sample_offsets_gm,
@@ -107,7 +107,7 @@ __kernel void stability_displacements(__global const float* windows_gm,
   const int win = 2 * radius + 1;
   __global const float* window = windows_gm + (size_t)block * win * win * VEC;
 
-  // Gaussian window of spec section 2, separable: exp(-u^2 / 4) normalised per axis.
+  // Gaussian window of docs/algorithm.md section 2, separable: exp(-u^2 / 4) normalised per axis.
   const float g_side = 0.77880078307f / (1.0f + 2.0f * 0.77880078307f);
   const float g_mid = 1.0f / (1.0f + 2.0f * 0.77880078307f);
 
@@ -162,7 +162,8 @@ __kernel void stability_displacements(__global const float* windows_gm,
     }
 #endif
 
-    // Derivatives (spec section 2 Dx, Dy) on rows/columns D0 .. D0 + DN - 1, all inside the patch.
+    // Derivatives (docs/algorithm.md section 2 Dx, Dy) on rows/columns D0 .. D0 + DN - 1, all
+    // inside the patch.
     floatv ixx[DN][DN], iyy[DN][DN], ixy[DN][DN];
 #pragma unroll
     for (int a = 0; a < DN; ++a) {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// NeSS-ST (spec section 3): Shi-Tomasi NMS candidates (S > threshold, border) from the
+// NeSS-ST (docs/algorithm.md section 3): Shi-Tomasi NMS candidates (S > threshold, border) from the
 // detector pipeline, ranked by exp(-NeSS) at their pixel, top k (ties: raster order), then the
 // sub-pixel offset of S. The NeSS map comes from the U-Net on the same device.
 #include "libness/src/ness_st_detector.hpp"

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The NeSS-ST detector behind ness::Detector (spec section 3; internal to libness).
+// The NeSS-ST detector behind ness::Detector (docs/algorithm.md section 3; internal to libness).
 #pragma once
 
 #include <memory>

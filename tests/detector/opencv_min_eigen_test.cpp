@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The Shi-Tomasi map against OpenCV, a second independent reference.
-// (1) Exact: OpenCV filters composed as the spec defines S: filter2D with Dx / Dy (= Sobel / 2)
+// (1) Exact: OpenCV filters composed as docs/algorithm.md section 2 defines S: filter2D with Dx /
+// Dy (= Sobel / 2)
 //     and with the normalised 3x3 Gaussian window (covariance 2), BORDER_CONSTANT (zero padding),
 //     then the closed-form smallest eigenvalue. Relative L2 <= 1e-5.
 // (2) cv::cornerMinEigenVal(grey float, blockSize 3, ksize 3) differs from S in three stated

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The sub-pixel Newton step (spec section 4): exact on analytic quadratic score surfaces (central
-// differences are exact for quadratics), skipped when det H <= 1e-3; and the default (tensor)
-// step is equivariant on real content shifted exactly by block averaging (median < 0.1 px).
+// The sub-pixel Newton step (docs/algorithm.md section 4): exact on analytic quadratic score
+// surfaces (central differences are exact for quadratics), skipped when det H <= 1e-3; and the
+// default (tensor) step is equivariant on real content shifted exactly by block averaging (median <
+// 0.1 px).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -190,12 +191,12 @@ std::vector<double> PooledMedians(const cv::Mat& hi, int f, size_t* matched) {
   return medians;
 }
 
-// The requirement: median error under 0.1 px on real content. Measured (pooled medians,
+// The requirement: median error under 0.1 px on real content. Measured (pooled medians,
 // px; building.jpg / graf1.png; f = 2, 3, 4):
-//   no lens blur:      spec newton 0.23-0.25 / 0.20-0.25, tensor 0.086-0.130 / 0.108-0.135
-//   lens sigma 0.5 px: spec newton 0.26-0.35 / 0.21-0.35, tensor 0.064-0.074 / 0.073-0.085
+//   no lens blur:      authors' newton 0.23-0.25 / 0.20-0.25, tensor 0.086-0.130 / 0.108-0.135
+//   lens sigma 0.5 px: authors' newton 0.26-0.35 / 0.21-0.35, tensor 0.064-0.074 / 0.073-0.085
 // The tensor step (SubpixelMethod::kTensor) meets 0.1 px with a lens blur of 0.5 px (asserted); on
-// perfectly sharp block-averaged content it reaches 0.09-0.13 only (asserted < 0.15); the spec's
+// perfectly sharp block-averaged content it reaches 0.09-0.13 only (asserted < 0.15); the authors'
 // Newton step (any det bound, any outlier policy) stays at 0.19-0.35 on both.
 TEST(Subpixel, EquivariantToExactSubpixelShiftsOfRealContent) {
   const std::string od =
@@ -238,7 +239,7 @@ namespace {
 // Synthetic content rendered exactly at each shift (no interpolation): isotropic Gaussian blobs.
 // With the Newton step taken wherever H is negative definite-ish (subpixel_min_det = 0), the
 // refined keypoints of exactly rendered blob images follow a sub-pixel shift: median error
-// measured 0.042 px. The spec's absolute det > 1e-3 refines almost none of them (S is small on
+// measured 0.042 px. The authors' absolute det > 1e-3 refines almost none of them (S is small on
 // smooth content): median 0.36 px, reported, not asserted.
 TEST(Subpixel, EquivariantToSubpixelShiftsOfSyntheticContent) {
   auto rng = test::TestRng();

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Helpers of the nn kernel tests: guarded device tensors (NaN-filled channel blocks before and
 // after the tensor's own blocks, and a check that halo/padding stay 0), device arrays from host
-// vectors, NMSE, and the tolerances of conventions.md.
+// vectors, NMSE, and the tolerances of docs/engine.md section 7.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -23,7 +23,7 @@ namespace ness::test {
 constexpr double kNmseForward = 1e-7;
 // Backward kernels vs the reference backward: accumulation order differs (ggml per-op).
 constexpr double kNmseBackward = 1e-6;
-// Finite differences in double (central, h = 1e-6): mean abs asymmetry (conventions.md).
+// Finite differences in double (central, h = 1e-6): mean abs asymmetry (docs/engine.md section 7).
 constexpr double kFiniteDifference = 1e-4;
 
 inline double Nmse(const std::vector<double>& got, const std::vector<double>& want) {

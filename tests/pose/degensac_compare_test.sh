@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# pydegensac beside our OpenCV USAC F path on the same dominant-plane matches (issue 6). Creates
+# pydegensac beside our OpenCV USAC F path on the same dominant-plane matches. Creates
 # the venv with scripts/setup_pose_venv.sh when needed; FAILS (never skips) when pydegensac
 # cannot be installed. Usage: degensac_compare_test.sh TOOL SOURCE_DIR VENV_DIR WORK_DIR
 set -euo pipefail

@@ -3,8 +3,8 @@
 // degensac_compare_test.sh: `write DIR` stores synthetic dominant-plane scenes (matches, K, GT);
 // pydegensac_reference.py writes pydegensac's F and inlier mask per scene; `compare DIR` runs
 // our OpenCV USAC path on the same matches, passes pydegensac's F through the same E + recoverPose
-// steps (spec 5.2), prints both pose errors and fails when ours is worse by > 0.5 degree on
-// average (rotation or translation).
+// steps (docs/evaluation.md section 5.2), prints both pose errors and fails when ours is worse by >
+// 0.5 degree on average (rotation or translation).
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>

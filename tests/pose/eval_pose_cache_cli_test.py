@@ -2,7 +2,7 @@
 # `ness eval pose --cache`: a run on the first pairs only (the cache an interrupted run leaves),
 # then a run on all pairs loads those images from the cache, extracts only the others and gives
 # the same result as a run without cache; a third run extracts nothing. `--tune` writes the
-# chosen ratio / threshold with the spec's grids and `--params` feeds them to a run (explicit
+# chosen ratio / threshold with the grids of docs/evaluation.md section 8 and `--params` feeds them to a run (explicit
 # --ratio wins); a malformed params file is an error naming it. OpenCV SIFT (no device).
 # Usage: python3 eval_pose_cache_cli_test.py NESS_BINARY SCRATCH_DIR
 import json

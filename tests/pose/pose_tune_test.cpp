@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// TunePose (pose_tune.hpp): the spec's grids, every traced mAA equals an independent
-// EvaluatePosePair + SummarizePose run with those options, the chosen values are the first argmax
-// of R-mAA + t-mAA of each sweep, and bad inputs throw.
+// TunePose (pose_tune.hpp): the grids of docs/evaluation.md section 8, every traced mAA equals an
+// independent EvaluatePosePair + SummarizePose run with those options, the chosen values are the
+// first argmax of R-mAA + t-mAA of each sweep, and bad inputs throw.
 #include "ness/pose_tune.hpp"
 
 #include <gtest/gtest.h>

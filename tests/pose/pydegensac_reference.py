@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# Runs pydegensac.findFundamentalMatrix (the authors' estimator, spec 5.2: Sampson error,
+# Runs pydegensac.findFundamentalMatrix (the authors' estimator, docs/evaluation.md section 5.2: Sampson error,
 # conf 0.9999, 200000 iterations, degeneracy check on) on every scene written by
 # degensac_compare_tool, storing F (row-major) and the inlier mask beside it.
 import glob

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
-# The NeSS U-Net of algorithm.md section 6 built in PyTorch with the authors' module structure
+# The NeSS U-Net of docs/algorithm.md section 6 built in PyTorch with the authors' module structure
 # (so that state_dict names are exactly unet.down_layers.<i>..., unet.up_layers.<i>.up_conv...),
-# the masked keypoint loss of section 7, and a dependency-free safetensors reader/writer (numpy).
+# the masked keypoint loss of docs/algorithm.md section 7, and a dependency-free safetensors reader/writer (numpy).
 # Used by the C++ cross-check test and the benchmark comparison; never by the library.
 import json
 import os
@@ -77,7 +77,7 @@ def arch_from_state(state):
 
 
 def masked_loss(out, keypoints, targets, mask):
-    """Spec section 7: out (N,1,H,W); keypoints (N,K,2) pixel-centre (x, y); targets, mask (N,K)."""
+    """docs/algorithm.md section 7: out (N,1,H,W); keypoints (N,K,2) pixel-centre (x, y); targets, mask (N,K)."""
     n, _, h, w = out.shape
     grid = torch.empty_like(keypoints)
     grid[..., 0] = 2.0 * keypoints[..., 0] / w - 1.0

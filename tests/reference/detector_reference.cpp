@@ -20,7 +20,7 @@ double Pixel(const cv::Mat& image, int x, int y, int c) {
   }
 }
 
-// Dx of the spec; Dy = transpose.
+// Dx of docs/algorithm.md section 2; Dy = transpose.
 const double kDx[3][3] = {{-0.5, 0, 0.5}, {-1, 0, 1}, {-0.5, 0, 0.5}};
 
 Map Correlate(const Map& in, bool transpose) {

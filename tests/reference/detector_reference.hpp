@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Naive double-precision references of the Shi-Tomasi family (spec sections 1-4): grey
+// Naive double-precision references of the Shi-Tomasi family (docs/algorithm.md sections 1-4): grey
 // conversion, the four score maps written directly from their 2-D definitions (no separable
 // filters, no padding tricks), NMS with raster-order ties, exact top-k and the Newton step.
 // Maps are row-major W x H vectors: m[y * W + x].
@@ -45,10 +45,10 @@ cv::Point2d SubpixelOffset(
     const Map& score, int x, int y, double min_det = 0.0, double min_rel_det = 1e-3);
 
 // SubpixelMethod::kTensor by brute force: A, B, C at any (possibly fractional) position p are
-// the spec's windowed sums (products 0 outside the image) at the 6 x 6 integer positions around
-// p, each weighted by the product of 1-D Lanczos-3 weights normalised over their 6 taps; the
-// score (min-eig, or det - k tr^2 when harris_k >= 0) is maximised over a 101 x 101 grid of
-// step 0.01 covering [-0.5, 0.5]^2 around the integer pixel (x, y). Returns the offset.
+// the windowed sums of docs/algorithm.md section 2 (products 0 outside the image) at the 6 x 6
+// integer positions around p, each weighted by the product of 1-D Lanczos-3 weights normalised over
+// their 6 taps; the score (min-eig, or det - k tr^2 when harris_k >= 0) is maximised over a 101 x
+// 101 grid of step 0.01 covering [-0.5, 0.5]^2 around the integer pixel (x, y). Returns the offset.
 cv::Point2d TensorSubpixelOffset(const Map& grey, int x, int y, double harris_k = -1.0);
 // The interpolated score at (x + ox, y + oy) (|ox|, |oy| <= 0.5), as above.
 double TensorScoreAt(const Map& grey, int x, int y, double ox, double oy, double harris_k = -1.0);

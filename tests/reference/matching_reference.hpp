@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Naive double-precision reference for mutual nearest-neighbour matching with the two-sided
-// Lowe ratio (spec evaluation.md section 2): full distance matrix, top-2 along rows and columns.
+// Lowe ratio (docs/evaluation.md section 2): full distance matrix, top-2 along rows and columns.
 #pragma once
 
 #include <cmath>

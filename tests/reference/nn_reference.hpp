@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Naive double-precision references of the NeSS U-Net operations (algorithm.md sections 6-7)
+// Naive double-precision references of the NeSS U-Net operations (docs/algorithm.md sections 6-7)
 // on plain NCHW arrays ([n][c][y][x], row-major), written from the definitions, for the tests
 // of kernels/nn. No blocking, no tiling: the loops follow the formulas.
 #pragma once
@@ -74,7 +74,7 @@ Vec MaxPoolBackward(const Vec& dy, const std::vector<int>& argmax, int n, int c,
 Vec SampleBilinear(const Vec& map, const Vec& kp, int n, int k, int h, int wd);
 Vec SampleBilinearTranspose(const Vec& dv, const Vec& kp, int n, int k, int h, int wd);
 
-// Masked regression loss (spec section 7); returns L, fills dv and per-image losses.
+// Masked regression loss (docs/algorithm.md section 7); returns L, fills dv and per-image losses.
 double MaskedLoss(
     const Vec& v, const Vec& t, const Vec& m, int n, int k, Vec* dv, Vec* per_image, int* counted);
 

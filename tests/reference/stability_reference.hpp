@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
-// Naive double-precision reference of the whole stability computation (spec section 5), written
-// straight from the text: bilinear sampling of the image at H^-1-mapped grid points (zero
-// padding), the second resampling, the full-patch Shi-Tomasi score with zero padding (spec
-// section 2 formulas), masked argmax, e = H^-1 l - c, Sigma, lambda, RS. No tables, no floats.
+// Naive double-precision reference of the whole stability computation (docs/algorithm.md section
+// 5), written straight from the text: bilinear sampling of the image at H^-1-mapped grid points
+// (zero padding), the second resampling, the full-patch Shi-Tomasi score with zero padding
+// (docs/algorithm.md section 2 formulas), masked argmax, e = H^-1 l - c, Sigma, lambda, RS. No
+// tables, no floats.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -29,7 +30,8 @@ StabilityReferenceOutput StabilityReference(const cv::Mat& gray,
                                             double repeat_epsilon,
                                             const std::vector<int>* forced_argmax = nullptr);
 
-// Shi-Tomasi score (spec section 2) of a rows x cols array with zero padding, in double.
+// Shi-Tomasi score (docs/algorithm.md section 2) of a rows x cols array with zero padding, in
+// double.
 std::vector<double> ShiTomasiReference(const std::vector<double>& image, int rows, int cols);
 
 }  // namespace ness::reference

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// A naive double-precision reference of the whole NeSS U-Net (algorithm.md sections 6-7) on
+// A naive double-precision reference of the whole NeSS U-Net (docs/algorithm.md sections 6-7) on
 // plain NCHW arrays: forward in training or inference mode, backward of every parameter, the
-// masked keypoint loss with bilinear sampling, and Adam. Written from the spec, independent of
-// the device engine and of its per-op kernels; used to test host/nn/unet.
+// masked keypoint loss with bilinear sampling, and Adam. Written from docs/algorithm.md sections
+// 6-7, independent of the device engine and of its per-op kernels; used to test host/nn/unet.
 #pragma once
 
 #include <map>
@@ -37,7 +37,8 @@ class UNetReference {
   // Gradients of every trainable tensor from dL/d(clamped output). Overwrites grads.
   void Backward(const Nchw& d_output);
 
-  // Masked loss of spec section 7 of `map` (N, 1, H, W) sampled bilinearly at keypoints
+  // Masked loss of docs/algorithm.md section 7 of `map` (N, 1, H, W) sampled bilinearly at
+  // keypoints
   // ([n][k][{x, y}], pixel centres at i + 0.5); fills dmap = dL/dmap.
   static double Loss(const Nchw& map,
                      const std::vector<double>& keypoints,

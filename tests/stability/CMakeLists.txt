@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# Stability score engine tests (spec section 5): sampler, kernels vs the double reference,
+# Stability score engine tests (docs/algorithm.md section 5): sampler, kernels vs the double reference,
 # properties, the public scorer. The reference lives in tests/reference/.
 add_library(ness_stability_reference STATIC ../reference/stability_reference.cpp)
 ness_target_defaults(ness_stability_reference)

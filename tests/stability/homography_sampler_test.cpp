@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// StabilityOptions validation and the homography sampler of spec section 5: corner bounds,
-// DLT exactness, seed reproducibility.
+// StabilityOptions validation and the homography sampler of docs/algorithm.md section 5: corner
+// bounds, DLT exactness, seed reproducibility.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -73,7 +73,8 @@ TEST(HomographyFromCorners, MapsCornersExactlyAndRejectsDegenerate) {
   EXPECT_THROW(HomographyFromCorners({{0, 0}}, dst), InvalidArgument);
 }
 
-// Target corners inside the spec's bounds, and H maps the ps-square's corners onto them.
+// Target corners inside the bounds of docs/algorithm.md section 5, and H maps the ps-square's
+// corners onto them.
 TEST(HomographySampler, CornersWithinSpecBounds) {
   for (double d : {1.5, 2.0, 2.828}) {
     StabilityOptions o;

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Properties of the stability score on synthetic images (spec section 5): a sharp isolated
-// corner is more stable than a point on a straight edge and than Shi-Tomasi maxima in noise;
-// lambda = 0 under identity homographies at 5x5 maxima of S (|offset|^2 elsewhere); invariance
-// to adding a constant to the image (away from the image border).
+// Properties of the stability score on synthetic images (docs/algorithm.md section 5): a sharp
+// isolated corner is more stable than a point on a straight edge and than Shi-Tomasi maxima in
+// noise; lambda = 0 under identity homographies at 5x5 maxima of S (|offset|^2 elsewhere);
+// invariance to adding a constant to the image (away from the image border).
 #include <gtest/gtest.h>
 
 #include <algorithm>

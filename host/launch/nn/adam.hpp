@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Adam (PyTorch torch.optim.Adam semantics, algorithm.md section 7: lr 1e-4): for step t >= 1,
+// Adam (PyTorch torch.optim.Adam semantics, docs/algorithm.md section 7: lr 1e-4): for step t >= 1,
 //   m = b1 m + (1 - b1) g;  v = b2 v + (1 - b2) g^2;
 //   p -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)   (eps after the square root)
 // with optional L2 weight decay g += wd * p (PyTorch's Adam, not AdamW). Kernel:

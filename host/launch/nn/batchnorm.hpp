@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// BatchNorm2d (PyTorch semantics, algorithm.md section 6) with an optional fused ReLU after it,
-// on blocked tensors: training forward (batch statistics over N*H*W per channel, biased
+// BatchNorm2d (PyTorch semantics, docs/algorithm.md section 6) with an optional fused ReLU after
+// it, on blocked tensors: training forward (batch statistics over N*H*W per channel, biased
 // variance for normalisation, unbiased variance into the running variance, momentum 0.1,
 // eps 1e-5), inference forward (running statistics) and backward. Kernels:
 // kernels/nn/batchnorm.cl. Statistics are reduced per row then in a fixed order (Chan's

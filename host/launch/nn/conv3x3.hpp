@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// 3x3 convolution, stride 1, zero padding 1, with bias (the U-Net's "conv", algorithm.md
+// 3x3 convolution, stride 1, zero padding 1, with bias (the U-Net's "conv", docs/algorithm.md
 // section 6): forward, backward-data and backward-weights/bias, on blocked tensors
 // (host/nn/tensor.hpp). Kernels: kernels/nn/conv3x3.cl. All launches are asynchronous.
 //

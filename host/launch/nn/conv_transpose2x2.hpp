@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Transposed convolution 2x2, stride 2, with bias (the U-Net's up-sampling, algorithm.md
+// Transposed convolution 2x2, stride 2, with bias (the U-Net's up-sampling, docs/algorithm.md
 // section 6): y[n][oc][2i+a][2j+b] = bias[oc] + sum_c x[n][c][i][j] * w[c][oc][a][b].
 // Forward, backward-data, backward-weights/bias on blocked tensors. Kernels:
 // kernels/nn/conv_transpose2x2.cl. Asynchronous.

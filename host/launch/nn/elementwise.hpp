@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Elementwise operations on blocked tensors of equal shape (interior elements only, halo and
 // padded channels stay 0): ReLU, clamp to [lo, hi] (the NeSS output clamp [0, 32],
-// algorithm.md section 6) with their backward passes, accumulation and zeroing. Kernels:
+// docs/algorithm.md section 6) with their backward passes, accumulation and zeroing. Kernels:
 // kernels/nn/elementwise.cl. Outputs may alias inputs.
 #pragma once
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The masked regression loss of algorithm.md section 7 and its gradient:
+// The masked regression loss of docs/algorithm.md section 7 and its gradient:
 //   L_n = 0.5 * sum_i m_i (v_i - t_i)^2 / sum_i m_i for images n with sum_i m_i > 0,
 //   L = mean of L_n over those images (0 when there is none, with zero gradient).
 // Kernel: kernels/nn/loss.cl (one work-item, fixed order: deterministic).

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // What every NeSS U-Net launcher (host/launch/nn/*.hpp) needs: the runtime, an optional kernel
 // timer, the tile sizes of the kernel profile chosen for the device (CPU: register tiles of
-// 16 channels, no __local; engine.md section 6), and a cache of kernel objects so that a launch
-// does not create a kernel. Not thread-safe: one NnContext per thread / queue.
+// 16 channels, no __local; docs/engine.md section 6), and a cache of kernel objects so that a
+// launch does not create a kernel. Not thread-safe: one NnContext per thread / queue.
 #pragma once
 
 #include <map>
@@ -15,7 +15,7 @@
 
 namespace ness::host::nn {
 
-// The two kernel profiles of one source (issue 5 item 2, engine.md 5.2 / 5.3). kCpu: one
+// The two kernel profiles of one source (docs/engine.md sections 3 and 4). kCpu: one
 // work-item = one register tile (float16 over the channel block), no __local, no barriers.
 // kGpu: conv3x3 fwd / bwd-data / bwd-weights as work-group tiles staged in __local memory with
 // barriers (-DUSE_LOCAL=1); the other kernels are shared. Same tensor and weight layouts (the

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Tuned tile sizes of the conv kernels per device (issue 5 item 2, `ness tune`): a search over
-// a small grid of NnTiles for one profile, timed on representative U-Net layers, and the JSON
+// Tuned tile sizes of the conv kernels per device (`ness tune`, docs/engine.md section 6): a search
+// over a small grid of NnTiles for one profile, timed on representative U-Net layers, and the JSON
 // store next to the program cache that NnTiles::ForDevice reads.
 //
 // File <cache dir>/nn_tiles.json (written to a temporary file, then renamed):

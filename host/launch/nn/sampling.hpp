@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Bilinear sampling of a 1-channel map at keypoints (NeSS(k_i), algorithm.md sections 1 and 7)
+// Bilinear sampling of a 1-channel map at keypoints (NeSS(k_i), docs/algorithm.md sections 1 and 7)
 // and its transpose. Pixel-centre convention: pixel (col i, row j) is the point
 // (i + 0.5, j + 0.5); outside the image the map is 0. Kernels: kernels/nn/sampling.cl.
 #pragma once

@@ -1,21 +1,22 @@
 // SPDX-License-Identifier: MIT
-// Keypoint detectors: the Shi-Tomasi family on the device (spec sections 2-4), SS-ST / RS-ST
-// (section 5) and NeSS-ST (section 3 with the U-Net of section 6).
-// Create a Detector from validated DetectorOptions; it keeps its device, programs and buffers
-// between calls, so reuse one for many images. A Detector is not thread-safe.
+// Keypoint detectors: the Shi-Tomasi family on the device (docs/algorithm.md sections 2-4), SS-ST /
+// RS-ST (section 5) and NeSS-ST (section 3 with the U-Net of section 6). Create a Detector from
+// validated DetectorOptions; it keeps its device, programs and buffers between calls, so reuse one
+// for many images. A Detector is not thread-safe.
 //
 // Base score maps S (grey g in [0, 1], Dx = [[-.5,0,.5],[-1,0,1],[-.5,0,.5]], Dy = Dx^T, every
 // filter a cross-correlation with zero padding; A, B, C = 3x3 Gaussian window, covariance 2,
 // normalised, of Ix^2, IxIy, Iy^2, with products 0 outside the image):
-//   shi-tomasi  smallest eigenvalue (A + C - sqrt((A - C)^2 + 4 B^2)) / 2 (spec section 2).
-//   harris      (A C - B^2) - harris_k (A + C)^2, harris_k = 0.04 by default.
-//   doh         Ixx Iyy - Ixy^2 with Ixx = Dx*Ix, Iyy = Dy*Iy, Ixy = Dy*Ix (Ix, Iy 0 outside the
+//   shi-tomasi  smallest eigenvalue (A + C - sqrt((A - C)^2 + 4 B^2)) / 2 (docs/algorithm.md
+//   section 2). harris      (A C - B^2) - harris_k (A + C)^2, harris_k = 0.04 by default. doh Ixx
+//   Iyy - Ixy^2 with Ixx = Dx*Ix, Iyy = Dy*Iy, Ixy = Dy*Ix (Ix, Iy 0 outside the
 //               image): the determinant of the Hessian; blobs are its positive maxima.
 //   log         |Ixx + Iyy|, the magnitude of the Laplacian (dark and bright blobs alike).
-// Selection (spec section 3): a pixel is a candidate when it is the first maximum in raster order
-// of its nms_size x nms_size window (outside the image counts as -infinity), S > score_threshold
-// and it is at least `border` pixels from every edge; the best k candidates by S, ties by raster
-// order (row, then column). Any image size; no padding or cropping is visible in the results.
+// Selection (docs/algorithm.md section 3): a pixel is a candidate when it is the first maximum in
+// raster order of its nms_size x nms_size window (outside the image counts as -infinity), S >
+// score_threshold and it is at least `border` pixels from every edge; the best k candidates by S,
+// ties by raster order (row, then column). Any image size; no padding or cropping is visible in the
+// results.
 #pragma once
 
 #include <memory>
@@ -41,7 +42,8 @@ enum class SubpixelOutlier {
 
 // How the sub-pixel step locates the maximum (DetectorOptions::subpixel_method).
 enum class SubpixelMethod {
-  // Spec section 4: one Newton step -H^-1 g on 3 x 3 central differences of S, taken where
+  // docs/algorithm.md section 4: one Newton step -H^-1 g on 3 x 3 central differences of S, taken
+  // where
   // det H > subpixel_min_det; subpixel_outlier bounds it. Every detector kind.
   kNewton,
   // The maximum over the keypoint's pixel of the score recomputed from the structure tensor
@@ -69,7 +71,7 @@ struct DetectorOptions {
   float score_threshold = 0.0f;
   // Candidates closer than this many pixels to an edge are never selected. Authors: 2.
   int border = 2;
-  // Sub-pixel Newton step on the base score (spec section 4).
+  // Sub-pixel Newton step on the base score (docs/algorithm.md section 4).
   bool subpixel = true;
   // kNewton only. Measured on exact sub-pixel shifts of real content (tests/detector/
   // subpixel_test): keep and clamp agree within 0.002 px, discard is 0.01-0.02 px worse; clamp
@@ -83,7 +85,7 @@ struct DetectorOptions {
   // (15 % of the best 512), so the step gained nothing (COLMAP median reprojection error 0.41 px
   // against 0.43 px at integer pixels, 512 keypoints). H scales with S, so the relative bound is
   // scale-free; 1e-3 only refuses maxima flatter than a Gaussian peak of sigma ~5.6 px, and
-  // gave 0.28 px in the same reconstruction (docs/evaluation.md, "Localisation").
+  // gave 0.28 px in the same reconstruction (docs/evaluation.md section 10).
   float subpixel_min_det = 0.0f;
   float subpixel_min_rel_det = 1e-3f;
   // Measured on real content shifted exactly by k/f pixels (building.jpg and graf1.png area-
@@ -101,12 +103,12 @@ struct DetectorOptions {
   SubpixelMethod subpixel_method = SubpixelMethod::kNewton;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
-  // SS-ST / RS-ST only (spec section 5): the stability score settings (m, d, patch, seed).
-  // Candidates are the NMS survivors with S > score_threshold, in two groups ranked alike: first
-  // the salient ones, S > stability_saliency_threshold; then, only when there are fewer than k
-  // of those, the others (scored only then), so that k keypoints come back wherever the image
-  // has k candidates. Within a group SS-ST ranks by smallest lambda (ties: larger S, then
-  // raster order), RS-ST by largest RS (ties: smaller lambda, larger S, raster order).
+  // SS-ST / RS-ST only (docs/algorithm.md section 5): the stability score settings (m, d, patch,
+  // seed). Candidates are the NMS survivors with S > score_threshold, in two groups ranked alike:
+  // first the salient ones, S > stability_saliency_threshold; then, only when there are fewer than
+  // k of those, the others (scored only then), so that k keypoints come back wherever the image has
+  // k candidates. Within a group SS-ST ranks by smallest lambda (ties: larger S, then raster
+  // order), RS-ST by largest RS (ties: smaller lambda, larger S, raster order).
   // Keypoint::base_score holds S, so a caller can drop the non-salient ones. One set of m
   // homographies is drawn from stability.seed when the detector is created and used for every
   // image, so Detect results do not depend on the order images are processed in.
@@ -118,7 +120,7 @@ struct DetectorOptions {
   // kNessSt only: candidates with S > ness_saliency_threshold are ranked first (by exp(-NeSS)),
   // then the others in the same order, so k keypoints still come back; 0 (the default, the
   // authors' test-time setting) ranks every candidate alike. A floor against the candidates the
-  // training mask (S > t_Shi) never showed the network (docs/algorithm.md, "NeSS-ST"). Finite,
+  // training mask (S > t_Shi) never showed the network (docs/algorithm.md section 3). Finite,
   // >= 0.
   float ness_saliency_threshold = 0.0f;
   // kNessSt only: the U-Net weights (safetensors, ness/ness_model.hpp). Required for ness-st.

@@ -38,7 +38,7 @@ struct FeatureOptions {
   // orientation is fixed to 0 (upright). In (0, kMaxDescriptorKeypointSize = 1024].
   float patch_size = 12.0f;
   std::string model;  // NeSS-ST model file (required for ness-st)
-  // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the spec's
+  // Ours only: candidates need a base score S > score_threshold (DetectorOptions; the authors'
   // test-time value is 0). Finite, >= 0.
   float score_threshold = 0.0f;
   // Ours only: the sub-pixel step, "newton" (DetectorOptions' default: the scale-free Hessian

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The result of one evaluation run (one method on one dataset), as `ness eval` writes it and
-// `ness report` reads it. JSON layout (issue 6 contract; every key at top level):
+// `ness report` reads it. JSON layout (every key at top level; docs/evaluation.md section 1):
 //   method, dataset, protocol ("homography" | "pose"), num_pairs, num_failures,
 //   parameters {name: number|string}, timing {name: seconds}, versions {name: string},
 //   summaries, e.g. h_maa {all, illumination, viewpoint} / r_maa {all, ...} / t_maa {...} /

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The HPatches homography protocol (spec evaluation.md section 3) over a list of pairs: features
+// The HPatches homography protocol (docs/evaluation.md section 3) over a list of pairs: features
 // (optionally cached in HDF5, resumable), matching, MMA / repeatability at 1..10 px, the
 // localisation error, RANSAC homography and corner-error accuracy at 1..5 px with its mAA,
 // overall / illumination / viewpoint. Pairs run in parallel threads; a pair whose processing
@@ -56,9 +56,9 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
 EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
                               const HomographyEvalOptions& options);
 
-// Tuning (spec section 8): with the features extracted once, sweep the Lowe ratio over
-// ratio_grid with the current threshold, keep the argmax of H-mAA (first on ties), then sweep the
-// threshold over threshold_grid with that ratio. Returns the options with both values set.
+// Tuning (docs/evaluation.md section 8): with the features extracted once, sweep the Lowe ratio
+// over ratio_grid with the current threshold, keep the argmax of H-mAA (first on ties), then sweep
+// the threshold over threshold_grid with that ratio. Returns the options with both values set.
 struct TuningTrace {
   std::vector<double> ratio_grid, ratio_maa;
   std::vector<double> threshold_grid, threshold_maa;
@@ -70,7 +70,8 @@ HomographyEvalOptions TuneHomography(const std::vector<HomographyPair>& pairs,
                                      const std::vector<double>& threshold_grid,
                                      TuningTrace* trace);
 // The grids used by `ness eval homography --tune`: ratio 0.85..1.00 step 0.01; threshold
-// 1.0..8.0 px step 0.2 (the spec gives no HPatches grid; this brackets the tuned 5.4 / 6.0).
+// 1.0..8.0 px step 0.2 (the authors publish no HPatches grid, docs/evaluation.md section 8; this
+// brackets the tuned 5.4 / 6.0).
 std::vector<double> DefaultRatioGrid();
 std::vector<double> DefaultThresholdGrid();
 

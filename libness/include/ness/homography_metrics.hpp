@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// HPatches metrics (spec evaluation.md sections 3.2-3.6): warping, repeatability, MMA, RANSAC
+// HPatches metrics (docs/evaluation.md sections 3.2-3.6): warping, repeatability, MMA, RANSAC
 // homography estimation and the mean corner error, plus SuperPoint's localisation error. All
 // points are in OpenCV's convention (pixel centres at integer coordinates) and H maps image-1
 // points to image-2 points in that convention.
@@ -23,9 +23,9 @@ cv::Point2d WarpPoint(const cv::Matx33d& h, const cv::Point2d& p);
 // Inside the image-2 pixel-centre rectangle: 0 <= x <= width-1 and 0 <= y <= height-1.
 bool IsVisible(const cv::Point2d& p, int width, int height);
 
-// One-directional repeatability (section 3.3): for every image-1 point whose warp is visible in
-// image 2, d_i = distance to the nearest image-2 point; rep(tau) = #{d_i <= tau} / #visible
-// (0 when nothing is visible, and when image 2 has no points).
+// One-directional repeatability (docs/evaluation.md section 3.3): for every image-1 point whose
+// warp is visible in image 2, d_i = distance to the nearest image-2 point; rep(tau) = #{d_i <= tau}
+// / #visible (0 when nothing is visible, and when image 2 has no points).
 std::vector<double> Repeatability(const std::vector<cv::Point2f>& points1,
                                   const std::vector<cv::Point2f>& points2,
                                   const cv::Matx33d& h,
@@ -49,8 +49,8 @@ LocalizationError MeasureLocalizationError(const std::vector<cv::Point2f>& point
                                            int height2,
                                            double threshold = 3.0);
 
-// Mean matching accuracy (section 3.4): among matches whose image-1 point warps inside image 2,
-// the fraction with ||p2 - H p1|| <= tau (0 when there are none).
+// Mean matching accuracy (docs/evaluation.md section 3.4): among matches whose image-1 point warps
+// inside image 2, the fraction with ||p2 - H p1|| <= tau (0 when there are none).
 std::vector<double> MatchingAccuracy(const std::vector<cv::Point2f>& points1,
                                      const std::vector<cv::Point2f>& points2,
                                      const std::vector<Match>& matches,
@@ -76,16 +76,17 @@ struct HomographyEstimate {
   std::string failure;  // why, when !ok
 };
 
-// cv::findHomography(RANSAC, threshold, maxIters, confidence) on the matched points (section 3.5).
-// Never throws for degenerate data: an OpenCV exception becomes a failure with its message.
+// cv::findHomography(RANSAC, threshold, maxIters, confidence) on the matched points
+// (docs/evaluation.md section 3.5). Never throws for degenerate data: an OpenCV exception becomes a
+// failure with its message.
 HomographyEstimate EstimateHomography(const std::vector<cv::Point2f>& points1,
                                       const std::vector<cv::Point2f>& points2,
                                       const std::vector<Match>& matches,
                                       const HomographyRansacOptions& options);
 
 // Mean over the four image-1 corners (0,0), (W-1,0), (W-1,H-1), (0,H-1) of
-// ||H_gt c - H_est c|| in px (section 3.6; the authors' corners at pixel centres). +inf for a
-// failed estimate (decision Q1) or a non-finite warp.
+// ||H_gt c - H_est c|| in px (docs/evaluation.md section 3.6; the authors' corners at pixel
+// centres). +inf for a failed estimate (docs/evaluation.md section 3.6) or a non-finite warp.
 double CornerError(const cv::Matx33d& h_gt,
                    const HomographyEstimate& estimate,
                    int width1,

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// HPatches-layout datasets (spec evaluation.md section 3.1): a folder of sequences
+// HPatches-layout datasets (docs/evaluation.md section 3.1): a folder of sequences
 // <seq>/1.ppm .. 6.ppm with H_1_2 .. H_1_6, or a pair list in the authors' CSV columns
 // (unnamed index, scene_name, image1, image2, h1, h2; paths relative to the dataset root).
 #pragma once

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // A detected keypoint. Coordinates are in the ORIGINAL input image, in the continuous frame where
-// pixel (col i, row j) has its centre at (i + 0.5, j + 0.5) (spec section "Coordinates"); add
-// -0.5 to get OpenCV's integer-centre convention (ness::ToOpenCvPoint does it).
+// pixel (col i, row j) has its centre at (i + 0.5, j + 0.5) (docs/algorithm.md, "Coordinates"
+// before section 1); add -0.5 to get OpenCV's integer-centre convention (ness::ToOpenCvPoint does
+// it).
 #pragma once
 
 #include <limits>

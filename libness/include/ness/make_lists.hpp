@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `ness make-lists`: regenerates the pose pair lists of IMC-PT, MegaDepth and ScanNet from a copy
-// of the dataset on disk with the documented rules (spec evaluation.md 5.1, 6, 7.1) and a fixed
-// seed, so that two users with the same data get the same lists. Output: the authors' CSV
+// of the dataset on disk with the documented rules (docs/evaluation.md sections 5.1, 6 and 7.1) and
+// a fixed seed, so that two users with the same data get the same lists. Output: the authors' CSV
 // columns, which `ness eval pose` reads (ness/pose_pairs.hpp).
 #pragma once
 

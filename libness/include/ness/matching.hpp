@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Descriptor matching for evaluation (spec evaluation.md section 2): exact L2 nearest neighbours
+// Descriptor matching for evaluation (docs/evaluation.md section 2): exact L2 nearest neighbours
 // in both directions, the mutual check, and the Lowe ratio test applied in both directions.
 // Deterministic and threaded; distances are true (not squared) Euclidean distances.
 #pragma once

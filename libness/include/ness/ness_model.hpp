@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The NeSS regressor (spec section 6) for inference: load a U-Net from a safetensors file
-// (tensor names of the authors' PyTorch modules, architecture read from the shapes) and compute
-// the NeSS map of an image of any size on the device. Not thread-safe; reuse one model for many
-// images (device buffers are kept while the image size stays the same). A `ness train`
+// The NeSS regressor (docs/algorithm.md section 6) for inference: load a U-Net from a safetensors
+// file (tensor names of the authors' PyTorch modules, architecture read from the shapes) and
+// compute the NeSS map of an image of any size on the device. Not thread-safe; reuse one model for
+// many images (device buffers are kept while the image size stays the same). A `ness train`
 // checkpoint loads too: its training state (tensors named "train.*") is ignored.
 //
 // Any size: the network needs H and W divisible by 16 (2^(levels-1)). The image is ZERO-PADDED

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Relative pose from point correspondences (spec evaluation.md sections 4, 5.2, 7.2, 10.3-10.5):
+// Relative pose from point correspondences (docs/evaluation.md sections 4, 5.2 and 7.2):
 // the fundamental-matrix path (OpenCV USAC, E = K1^T F K0, cv::recoverPose on the inliers) used
 // for IMC-PT / MegaDepth, and the essential-matrix path (OpenGV Stewenius RANSAC on bearing
 // vectors, nonlinear refinement, per-view inlier test) used for ScanNet.
@@ -18,7 +18,7 @@ struct RelativePose {
 };
 
 // Which OpenCV USAC preset runs the fundamental-matrix RANSAC (all have the DEGENSAC-style
-// degeneracy handler of spec section 10.3).
+// degeneracy handler of docs/evaluation.md section 5.2).
 enum class UsacPreset { kDefault, kAccurate, kMagsac };
 
 // "default", "accurate", "magsac" and the inverse (throws InvalidArgument on other names).
@@ -45,7 +45,8 @@ struct EssentialOptions {
   // cameras' fx, fy; OpenGV's RANSAC uses 1 - cos(theta). ScanNet NeSS-ST tuned value: 2.2 px.
   double threshold_px = 2.2;
   double confidence = 0.99999;
-  int max_iterations = 10000;  // spec Q7
+  int max_iterations =
+      10000;  // the authors' release configuration (docs/evaluation.md section 7.2)
   int min_matches = 8;
   int min_inliers = 7;  // per-view inlier test, before refinement
   bool refine = true;   // OpenGV optimize_nonlinear on the inliers

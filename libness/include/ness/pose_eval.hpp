@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The relative-pose protocol on one pair and over a list (spec evaluation.md 4-7): match the
-// features of the two images (ness::MatchDescriptors), estimate the pose with the chosen
+// The relative-pose protocol on one pair and over a list (docs/evaluation.md sections 4-7): match
+// the features of the two images (ness::MatchDescriptors), estimate the pose with the chosen
 // estimator, and measure rotation / translation errors against the ground truth. Estimation
 // failures and exceptions count as 180 degrees; pairs are never dropped.
 #pragma once

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Relative-pose error metrics (spec evaluation.md section 4): rotation angle of R_est^T R_gt and
+// Relative-pose error metrics (docs/evaluation.md section 4): rotation angle of R_est^T R_gt and
 // the angle between translation directions (signed: a flipped t is 180 degrees, no abs), both in
 // degrees; a failed estimate counts as 180 degrees for both. Accuracy at integer thresholds
 // 1..N degrees (inclusive, through ness::AccuracyCurve) and mAA = their plain mean.
@@ -27,8 +27,9 @@ struct PoseError {
 // Both errors of an estimate, or 180/180 when !estimate.success.
 PoseError ComputePoseError(const PoseEstimate& estimate, const RelativePose& ground_truth);
 
-// The pose accuracy thresholds 1, 2, ..., max_threshold_deg degrees (spec 4.3); with
-// ness::AccuracyCurve (eval_result.hpp, inclusive) and ness::MeanOf they give acc(k) and mAA.
+// The pose accuracy thresholds 1, 2, ..., max_threshold_deg degrees (docs/evaluation.md
+// section 4.3); with ness::AccuracyCurve (eval_result.hpp, inclusive) and ness::MeanOf they give
+// acc(k) and mAA.
 std::vector<double> PoseThresholdsDeg(int max_threshold_deg = 10);
 
 }  // namespace ness

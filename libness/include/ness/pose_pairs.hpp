@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-// Image pairs with ground-truth relative pose for `ness eval pose` (spec evaluation.md 4.1, 5-7):
-// the SuperGlue / LoFTR text format (`name0 name1 rot0 rot1 K0(9) K1(9) T_0to1(16)`, row-major,
-// x1 = R x0 + t) and the authors' CSV lists of IMC-PT (calibration HDF5: R, T, K), MegaDepth
-// (calibration .npy: pickled dict {extrinsics 4x4, intrinsics 3x3}, or .npz / plain arrays) and
-// ScanNet (pose txt camera->world, intrinsic/intrinsic_color.txt).
+// Image pairs with ground-truth relative pose for `ness eval pose` (docs/evaluation.md sections 4.1
+// and 5-7): the SuperGlue / LoFTR text format (`name0 name1 rot0 rot1 K0(9) K1(9) T_0to1(16)`,
+// row-major, x1 = R x0 + t) and the authors' CSV lists of IMC-PT (calibration HDF5: R, T, K),
+// MegaDepth (calibration .npy: pickled dict {extrinsics 4x4, intrinsics 3x3}, or .npz / plain
+// arrays) and ScanNet (pose txt camera->world, intrinsic/intrinsic_color.txt).
 #pragma once
 
 #include <opencv2/core.hpp>

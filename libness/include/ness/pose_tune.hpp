@@ -1,9 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Hyper-parameter tuning of the relative-pose protocol (spec evaluation.md section 8, decision
-// Q6): on a validation list, sweep the Lowe ratio with the current inlier threshold, keep the
-// argmax of R-mAA + t-mAA (first on ties), then sweep the inlier threshold with that ratio. The
-// nearest-neighbour searches of each pair run once; every grid point re-matches and re-estimates
-// every pair.
+// Hyper-parameter tuning of the relative-pose protocol (docs/evaluation.md section 8): on a
+// validation list, sweep the Lowe ratio with the current inlier threshold, keep the argmax of R-mAA
+// + t-mAA (first on ties), then sweep the inlier threshold with that ratio. The nearest-neighbour
+// searches of each pair run once; every grid point re-matches and re-estimates every pair.
 #pragma once
 
 #include <vector>
@@ -27,8 +26,9 @@ struct PoseTuningOptions {
   bool progress = false;               // one line per grid point on stderr
 };
 
-// The spec's grids: fundamental (IMC-PT) ratio 0.93..1.00 step 0.01, threshold 0.5..1.7 px step
-// 0.1; essential (ScanNet) ratio 0.85..1.00 step 0.01, threshold 0.6..3.6 px step 0.2.
+// The grids of docs/evaluation.md section 8: fundamental (IMC-PT) ratio 0.93..1.00 step 0.01,
+// threshold 0.5..1.7 px step 0.1; essential (ScanNet) ratio 0.85..1.00 step 0.01, threshold
+// 0.6..3.6 px step 0.2.
 std::vector<double> DefaultPoseRatioGrid(PoseEstimator estimator);
 std::vector<double> DefaultPoseThresholdGrid(PoseEstimator estimator);
 

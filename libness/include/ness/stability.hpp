@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The stability score SS (lambda) and the repeatability score RS of keypoints (spec section 5,
-// paper Sec. 3.2 and supplement): m random homographies of a small patch, re-detection of the
-// Shi-Tomasi maximum in each warped patch, and the spread of the re-detected points mapped back.
-// The homographies are sampled on the host; the per-keypoint work runs on the OpenCL device.
+// The stability score SS (lambda) and the repeatability score RS of keypoints (docs/algorithm.md
+// section 5, paper Sec. 3.2 and supplement): m random homographies of a small patch, re-detection
+// of the Shi-Tomasi maximum in each warped patch, and the spread of the re-detected points mapped
+// back. The homographies are sampled on the host; the per-keypoint work runs on the OpenCL device.
 #pragma once
 
 #include <cstdint>
@@ -52,10 +52,10 @@ struct StabilityOptions {
 // [0, ps], pixel-centre convention) to the warped frame. Row-major 3x3.
 using Homography = cv::Matx33d;
 
-// Draws sets of m homographies as in spec section 5: the corners of the unit square inset by
-// outer = 0.5 - 0.5 / h (h = d / 2 + 0.5), then the left edge moved right by l ~ U(0, inner),
-// the right edge left by U(0, inner), and a keystone q ~ U(-inner, inner) (inner = 0.5 / h -
-// 0.5 / h^2), both corner sets scaled by ps, H solved by an 8-unknown DLT (Eigen, double).
+// Draws sets of m homographies as in docs/algorithm.md section 5: the corners of the unit square
+// inset by outer = 0.5 - 0.5 / h (h = d / 2 + 0.5), then the left edge moved right by l ~ U(0,
+// inner), the right edge left by U(0, inner), and a keystone q ~ U(-inner, inner) (inner = 0.5 / h
+// - 0.5 / h^2), both corner sets scaled by ps, H solved by an 8-unknown DLT (Eigen, double).
 class HomographySampler {
  public:
   explicit HomographySampler(const StabilityOptions& options);  // seeds with options.seed
@@ -100,7 +100,8 @@ class StabilityScorer {
   virtual StabilityResult Compute(const cv::Mat& gray,
                                   const std::vector<cv::Point>& pixels,
                                   const std::vector<Homography>& homographies) = 0;
-  // Several images in one launch sharing one fresh set of homographies (spec section 5).
+  // Several images in one launch sharing one fresh set of homographies (docs/algorithm.md section
+  // 5).
   virtual std::vector<StabilityResult> ComputeBatch(
       const std::vector<cv::Mat>& grays, const std::vector<std::vector<cv::Point>>& pixels) = 0;
   virtual std::vector<StabilityResult> ComputeBatch(
@@ -116,8 +117,8 @@ class StabilityScorer {
   virtual const DeviceInfo& device() const = 0;
 };
 
-// The grey image of spec section 1 (0.299 R + 0.587 G + 0.114 B, float in [0, 1], CV_32FC1)
-// from a CV_8U / CV_16U / CV_32F image with 1, 3 (BGR) or 4 (BGRA) channels.
+// The grey image of docs/algorithm.md section 1 (0.299 R + 0.587 G + 0.114 B, float in [0, 1],
+// CV_32FC1) from a CV_8U / CV_16U / CV_32F image with 1, 3 (BGR) or 4 (BGRA) channels.
 cv::Mat ToGrayFloat(const cv::Mat& image);
 
 // The integer pixel of a keypoint (floor of its pixel-centre coordinates), clamped to the image.

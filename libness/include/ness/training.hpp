@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Training the NeSS regressor from images only (spec section 7, issue 7): options with the
+// Training the NeSS regressor from images only (docs/algorithm.md section 7): options with the
 // paper's defaults, and Train(), which runs the resumable loop (checkpoints every N iterations
 // and on a stop request, validation, best model, JSONL log) in options.output_dir.
 #pragma once
@@ -47,7 +47,7 @@ struct TrainingOptions {
   // Optimiser (paper: Adam, lr 1e-4).
   double learning_rate = 1e-4;
 
-  // Online ground truth (spec sections 5 and 7; authors' configuration).
+  // Online ground truth (docs/algorithm.md sections 5 and 7; authors' configuration).
   int num_keypoints = 1024;    // n: keypoints per image selected with the current NeSS (<= 1e6)
   int num_homographies = 100;  // m: fresh homographies per iteration, shared by the batch (<= 1e4)
   double scale_factor = 2.0;   // d: homography reference square / patch

@@ -150,11 +150,12 @@ class ExtractorImpl : public FeatureExtractor {
       d.score_threshold = options.score_threshold;
       d.stability_saliency_threshold = options.stability_saliency_threshold;
       d.ness_saliency_threshold = options.ness_saliency_threshold;
-      // The paper's protocol: the authors' sub-pixel step (spec section 4, the library's
-      // default), not kTensor. Measured on graf1 -> graf3 (2048 Shi-Tomasi, RootSIFT at 12 px,
-      // mutual NN, matches within 3 px of the true homography): median residual kNewton 0.715 px,
-      // kTensor 0.678 px, integer 0.830 px; the RANSAC corner error of tests/eval/graf_test is
-      // 1.93 px with kNewton and 3.67 px with kTensor (one RANSAC outcome on ~115 inliers).
+      // The paper's protocol: the authors' sub-pixel step (docs/algorithm.md section 4, the
+      // library's default), not kTensor. Measured on graf1 -> graf3 (2048 Shi-Tomasi, RootSIFT at
+      // 12 px, mutual NN, matches within 3 px of the true homography): median residual kNewton
+      // 0.715 px, kTensor 0.678 px, integer 0.830 px; the RANSAC corner error of
+      // tests/eval/graf_test is 1.93 px with kNewton and 3.67 px with kTensor (one RANSAC outcome
+      // on ~115 inliers).
       d.subpixel_method =
           options.subpixel == "tensor" ? SubpixelMethod::kTensor : SubpixelMethod::kNewton;
       d.subpixel = options.subpixel != "none";

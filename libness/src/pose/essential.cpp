@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Relative pose through the essential matrix on bearing vectors (spec evaluation.md 7.2, 10.5):
+// Relative pose through the essential matrix on bearing vectors (docs/evaluation.md section 7.2):
 // OpenGV 5-point Stewenius RANSAC with threshold 1 - cos(theta) on the two-view score, the
 // authors' per-view inlier test (angle < theta in each view), Levenberg-Marquardt refinement on
 // those inliers, and conversion of OpenGV's T21 (p0 = R p1 + t) to x1 = R^T x0 - R^T t.

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Relative pose through the fundamental matrix (spec evaluation.md 5.2, 10.3, 10.4): OpenCV USAC
+// Relative pose through the fundamental matrix (docs/evaluation.md section 5.2): OpenCV USAC
 // (7-point, Sampson error, DEGENSAC-style degeneracy recovery), E = K1^T F K0, then
 // cv::recoverPose on the RANSAC inliers in normalised coordinates (identity K, as the authors).
 #include <opencv2/calib3d.hpp>

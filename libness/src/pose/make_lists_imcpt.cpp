@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// `ness make-lists imcpt` (spec evaluation.md 5.1). val: the pairs of
+// `ness make-lists imcpt` (docs/evaluation.md section 5.1). val: the pairs of
 // set_100/new-vis-pairs/keys-th-0.1.npy (co-visibility 0.1 applied by the file). test: the pairs
 // of dense/stereo/pairs-dilation-0.00-fixed2.h5 with vis1 > 0.1 and vis2 > 0.1 whose two images
 // are in imw-2020-test/<scene>/, calibration written from the COLMAP model.

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// `ness make-lists megadepth` (spec evaluation.md 6): candidate pairs from the D2-Net scene_info
-// overlap_matrix in [0.5, 1], 200 drawn per scene with the fixed seed, and the calibration files
-// Undistorted_SfM/<scene>/data/<stem>.npz written from the scene_info intrinsics / poses.
+// `ness make-lists megadepth` (docs/evaluation.md section 6): candidate pairs from the D2-Net
+// scene_info overlap_matrix in [0.5, 1], 200 drawn per scene with the fixed seed, and the
+// calibration files Undistorted_SfM/<scene>/data/<stem>.npz written from the scene_info intrinsics
+// / poses.
 #include <algorithm>
 #include <filesystem>
 #include <optional>

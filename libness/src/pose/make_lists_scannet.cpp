@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// `ness make-lists scannet` (spec evaluation.md 7.1): per scene and frame interval d (10, 30, 60
-// in this order), first frames drawn without replacement from frames[:-d] minus the ones drawn
-// for earlier intervals; second frame n + d; pairs with a missing or non-finite pose dropped.
+// `ness make-lists scannet` (docs/evaluation.md section 7.1): per scene and frame interval d (10,
+// 30, 60 in this order), first frames drawn without replacement from frames[:-d] minus the ones
+// drawn for earlier intervals; second frame n + d; pairs with a missing or non-finite pose dropped.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Rotation / translation angular errors, accuracy curves and mAA (spec evaluation.md 4.2, 4.3).
+// Rotation / translation angular errors, accuracy curves and mAA (docs/evaluation.md sections 4.2
+// and 4.3).
 #include "ness/pose_metrics.hpp"
 
 #include <algorithm>

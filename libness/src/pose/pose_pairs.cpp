@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Pose pair lists: the SuperGlue/LoFTR text format and the authors' IMC-PT / MegaDepth / ScanNet
-// CSV lists with their calibration files (spec evaluation.md 5.1, 6, 7.1).
+// CSV lists with their calibration files (docs/evaluation.md sections 5.1, 6 and 7.1).
 #include "ness/pose_pairs.hpp"
 
 #include <unistd.h>

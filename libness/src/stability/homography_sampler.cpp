@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The homography sampler of spec section 5 (authors: sample_homography with scale_factor d) and
-// the 8-unknown DLT that turns four corner correspondences into H, solved with Eigen in double.
+// The homography sampler of docs/algorithm.md section 5 (authors: sample_homography with
+// scale_factor d) and the 8-unknown DLT that turns four corner correspondences into H, solved with
+// Eigen in double.
 #include <Eigen/Dense>
 #include <cmath>
 #include <string>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// StabilityOptions: derived sizes and validation (spec section 5).
+// StabilityOptions: derived sizes and validation (docs/algorithm.md section 5).
 #include <cmath>
 #include <sstream>
 

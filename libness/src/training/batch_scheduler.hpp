@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The host batch scheduler of `ness train` (issue 7): worker threads decode, crop and convert
+// The host batch scheduler of `ness train`: worker threads decode, crop and convert
 // the next training batches while the device computes, through a bounded JobQueue.
 //
 // THREADING CONTRACT
@@ -72,7 +72,8 @@ struct TrainingBatch {
   int height = 0, width = 0;  // == crop_size
   // RGB in [0, 1], planar: rgb[((n * 3 + c) * height + y) * width + x], c = 0 R, 1 G, 2 B.
   std::vector<float> rgb;
-  // Grey = 0.299 R + 0.587 G + 0.114 B (spec section 1): grey[(n * height + y) * width + x].
+  // Grey = 0.299 R + 0.587 G + 0.114 B (docs/algorithm.md section 1): grey[(n * height + y) * width
+  // + x].
   std::vector<float> grey;
   std::vector<SampleOrigin> origins;  // batch_size entries
   std::shared_ptr<void> alive_token;  // counts this batch in SchedulerStats::max_alive

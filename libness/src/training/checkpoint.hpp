@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Training checkpoints of `ness train` (issue 7), one safetensors file each (host/nn/safetensors).
+// Training checkpoints of `ness train`, one safetensors file each (host/nn/safetensors).
 // FORMAT
 // - Tensors without a prefix: the network exactly as a model file holds it (weights, biases,
 //   BatchNorm gamma/beta, running_mean, running_var, num_batches_tracked; ParamSpecs names), so

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
-// The online ground truth of one training iteration (spec section 7, steps 2-4): for each image
-// of a batch, the base-detector NMS candidates (5 x 5 NMS on S, S > 0, border 27), the n with the
-// largest exp(-NeSS) under the CURRENT network output (ties: raster order; no sub-pixel step),
-// their target (lambda with the iteration's fresh homographies, one set shared by the batch) and
-// the mask s_i > t_Shi. Uses the detector's ShiTomasiPipeline and the StabilityScorer.
-// NeRS-ST target (documented choice): 1 - RS, so that small still means good and keypoints are
-// selected by exp(-NeRS) exactly as NeSS-ST selects by exp(-NeSS).
+// The online ground truth of one training iteration (docs/algorithm.md section 7, steps 2-4): for
+// each image of a batch, the base-detector NMS candidates (5 x 5 NMS on S, S > 0, border 27), the n
+// with the largest exp(-NeSS) under the CURRENT network output (ties: raster order; no sub-pixel
+// step), their target (lambda with the iteration's fresh homographies, one set shared by the batch)
+// and the mask s_i > t_Shi. Uses the detector's ShiTomasiPipeline and the StabilityScorer. NeRS-ST
+// target (documented choice): 1 - RS, so that small still means good and keypoints are selected by
+// exp(-NeRS) exactly as NeSS-ST selects by exp(-NeSS).
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The outer loop of `ness train` (issue 7), independent of the network: batches from the
+// The outer loop of `ness train`, independent of the network: batches from the
 // BatchScheduler, one TrainModel::Step per iteration, validation and best-model keeping every
 // validate_every iterations, checkpoints every checkpoint_every iterations and when a stop is
 // requested (SIGINT/SIGTERM in the CLI), progress on stderr and a JSONL log.
@@ -23,7 +23,7 @@
 namespace ness::training {
 
 struct StepStats {
-  double loss = 0;                 // the batch loss L (spec section 7)
+  double loss = 0;                 // the batch loss L (docs/algorithm.md section 7)
   int images_counted = 0;          // images with at least one masked keypoint
   long long masked_keypoints = 0;  // sum over the batch of mask_i
   // Where the step's time went (seconds; 0 when a model does not measure it): network forward

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Validation of `ness train` (issue 7, item 6): a small HPatches-format homography benchmark made
+// Validation of `ness train`: a small HPatches-format homography benchmark made
 // once from the held-out photos (MakeHomographyBenchmark, in <output_dir>/validation/), scored
 // with NeSS-ST under the current weights (H-mAA, the metric that keeps best.safetensors), plus
 // the mean inference-mode loss on fixed crops of the same photos. Shi-Tomasi on the same

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The TrainModel of `ness train` for the NeSS U-Net (spec section 7): per iteration a forward in
-// training mode (batch statistics), online targets selected with that CURRENT NeSS map (no
-// gradient through the selection), the masked loss sampled at the keypoints, backward through
+// The TrainModel of `ness train` for the NeSS U-Net (docs/algorithm.md section 7): per iteration a
+// forward in training mode (batch statistics), online targets selected with that CURRENT NeSS map
+// (no gradient through the selection), the masked loss sampled at the keypoints, backward through
 // those samples and the clamp, and one Adam step. Save / Load carry the weights, BatchNorm
 // statistics, Adam moments and step bit for bit (float engine), so a resumed run equals an
 // uninterrupted one. T = double (kernels built with REAL=double) serves gradient checks.

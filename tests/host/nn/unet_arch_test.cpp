@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// U-Net architecture description: the 84 tensor names and shapes of spec section 6, the
-// parameter count, PyTorch-default initialisation bounds, and weight-file validation errors.
+// U-Net architecture description: the 84 tensor names and shapes of docs/algorithm.md section 6,
+// the parameter count, PyTorch-default initialisation bounds, and weight-file validation errors.
 #include "host/nn/unet_arch.hpp"
 
 #include <gmock/gmock.h>
@@ -22,7 +22,7 @@ TEST(UNetArchTest, PaperNetworkHasTheAuthorsTensorNames) {
   std::set<std::string> names;
   for (const auto& s : specs) names.insert(s.name);
   EXPECT_EQ(names.size(), 84u);
-  // Built independently from the spec's list.
+  // Built independently from the list of docs/algorithm.md section 6.
   std::set<std::string> expected;
   for (const char* p : {"unet.down_layers.0.0.0", "unet.down_layers.0.1.0"})
     for (const char* f : {"weight", "bias"}) expected.insert(std::string(p) + "." + f);
@@ -59,7 +59,8 @@ TEST(UNetArchTest, PaperShapesAndParameterCount) {
   EXPECT_EQ(shape["unet.up_layers.3.conv.0.0.weight"], (std::vector<int64_t>{80, 80, 3, 3}));
   EXPECT_EQ(shape["unet.up_layers.3.conv.1.0.weight"], (std::vector<int64_t>{1, 80, 3, 3}));
   EXPECT_EQ(shape["unet.up_layers.3.conv.1.0.bias"], (std::vector<int64_t>{1}));
-  // Summed by hand from the layer list: about 0.93 M (spec), 3.54 MiB of float32.
+  // Summed by hand from the layer list: about 0.93 M (docs/algorithm.md section 6), 3.54 MiB of
+  // float32.
   EXPECT_EQ(TrainableParameterCount(arch), 926001);
   EXPECT_EQ(arch.size_multiple(), 16);
 }

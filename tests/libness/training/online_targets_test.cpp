@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Tests of the online ground truth (spec section 7 steps 2-4) on the device: selection by the
-// current NeSS against an independent host ordering, border and count rules, targets equal to a
-// separate StabilityScorer call with the same homographies, the t_Shi mask, determinism.
+// Tests of the online ground truth (docs/algorithm.md section 7 steps 2-4) on the device: selection
+// by the current NeSS against an independent host ordering, border and count rules, targets equal
+// to a separate StabilityScorer call with the same homographies, the t_Shi mask, determinism.
 #include "libness/src/training/online_targets.hpp"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Finite-difference check of the WHOLE training loss (issue 7): the double-precision engine
+// Finite-difference check of the WHOLE training loss: the double-precision engine
 // (kernels with REAL=double) runs the real train step (training forward, selection by the
 // current NeSS, lambda targets, mask, masked loss, backward) on a tiny U-Net and a 96 x 96
 // batch; its gradient w.r.t. a few weights of different layers matches central differences of

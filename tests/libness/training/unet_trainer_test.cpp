@@ -3,8 +3,8 @@
 // configs (width 4, 96 x 96 crops, batch 2, few keypoints and homographies): same seed => bitwise
 // the same loss curve and weights (another seed differs); stop + resume == uninterrupted, bitwise
 // (weights, BatchNorm statistics, Adam state, loss curve); the loss falls on a fixed batch; the
-// loss is the spec's masked loss of the NeSS map at the selected pixels; Load rejects foreign
-// tensors.
+// loss is the masked loss (docs/algorithm.md section 7) of the NeSS map at the selected pixels;
+// Load rejects foreign tensors.
 #include "libness/src/training/unet_trainer.hpp"
 
 #include <gtest/gtest.h>
@@ -177,9 +177,10 @@ TEST_F(UNetTrainerTest, LossFallsOnAFixedBatch) {
 }
 
 TEST_F(UNetTrainerTest, LossIsTheMaskedLossAtTheSelectedPixels) {
-  // The device loss of a training step (batch statistics) against the host formula of spec
-  // section 7 on the downloaded map at the selected keypoints, and the inference-mode loss of
-  // EvaluateLoss differs from it (running statistics) but is also finite and positive.
+  // The device loss of a training step (batch statistics) against the host formula of
+  // docs/algorithm.md section 7 on the downloaded map at the selected keypoints, and the
+  // inference-mode loss of EvaluateLoss differs from it (running statistics) but is also finite and
+  // positive.
   const auto batches = Batches(1, 13);
   const TrainingOptions o = SmallOptions();
   UNetTrainer<float> t(SharedRuntime(), o);

@@ -6,7 +6,7 @@
 // casting with 2 x 2 supersampling and trilinear (mip-mapped) texture filtering, so the images
 // are free of aliasing and consistent across views. Deterministic for a seed.
 //
-// Layout of one scene (COLMAP's text model conventions, docs/evaluation.md "SfM"):
+// Layout of one scene (COLMAP's text model conventions, docs/evaluation.md section 9):
 //   <scene>/images/view_NNN.png
 //   <scene>/sparse/cameras.txt   one PINHOLE camera (fx, fy, cx, cy in COLMAP's convention:
 //                                the centre of the first pixel is (0.5, 0.5))

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `ness eval sfm`: the real COLMAP (the `colmap` program, run headless) reconstructs scenes
-// from our features, and the model is scored against reference poses (docs/evaluation.md "SfM").
-// Per scene: features of every reference image (FeatureExtractor: the detector, then one fixed
+// from our features, and the model is scored against reference poses (docs/evaluation.md section
+// 9). Per scene: features of every reference image (FeatureExtractor: the detector, then one fixed
 // descriptor) -> `colmap feature_importer` -> reference intrinsics written into the database ->
 // `colmap exhaustive_matcher` -> `colmap mapper` with the intrinsics fixed -> the largest model,
 // scored: registered images, 3D points, mean track length, reprojection error (COLMAP's per-point
