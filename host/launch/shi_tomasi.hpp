@@ -58,10 +58,9 @@ struct CandidateRecord {
 
 // Orders records by score descending, then raster index ascending (a strict total order, so the
 // result never depends on the order the device produced them in). Keeps the first k (all when
-// k < 0 or k >= size). Never pads. Selection on the host (nth_element + sort): measured
-// 0.15 ms for 5.8k candidates at 640x480 and 0.36 ms for 41k at 1920x1080 (building.jpg,
-// benchmarks/detector_benchmark select_ms); the device alternative is TopKRecordsOnDevice
-// (DetectorOptions::select_on_device), slower on PoCL (see ness/detector.hpp).
+// k < 0 or k >= size). Never pads. Selection on the host (nth_element + sort); the device
+// alternative is TopKRecordsOnDevice (DetectorOptions::select_on_device), slower on PoCL
+// (benchmarks/README.md).
 void SelectTopK(std::vector<CandidateRecord>* records, int k);
 
 // The dense base score maps score.cl computes (its -DKIND values, in this order); the public

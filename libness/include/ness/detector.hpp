@@ -73,33 +73,22 @@ struct DetectorOptions {
   int border = 2;
   // Sub-pixel Newton step on the base score (docs/algorithm.md section 4).
   bool subpixel = true;
-  // kNewton only. Measured on exact sub-pixel shifts of real content (tests/detector/
-  // subpixel_test): keep and clamp agree within 0.002 px, discard is 0.01-0.02 px worse; clamp
-  // is kept (bounded).
+  // kNewton only: what happens to an offset beyond half a pixel. Clamp (the default) and keep
+  // agree within 0.002 px on exact sub-pixel shifts, discard is worse (benchmarks/README.md).
   SubpixelOutlier subpixel_outlier = SubpixelOutlier::kClamp;
   // kNewton only: the step is taken at a maximum of the quadratic model (H negative definite, H
   // the Hessian of S by central differences) where det H > subpixel_min_det and
   // det H > subpixel_min_rel_det * S^2. The authors gate with the absolute det H > 1e-3 (set
-  // subpixel_min_det = 1e-3, subpixel_min_rel_det = 0 for their step). That bound ignores the
-  // scale of S: on a 640 x 480 render with 2048 Shi-Tomasi keypoints it refined 3.8 % of them
-  // (15 % of the best 512), so the step gained nothing (COLMAP median reprojection error 0.41 px
-  // against 0.43 px at integer pixels, 512 keypoints). H scales with S, so the relative bound is
-  // scale-free; 1e-3 only refuses maxima flatter than a Gaussian peak of sigma ~5.6 px, and
-  // gave 0.28 px in the same reconstruction (docs/evaluation.md section 10).
+  // subpixel_min_det = 1e-3, subpixel_min_rel_det = 0 for their step), which ignores the scale of
+  // S and refines almost no keypoint; the relative bound is scale-free (docs/algorithm.md
+  // section 4, measurements in docs/evaluation.md section 10).
   float subpixel_min_det = 0.0f;
   float subpixel_min_rel_det = 1e-3f;
-  // Measured on real content shifted exactly by k/f pixels (building.jpg and graf1.png area-
-  // averaged over f x f blocks with offset grids, f = 2, 3, 4, top 300; tests/detector/
-  // subpixel_test.cpp), pooled median error: kNewton as specified 0.20-0.25 px (det > 0:
-  // 0.19-0.24), kTensor 0.09-0.13 px; with a lens blur of sigma 0.5 px before the pixel
-  // integration: kNewton 0.21-0.35 (det > 0: 0.20-0.25), kTensor 0.06-0.09 px. kNewton (the
-  // paper's step, computed inside the NMS kernel) is the default, so that detections follow the
-  // paper and SS-ST / NeSS-ST (which always use it) rank the same points; kTensor meets a 0.1 px
-  // goal on realistically blurred content at a cost in host
-  // time, about 4.2 us per keypoint and thread (8.6 ms CPU for 2048 on a 2.6 GHz Xeon core,
-  // benchmarks/detector_benchmark BM_TensorOffsets2048), spread over up to 4 threads
-  // (DetectTimings::subpixel_ms), against ~0 for kNewton (computed inside the NMS kernel). At
-  // 640x480 that is more than the rest of the detection: choose kNewton for speed.
+  // kNewton (the paper's step, computed inside the NMS kernel, ~0 host time) is the default, so
+  // that detections follow the paper and SS-ST / NeSS-ST (which always use it) rank the same
+  // points. kTensor is about twice as accurate on realistically blurred content (it meets a
+  // 0.1 px goal) at a cost in host time spread over up to 4 threads (DetectTimings::
+  // subpixel_ms): at 640x480 more than the rest of the detection. Numbers: benchmarks/README.md.
   SubpixelMethod subpixel_method = SubpixelMethod::kNewton;
   // Harris' k in det - k tr^2 (kHarris only). Harris and Stephens / OpenCV: 0.04.
   float harris_k = 0.04f;
@@ -127,11 +116,8 @@ struct DetectorOptions {
   std::string model_path;
   // Where the top-k selection runs: false = host (nth_element + sort of the read-back NMS
   // candidates), true = device (bitonic network on the compacted candidates, only k records read
-  // back). The results are identical (tests/detector/detector_test). Measured on the PoCL CPU
-  // device (2-core Xeon, loaded; benchmarks/detector_benchmark device_select:1 vs :0, building.jpg,
-  // k = 2048): 640x480 (5.8k candidates) host 0.17 ms vs device 6.3 ms (1.5 ms of it sort
-  // kernels, 66 launches); 1920x1080 (41k) host 0.37 ms vs device 80 ms (136 launches). Host
-  // is the default.
+  // back). The results are identical (tests/detector/detector_test). Host is the default: on the
+  // PoCL CPU device it is much faster (benchmarks/README.md).
   bool select_on_device = false;
   DeviceOptions device;
   // Images whose device buffers do not fit are refused (InvalidArgument naming the image size,
