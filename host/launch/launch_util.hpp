@@ -37,13 +37,22 @@ template <typename T>
 void SetOne(cl::Kernel& kernel, cl_uint index, const DeviceBuffer<T>& value) {
   SetOne(kernel, index, value.buffer());
 }
+// One value, one kernel argument. A type that stands for several arguments (host::nn::TensorView:
+// buffer, offset, image stride) overloads SetArg in its own namespace; SetArgs finds it by
+// argument-dependent lookup.
+template <typename T>
+void SetArg(cl::Kernel& kernel, cl_uint* index, const T& value) {
+  SetOne(kernel, (*index)++, value);
+}
 }  // namespace internal
 
-// kernel(args...) in order; DeviceBuffer<T> arguments pass their cl::Buffer.
+// kernel(args...) in order; DeviceBuffer<T> arguments pass their cl::Buffer, and a type with its
+// own SetArg (see above) passes its several arguments.
 template <typename... Args>
 void SetArgs(cl::Kernel& kernel, const Args&... args) {
   cl_uint index = 0;
-  (internal::SetOne(kernel, index++, args), ...);
+  using internal::SetArg;
+  (SetArg(kernel, &index, args), ...);
 }
 
 // Sums profiled device time per kernel name. Not thread-safe.

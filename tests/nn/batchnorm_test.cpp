@@ -239,27 +239,19 @@ TEST(BatchNormGradient, FiniteDifferencesInDouble) {
     double min_pre = 1e9;
     for (double v : pre) min_pre = std::min(min_pre, std::abs(v));
     ASSERT_TRUE(!relu || min_pre > 1e-4) << "random data sits on a ReLU kink; change the seed";
-    const double h = 1e-6;
+    auto of_x = [&](const std::vector<double>& v) { return forward(v, bn.gamma, bn.beta); };
+    auto of_gamma = [&](const std::vector<double>& v) { return forward(bn.x, v, bn.beta); };
+    auto of_beta = [&](const std::vector<double>& v) { return forward(bn.x, bn.gamma, v); };
     double asym = 0;
     int count = 0;
     for (int k = 0; k < 8; ++k) {
       const size_t i = (k * 41 + 3) % bn.x.size();
-      auto xp = bn.x, xm = bn.x;
-      xp[i] += h;
-      xm[i] -= h;
-      asym += std::abs((forward(xp, bn.gamma, bn.beta) - forward(xm, bn.gamma, bn.beta)) / (2 * h) -
-                       gx[i]);
+      asym += test::CentralDifferenceError(of_x, bn.x, i, gx[i]);
       ++count;
     }
     for (int c = 0; c < s.c; ++c) {
-      auto gp = bn.gamma, gm = bn.gamma, bp = bn.beta, bm = bn.beta;
-      gp[c] += h;
-      gm[c] -= h;
-      bp[c] += h;
-      bm[c] -= h;
-      asym += std::abs((forward(bn.x, gp, bn.beta) - forward(bn.x, gm, bn.beta)) / (2 * h) - gg[c]);
-      asym +=
-          std::abs((forward(bn.x, bn.gamma, bp) - forward(bn.x, bn.gamma, bm)) / (2 * h) - gb[c]);
+      asym += test::CentralDifferenceError(of_gamma, bn.gamma, c, gg[c]);
+      asym += test::CentralDifferenceError(of_beta, bn.beta, c, gb[c]);
       count += 2;
     }
     EXPECT_LT(asym / count, test::kFiniteDifference) << (relu ? "with ReLU" : "without ReLU");

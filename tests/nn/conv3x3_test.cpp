@@ -261,27 +261,20 @@ TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
     host::nn::Conv3x3Forward(ctx, x.view(), wf.span(), b.span(), y.view());
     return test::Dot(y.Get(rt), layer.g);
   };
-  const double h = 1e-6;
+  auto of_x = [&](const std::vector<double>& v) { return loss(v, layer.w, layer.b); };
+  auto of_w = [&](const std::vector<double>& v) { return loss(layer.x, v, layer.b); };
+  auto of_b = [&](const std::vector<double>& v) { return loss(layer.x, layer.w, v); };
   double asym = 0;
   int count = 0;
   std::uniform_int_distribution<size_t> pick_x(0, layer.x.size() - 1),
       pick_w(0, layer.w.size() - 1);
   for (int k = 0; k < 6; ++k) {
-    auto xp = layer.x, xm = layer.x;
     const size_t i = pick_x(rng);
-    xp[i] += h;
-    xm[i] -= h;
-    asym += std::abs((loss(xp, layer.w, layer.b) - loss(xm, layer.w, layer.b)) / (2 * h) - gx[i]);
-    auto wp = layer.w, wm = layer.w;
+    asym += test::CentralDifferenceError(of_x, layer.x, i, gx[i]);
     const size_t j = pick_w(rng);
-    wp[j] += h;
-    wm[j] -= h;
-    asym += std::abs((loss(layer.x, wp, layer.b) - loss(layer.x, wm, layer.b)) / (2 * h) - gw[j]);
-    auto bp = layer.b, bm = layer.b;
+    asym += test::CentralDifferenceError(of_w, layer.w, j, gw[j]);
     const int o = k % s.oc;
-    bp[o] += h;
-    bm[o] -= h;
-    asym += std::abs((loss(layer.x, layer.w, bp) - loss(layer.x, layer.w, bm)) / (2 * h) - gb[o]);
+    asym += test::CentralDifferenceError(of_b, layer.b, o, gb[o]);
     count += 3;
   }
   EXPECT_LT(asym / count, test::kFiniteDifference);

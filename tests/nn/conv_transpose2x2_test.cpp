@@ -177,21 +177,16 @@ TEST(ConvTGradient, FiniteDifferencesInDouble) {
     host::nn::ConvTranspose2x2Forward(ctx, x.view(), wf.span(), b.span(), y.view());
     return test::Dot(y.Get(rt), layer.g);
   };
-  const double h = 1e-6;
+  auto of_x = [&](const std::vector<double>& v) { return loss(v, layer.w, layer.b); };
+  auto of_w = [&](const std::vector<double>& v) { return loss(layer.x, v, layer.b); };
+  auto of_b = [&](const std::vector<double>& v) { return loss(layer.x, layer.w, v); };
   double asym = 0;
   int count = 0;
   for (int k = 0; k < 6; ++k) {
     const size_t i = (k * 37) % layer.x.size(), j = (k * 53) % layer.w.size();
-    auto xp = layer.x, xm = layer.x, wp = layer.w, wm = layer.w, bp = layer.b, bm = layer.b;
-    xp[i] += h;
-    xm[i] -= h;
-    wp[j] += h;
-    wm[j] -= h;
-    bp[k] += h;
-    bm[k] -= h;
-    asym += std::abs((loss(xp, layer.w, layer.b) - loss(xm, layer.w, layer.b)) / (2 * h) - gx[i]);
-    asym += std::abs((loss(layer.x, wp, layer.b) - loss(layer.x, wm, layer.b)) / (2 * h) - gw[j]);
-    asym += std::abs((loss(layer.x, layer.w, bp) - loss(layer.x, layer.w, bm)) / (2 * h) - gb[k]);
+    asym += test::CentralDifferenceError(of_x, layer.x, i, gx[i]);
+    asym += test::CentralDifferenceError(of_w, layer.w, j, gw[j]);
+    asym += test::CentralDifferenceError(of_b, layer.b, k, gb[k]);
     count += 3;
   }
   EXPECT_LT(asym / count, test::kFiniteDifference);

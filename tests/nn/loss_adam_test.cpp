@@ -45,20 +45,14 @@ void CheckLoss(int n, int k, bool check_fd) {
   EXPECT_TRUE(loss.GuardsIntact(rt) && dv.GuardsIntact(rt));
   if (check_fd) {
     const auto g = dv.Get(rt);
-    double asym = 0;
-    const double h = 1e-6;
-    for (size_t i = 0; i < v.size(); ++i) {
-      auto vp = v, vm = v;
-      vp[i] += h;
-      vm[i] -= h;
-      GuardedArray<T> a(rt, vp), b(rt, vm);
+    auto of_v = [&](const std::vector<double>& values) {
+      GuardedArray<T> a(rt, values);
       host::nn::MaskedRegressionLoss(
           ctx, a.span(), td.span(), md.span(), n, k, loss.span(), dv.span());
-      const double lp = loss.Get(rt)[0];
-      host::nn::MaskedRegressionLoss(
-          ctx, b.span(), td.span(), md.span(), n, k, loss.span(), dv.span());
-      asym += std::abs((lp - loss.Get(rt)[0]) / (2 * h) - g[i]);
-    }
+      return static_cast<double>(loss.Get(rt)[0]);
+    };
+    double asym = 0;
+    for (size_t i = 0; i < v.size(); ++i) asym += test::CentralDifferenceError(of_v, v, i, g[i]);
     EXPECT_LT(asym / v.size(), test::kFiniteDifference);
   }
 }

@@ -25,22 +25,7 @@ void Elementwise(NnContext& ctx,
   RequireShape(a, out.n, out.c, out.h, out.w, out.real, where, "input");
   RequireShape(b, out.n, out.c, out.h, out.w, out.real, where, "input");
   cl::Kernel& k = ctx.Kernel("elementwise.cl", "nn_elementwise", out.real);
-  SetArgs(k,
-          int(op),
-          a.buffer,
-          ToInt(a.offset, where),
-          ToInt(a.image_stride, where),
-          b.buffer,
-          ToInt(b.offset, where),
-          ToInt(b.image_stride, where),
-          out.buffer,
-          ToInt(out.offset, where),
-          ToInt(out.image_stride, where),
-          RealArg{lo, out.real},
-          RealArg{hi, out.real},
-          out.c,
-          out.h,
-          out.w);
+  SetArgs(k, int(op), a, b, out, RealArg{lo, out.real}, RealArg{hi, out.real}, out.c, out.h, out.w);
   ctx.Run(k, cl::NDRange((out.w + 15) / 16, out.h, size_t(out.n) * out.blocks()));
 }
 }  // namespace

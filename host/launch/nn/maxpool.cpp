@@ -34,18 +34,7 @@ void MaxPool2x2Forward(NnContext& ctx,
   RequireShape(y, x.n, x.c, x.h / 2, x.w / 2, x.real, where, "y");
   CheckArgmax(argmax, y, where);
   cl::Kernel& k = ctx.Kernel("maxpool.cl", "maxpool2x2_fwd", x.real);
-  SetArgs(k,
-          x.buffer,
-          ToInt(x.offset, where),
-          ToInt(x.image_stride, where),
-          y.buffer,
-          ToInt(y.offset, where),
-          ToInt(y.image_stride, where),
-          argmax.buffer,
-          ToInt(argmax.offset, where),
-          x.blocks(),
-          x.h,
-          x.w);
+  SetArgs(k, x, y, argmax.buffer, ToInt(argmax.offset, where), x.blocks(), x.h, x.w);
   ctx.Run(k, cl::NDRange((y.w + 7) / 8, y.h, size_t(x.n) * x.blocks()));
 }
 
@@ -61,14 +50,10 @@ void MaxPool2x2Backward(NnContext& ctx,
   CheckArgmax(argmax, dy, where);
   cl::Kernel& k = ctx.Kernel("maxpool.cl", "maxpool2x2_bwd", dx.real);
   SetArgs(k,
-          dy.buffer,
-          ToInt(dy.offset, where),
-          ToInt(dy.image_stride, where),
+          dy,
           argmax.buffer,
           ToInt(argmax.offset, where),
-          dx.buffer,
-          ToInt(dx.offset, where),
-          ToInt(dx.image_stride, where),
+          dx,
           dx.blocks(),
           int(accumulate),
           dx.h,

@@ -137,3 +137,14 @@ void ReduceWeightPartials(NnContext& ctx,
 }
 
 }  // namespace ness::host::nn::internal
+
+namespace ness::host::nn {
+
+void SetArg(cl::Kernel& kernel, cl_uint* index, const TensorView& tensor) {
+  const std::string where = KernelName(kernel);
+  host::internal::SetOne(kernel, (*index)++, tensor.buffer);
+  host::internal::SetOne(kernel, (*index)++, internal::ToInt(tensor.offset, where.c_str()));
+  host::internal::SetOne(kernel, (*index)++, internal::ToInt(tensor.image_stride, where.c_str()));
+}
+
+}  // namespace ness::host::nn

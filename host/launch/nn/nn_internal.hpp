@@ -87,3 +87,12 @@ void ReduceWeightPartials(NnContext& ctx,
                           const SpanView& dbias);
 
 }  // namespace ness::host::nn::internal
+
+namespace ness::host::nn {
+
+// A tensor as kernel arguments: its buffer, int element offset and int image stride, the order
+// every nn kernel takes them in (SetArgs(kernel, x, ...) expands x; found by argument-dependent
+// lookup).
+void SetArg(cl::Kernel& kernel, cl_uint* index, const TensorView& tensor);
+
+}  // namespace ness::host::nn

@@ -25,9 +25,7 @@ void SampleBilinear(NnContext& ctx,
   RequireSpan(values, total, map.real, where, "values");
   cl::Kernel& k = ctx.Kernel("sampling.cl", "nn_sample_bilinear", map.real);
   SetArgs(k,
-          map.buffer,
-          ToInt(map.offset, where),
-          ToInt(map.image_stride, where),
+          map,
           map.h,
           map.w,
           keypoints.buffer,
@@ -59,9 +57,7 @@ void SampleBilinearTranspose(NnContext& ctx,
           ToInt(keypoints.offset, where),
           keypoints_per_image,
           dmap.n,
-          dmap.buffer,
-          ToInt(dmap.offset, where),
-          ToInt(dmap.image_stride, where),
+          dmap,
           dmap.h,
           dmap.w);
   ctx.Run(k, cl::NDRange(dmap.n));
