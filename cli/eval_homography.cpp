@@ -13,6 +13,7 @@
 #include "ness/eval_result.hpp"
 #include "ness/homography_eval.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
 
 namespace ness::cli {
@@ -68,7 +69,7 @@ void Run(Args& a) {
     j["ratio_h_maa"] = trace.ratio_maa;
     j["threshold_grid"] = trace.threshold_grid;
     j["threshold_h_maa"] = trace.threshold_maa;
-    WriteFileAtomic(a.output, j.dump(2) + "\n");
+    io::WriteFileAtomic(a.output, j.dump(2) + "\n");
     std::printf("tuned %s: lowe_ratio %.2f, inlier_threshold_px %.1f (H-mAA %.4f) -> %s\n",
                 j["method"].get<std::string>().c_str(),
                 tuned.ratio,

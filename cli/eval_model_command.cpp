@@ -10,6 +10,7 @@
 #include "ness/eval_result.hpp"
 #include "ness/image_input.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
 
 namespace ness::cli {
@@ -48,7 +49,7 @@ void Run(Args& a) {
                       {"weak", ToJson(m.weak)},
                       {"ness_st_weak_fraction", m.ness_st_weak_fraction},
                       {"shi_tomasi_weak_fraction", m.shi_tomasi_weak_fraction}};
-  WriteFileAtomic(a.output, j.dump(2) + "\n");
+  io::WriteFileAtomic(a.output, j.dump(2) + "\n");
   std::printf("%d images; NeSS vs lambda, Spearman (Pearson of logs), candidates:\n", m.num_images);
   for (const auto& [name, g] : {std::make_pair("all", m.all),
                                 std::make_pair("S > t_Shi", m.salient),

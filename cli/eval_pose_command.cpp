@@ -21,6 +21,7 @@
 #include "ness/pose_eval.hpp"
 #include "ness/pose_tune.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
 
 namespace ness::cli {
@@ -112,7 +113,7 @@ void RunTune(const EvalPoseArgs& a,
   j["threshold_grid"] = trace.threshold_grid;
   j["threshold_r_maa"] = trace.threshold_r_maa;
   j["threshold_t_maa"] = trace.threshold_t_maa;
-  WriteFileAtomic(a.output, j.dump(2) + "\n");
+  io::WriteFileAtomic(a.output, j.dump(2) + "\n");
   std::printf(
       "tuned %s: lowe_ratio %.2f, inlier_threshold_px %.2f (R-mAA %.4f, t-mAA %.4f) -> %s\n",
       method.c_str(),

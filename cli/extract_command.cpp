@@ -21,6 +21,7 @@
 #include "ness/image_input.hpp"
 #include "ness/ness_model.hpp"
 #include "ness/stability.hpp"
+#include "ness/version.hpp"
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
@@ -176,7 +177,7 @@ void RunExtract(const ExtractArgs& args) {
               {"descriptor", ToString(descriptor_kind)},
               {"descriptor_size", Decimal(descriptor_options.keypoint_size)},
               {"with_stability", args.with_stability || stability_detector ? "on" : "off"},
-              {"producer", "ness extract 0.1.0"}};
+              {"producer", "ness extract " NESS_VERSION}};
   if (detector_options.subpixel) {
     settings["subpixel_min_det"] = Decimal(detector_options.subpixel_min_det);
     settings["subpixel_min_rel_det"] = Decimal(detector_options.subpixel_min_rel_det);

@@ -8,13 +8,14 @@
 #include <new>
 
 #include "ness/error.hpp"
+#include "ness/version.hpp"
 
 #include "cli/commands.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"ness: NeSS-ST keypoints on OpenCL (PoCL on CPUs, GPU drivers in production)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "ness 0.1.0");
+  app.set_version_flag("--version", "ness " NESS_VERSION);
   ness::cli::RegisterDevicesCommand(app);
   ness::cli::RegisterSelfCheckCommand(app);
   ness::cli::RegisterExtractCommand(app);

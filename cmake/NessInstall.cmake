@@ -13,7 +13,7 @@ install(TARGETS ness_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/models/ness-st.safetensors ${PROJECT_SOURCE_DIR}/models/README.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/ness)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/base/include/ness ${PROJECT_SOURCE_DIR}/libness/include/ness
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+        ${NESS_GENERATED_INCLUDE_DIR}/ness DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT NessTargets NAMESPACE Ness:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Ness)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/NessConfig.cmake.in
   ${CMAKE_BINARY_DIR}/NessConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Ness)

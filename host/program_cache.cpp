@@ -15,6 +15,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "host/cl/cl_error.hpp"
 #include "host/util/sha256.hpp"
 
@@ -194,24 +195,10 @@ void ProgramCache::StoreToDisk(const cl::Program& program,
   data += binary;
   data += Sha256Hex(binary);
 
-  static std::atomic<unsigned> counter{0};
-  const std::string tmp =
-      path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-  std::error_code ec;
-  std::filesystem::create_directories(disk_dir_, ec);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(data.data(), static_cast<std::streamsize>(data.size()));
-    if (!out) {
-      LogCache("cannot write " + tmp + "; continuing without the disk cache entry");
-      std::filesystem::remove(tmp, ec);
-      return;
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    LogCache("cannot rename " + tmp + " to " + path + ": " + ec.message());
-    std::filesystem::remove(tmp, ec);
+  try {
+    io::WriteFileAtomic(path, data);
+  } catch (const IoError& e) {
+    LogCache(std::string(e.what()) + "; continuing without the disk cache entry");
     return;
   }
   ++stats_.disk_writes;

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 # libness: the public C++ API (headers in include/ness/), a shared library exported as Ness::ness.
 file(GLOB_RECURSE NESS_LIB_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
-add_library(ness SHARED ${NESS_LIB_SOURCES} $<TARGET_OBJECTS:ness_host> $<TARGET_OBJECTS:ness_kernels>)
+add_library(ness SHARED ${NESS_LIB_SOURCES} $<TARGET_OBJECTS:ness_base> $<TARGET_OBJECTS:ness_host>
+  $<TARGET_OBJECTS:ness_kernels>)
 add_library(Ness::ness ALIAS ness)
 ness_target_defaults(ness)
 set_target_properties(ness PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
@@ -14,11 +15,12 @@ target_compile_definitions(ness PRIVATE
 target_include_directories(ness PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/base/include>
+  $<BUILD_INTERFACE:${NESS_GENERATED_INCLUDE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(ness PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ness
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d
-  PRIVATE $<BUILD_INTERFACE:ness_base> OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
+  PRIVATE OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
           opengv nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG SQLite::SQLite3)
 
 # ness_internal: for tests and benchmarks, libness plus the internal host headers.

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # The layering of ARCHITECTURE.md, checked on the sources: base/ includes nothing of the project
 # but itself; host/ includes base/ headers and its own, never libness/ (no include path leads
-# there either); the public headers include only public headers; cli/ uses the public API only. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
+# there either); the public headers include only public headers; cli/ uses the public API and the base. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
 file(GLOB BASE_PUBLIC RELATIVE ${SRC}/base/include ${SRC}/base/include/ness/*.hpp)
 set(failures "")
 function(check_layer dir allowed_regex)
@@ -23,7 +23,7 @@ string(REPLACE "." "\\." base_headers "${base_headers}")
 check_layer(base "^(${base_headers}|base/.*)$")
 check_layer(host "^(${base_headers}|base/.*|host/.*)$")
 check_layer(libness/include "^ness/.*$")
-check_layer(cli "^(ness/.*|cli/.*)$")
+check_layer(cli "^(ness/.*|base/.*|cli/.*)$")
 if(failures)
   message(FATAL_ERROR "Includes across the layers (see ARCHITECTURE.md):${failures}")
 endif()

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Temporary-file-then-rename writes (POSIX rename(2) replaces the target atomically), atomic
 // copies, and the clean-up of temporary files left by processes that ended.
-#include "libness/src/io/atomic_file.hpp"
+#include "base/io/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <signal.h>

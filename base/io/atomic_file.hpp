@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Atomic file output: bytes go to "<path>.tmp.<pid>.<n>" in the same directory, are flushed,
-// then renamed over <path>, so a reader never sees a half-written file. Internal to libness.
+// then renamed over <path>, so a reader never sees a half-written file. The one writer of this
+// kind for every layer (base/).
 #pragma once
 
 #include <cstdint>

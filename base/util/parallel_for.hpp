@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The parallel loop of the evaluation code (threads started per call): fn(i) for i in [0, n) on up
-// to `threads` threads (the caller's included), work taken in index order; the first exception any
-// fn throws stops the remaining work and is rethrown on the caller's thread.
+// The one parallel loop of ness (threads started per call; base/, for every layer): fn(i) for i in
+// [0, n) on up to `threads` threads (the caller's included), work taken in index order; the first
+// exception any fn throws stops the remaining work and is rethrown on the caller's thread.
 #pragma once
 
 #include <algorithm>
@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-namespace ness::internal {
+namespace ness::util {
 
 // requested > 0: requested; else the hardware concurrency (at least 1).
 inline int ResolveThreadCount(int requested) {
@@ -44,4 +44,4 @@ void ParallelFor(size_t n, int threads, Fn&& fn) {
   if (first) std::rethrow_exception(first);
 }
 
-}  // namespace ness::internal
+}  // namespace ness::util

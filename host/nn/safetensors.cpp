@@ -16,6 +16,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
+
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
               "safetensors data is little-endian; this reader assumes a little-endian host");
 
@@ -302,26 +304,16 @@ std::vector<uint8_t> SerializeSafetensors(const TensorFile& file) {
 
 void WriteSafetensors(const std::string& path, const TensorFile& file) {
   const std::vector<uint8_t> bytes = SerializeSafetensors(file);
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError("safetensors file '" + path + "': cannot create '" + tmp + "'");
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw IoError("safetensors file '" + path + "': write to '" + tmp + "' failed");
-    }
-  }
+  // Into an existing folder only (a checkpoint path naming a folder that is not there is a
+  // mistake).
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw IoError("safetensors file '" + path + "': rename from '" + tmp +
-                  "' failed: " + ec.message());
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+    throw IoError("safetensors file '" + path + "': no folder '" + parent.string() + "'");
+  try {
+    io::WriteFileAtomic(path, bytes);
+  } catch (const IoError& e) {
+    throw IoError("safetensors file '" + path + "': " + e.what());
   }
 }
 

@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/util/parallel_for.hpp"
 #include "host/launch/shi_tomasi.hpp"
 #include "host/runtime.hpp"
 #include "libness/src/subpixel_tensor.hpp"
@@ -127,13 +128,10 @@ class BaseDetector : public Detector {
       };
       const size_t threads =
           records.size() < 256 ? 1 : std::clamp<size_t>(std::thread::hardware_concurrency(), 1, 4);
-      std::vector<std::thread> pool;
       const size_t chunk = (records.size() + threads - 1) / threads;
-      for (size_t t = 1; t < threads; ++t)
-        pool.emplace_back(
-            work, std::min(records.size(), t * chunk), std::min(records.size(), (t + 1) * chunk));
-      work(0, std::min(records.size(), chunk));
-      for (auto& th : pool) th.join();
+      util::ParallelFor(threads, static_cast<int>(threads), [&](size_t t) {
+        work(std::min(records.size(), t * chunk), std::min(records.size(), (t + 1) * chunk));
+      });
     }
     Detection out;
     out.width = image.cols;

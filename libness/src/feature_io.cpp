@@ -9,7 +9,7 @@
 
 #include "ness/error.hpp"
 
-#include "libness/src/io/atomic_file.hpp"
+#include "base/io/atomic_file.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/io/writers.hpp"
 

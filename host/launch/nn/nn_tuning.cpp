@@ -16,6 +16,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "host/launch/nn/conv3x3.hpp"
 
 namespace ness::host::nn {
@@ -129,20 +130,7 @@ void StoreTunedTiles(const std::string& path, const DeviceInfo& device, const Nn
   for (const Field& f : kFields) entry[f.name] = tiles.*f.member;
   doc["devices"][TunedTilesKey(device)] = entry;
 
-  std::error_code ec;
-  const auto parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  const std::string tmp = path + ".tmp" + std::to_string(std::random_device{}());
-  {
-    std::ofstream out(tmp);
-    out << doc.dump(2) << "\n";
-    if (!out) throw IoError(tmp + ": cannot write the tuned-tiles file");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path + ": cannot rename the tuned-tiles file into place");
-  }
+  io::WriteFileAtomic(path, doc.dump(2) + "\n");
 }
 
 bool TuneSearchOptions::Check(std::string* error) const {

@@ -47,9 +47,6 @@ EvalResult ParseEvalResult(const std::string& json_text, const std::string& sour
 EvalResult ReadEvalResult(const std::string& path);
 void WriteEvalResult(const std::string& path, const EvalResult& result);
 
-// Writes `text` to `path` through a temporary file and a rename. Throws IoError.
-void WriteFileAtomic(const std::string& path, const std::string& text);
-
 // Accuracy curve: acc(tau) = fraction of `errors` <= tau (inclusive), for every tau; +inf and
 // NaN errors count as failures. Empty errors give zeros.
 std::vector<double> AccuracyCurve(const std::vector<double>& errors,

@@ -17,6 +17,8 @@
 #include "ness/eval_result.hpp"
 #include "ness/hpatches.hpp"
 
+#include "base/io/atomic_file.hpp"
+
 namespace ness {
 namespace {
 
@@ -192,7 +194,7 @@ BenchmarkSummary MakeHomographyBenchmark(const std::string& photo_dir,
   }
   summary.num_pairs = static_cast<int>(pairs.size());
   WriteHomographyPairList((fs::path(out_dir) / "pairs.csv").string(), out_dir, pairs);
-  WriteFileAtomic((fs::path(out_dir) / "benchmark.json").string(), meta.dump(2) + "\n");
+  io::WriteFileAtomic((fs::path(out_dir) / "benchmark.json").string(), meta.dump(2) + "\n");
   return summary;
 }
 

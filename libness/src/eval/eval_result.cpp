@@ -16,6 +16,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
+
 namespace ness {
 namespace {
 
@@ -188,28 +190,8 @@ EvalResult ReadEvalResult(const std::string& path) {
   return ParseEvalResult(buf.str(), path);
 }
 
-void WriteFileAtomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  std::error_code ec;
-  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot write (temporary file " + tmp + ")");
-    out << text;
-    out.flush();
-    if (!out) throw IoError(path + ": write failed");
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path + ": cannot rename the temporary file into place");
-  }
-}
-
 void WriteEvalResult(const std::string& path, const EvalResult& result) {
-  WriteFileAtomic(path, ToJson(result));
+  io::WriteFileAtomic(path, ToJson(result));
 }
 
 std::vector<double> AccuracyCurve(const std::vector<double>& errors,

@@ -19,9 +19,10 @@
 #include <thread>
 
 #include "ness/error.hpp"
+#include "ness/version.hpp"
 
+#include "base/util/parallel_for.hpp"
 #include "feature_cache.hpp"
-#include "libness/src/parallel_for.hpp"
 
 namespace ness {
 namespace {
@@ -32,8 +33,8 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-using internal::ParallelFor;
-using internal::ResolveThreadCount;
+using util::ParallelFor;
+using util::ResolveThreadCount;
 
 class Progress {
  public:
@@ -359,7 +360,7 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   r.timing["estimation_s"] = Seconds(t2, t3);
   r.numeric_parameters["num_images"] = static_cast<double>(fs.keys.size());
   r.numeric_parameters["feature_cache_hits"] = fs.cache_hits;
-  r.versions["ness"] = "0.1.0";
+  r.versions["ness"] = NESS_VERSION;
   r.versions["opencv"] = CV_VERSION;
   r.versions["flann"] = FLANN_VERSION_;
   if (opt.progress && r.num_failures > 0) {

@@ -14,30 +14,13 @@
 #include "ness/error.hpp"
 #include "ness/eval_result.hpp"
 
+#include "base/io/atomic_file.hpp"
+#include "base/util/csv.hpp"
+
 namespace ness {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : line) {
-    if (c == ',') {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  for (auto& s : out) {
-    const auto b = s.find_first_not_of(" \t");
-    const auto e = s.find_last_not_of(" \t");
-    s = b == std::string::npos ? "" : s.substr(b, e - b + 1);
-  }
-  return out;
-}
 
 std::string Resolve(const std::string& root, const std::string& rel) {
   fs::path p(rel);
@@ -111,7 +94,7 @@ std::vector<HomographyPair> ReadHomographyPairList(const std::string& csv_path,
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto fields = SplitCsv(line);
+    const auto fields = util::SplitCsvLine(line);
     const std::string where = csv_path + ":" + std::to_string(line_no) + ": ";
     if (col.empty()) {
       for (size_t i = 0; i < fields.size(); ++i) col[fields[i]] = i;
@@ -153,7 +136,7 @@ void WriteHomographyPairList(const std::string& csv_path,
     out << i << "," << p.scene << "," << Relative(root, p.image1) << "," << Relative(root, p.image2)
         << "," << h << "," << h << "\n";
   }
-  WriteFileAtomic(csv_path, out.str());
+  io::WriteFileAtomic(csv_path, out.str());
 }
 
 cv::Matx33d ReadHomographyFile(const std::string& path) {
@@ -186,7 +169,7 @@ void WriteHomographyFile(const std::string& path, const cv::Matx33d& h) {
   std::ostringstream out;
   out << std::setprecision(17);
   for (int r = 0; r < 3; ++r) out << h(r, 0) << " " << h(r, 1) << " " << h(r, 2) << "\n";
-  WriteFileAtomic(path, out.str());
+  io::WriteFileAtomic(path, out.str());
 }
 
 }  // namespace ness

@@ -14,12 +14,13 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/parallel_for.hpp"
+
 namespace ness {
 namespace {
 
 int ResolveThreads(int requested, int work_items) {
-  int n = requested > 0 ? requested : static_cast<int>(std::thread::hardware_concurrency());
-  n = std::max(1, n);
+  const int n = util::ResolveThreadCount(requested);
   // Below ~64 queries per thread, thread start-up costs more than it saves.
   return std::max(1, std::min(n, work_items / 64));
 }
@@ -76,11 +77,11 @@ void SearchSquared(const cv::Mat& query,
     work(0, nq);
     return;
   }
-  std::vector<std::thread> pool;
   const int chunk = (nq + threads - 1) / threads;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back(work, t * chunk, std::min(nq, (t + 1) * chunk));
-  for (auto& th : pool) th.join();
+  util::ParallelFor(threads, threads, [&](size_t t) {
+    const int begin = static_cast<int>(t) * chunk;
+    work(std::min(nq, begin), std::min(nq, begin + chunk));
+  });
 }
 
 }  // namespace

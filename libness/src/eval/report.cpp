@@ -14,6 +14,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
+
 namespace ness {
 namespace {
 
@@ -406,8 +408,8 @@ Report MakeReport(const std::vector<EvalResult>& results, const std::string& tit
 
 void WriteReport(const Report& report, const std::string& html_path) {
   const auto dir = std::filesystem::path(html_path).parent_path();
-  WriteFileAtomic(html_path, report.html);
-  WriteFileAtomic((dir / "report.md").string(), report.markdown);
+  io::WriteFileAtomic(html_path, report.html);
+  io::WriteFileAtomic((dir / "report.md").string(), report.markdown);
 }
 
 }  // namespace ness

@@ -16,7 +16,7 @@
 
 #include "ness/error.hpp"
 
-#include "libness/src/io/atomic_file.hpp"
+#include "base/io/atomic_file.hpp"
 
 namespace ness::io {
 

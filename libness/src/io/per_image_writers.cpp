@@ -18,7 +18,7 @@
 
 #include "ness/error.hpp"
 
-#include "libness/src/io/atomic_file.hpp"
+#include "base/io/atomic_file.hpp"
 #include "libness/src/io/feature_arrays.hpp"
 #include "libness/src/io/output_lock.hpp"
 #include "libness/src/io/output_settings.hpp"

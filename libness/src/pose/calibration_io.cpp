@@ -12,7 +12,7 @@
 
 #include "ness/error.hpp"
 
-#include "libness/src/io/atomic_file.hpp"
+#include "base/io/atomic_file.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/pose/npy_reader.hpp"
 

@@ -9,7 +9,7 @@
 
 #include "ness/error.hpp"
 
-#include "libness/src/io/atomic_file.hpp"
+#include "base/io/atomic_file.hpp"
 #include "libness/src/pose/make_lists_internal.hpp"
 
 namespace ness {

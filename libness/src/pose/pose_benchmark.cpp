@@ -15,6 +15,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
+
 namespace ness {
 namespace {
 
@@ -219,9 +221,9 @@ int MakePoseBenchmark(const std::string& photos_dir,
     for (const auto& [img, rel] :
          {std::make_pair(&r.image0, r.pair.image0), std::make_pair(&r.image1, r.pair.image1)}) {
       const std::string path = (fs::path(output_dir) / rel).string();
-      const std::string tmp = path + ".tmp.png";
-      if (!cv::imwrite(tmp, *img)) throw IoError("cannot write '" + tmp + "'");
-      fs::rename(tmp, path);
+      std::vector<uint8_t> png;
+      if (!cv::imencode(".png", *img, png)) throw IoError("cannot encode '" + path + "'");
+      io::WriteFileAtomic(path, png);
     }
     pairs.push_back(r.pair);
   }

@@ -14,6 +14,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
+#include "base/util/csv.hpp"
 #include "libness/src/pose/calibration_io.hpp"
 
 namespace ness {
@@ -27,24 +29,6 @@ std::string Where(const std::string& path, int line) { return path + ":" + std::
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false;
-  for (char c : line) {
-    if (c == '"') {
-      quoted = !quoted;
-    } else if (c == ',' && !quoted) {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
 }
 
 struct CsvTable {
@@ -62,7 +46,7 @@ CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& requir
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    auto cells = SplitCsv(line);
+    auto cells = util::SplitCsvLine(line);
     if (t.columns.empty()) {
       for (size_t i = 0; i < cells.size(); ++i) t.columns[cells[i]] = i;
       for (const auto& r : required) {
@@ -249,7 +233,7 @@ PoseLayout DetectPoseLayout(const std::string& list_path) {
   if (!in) throw IoError("cannot open pair list '" + list_path + "'");
   std::string header, row;
   std::getline(in, header);
-  const auto cols = SplitCsv(header);
+  const auto cols = util::SplitCsvLine(header);
   for (const auto& c : cols) {
     if (c == "frame_interval") return PoseLayout::kScanNet;
   }
@@ -260,7 +244,7 @@ PoseLayout DetectPoseLayout(const std::string& list_path) {
   if (calib == cols.size()) throw IoError(list_path + ":1: header lacks column 'calib1'");
   while (std::getline(in, row)) {
     if (row.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = SplitCsv(row);
+    const auto cells = util::SplitCsvLine(row);
     if (calib >= cells.size()) break;
     if (EndsWith(cells[calib], ".h5")) return PoseLayout::kImcPt;
     if (EndsWith(cells[calib], ".npy") || EndsWith(cells[calib], ".npz"))
@@ -281,26 +265,19 @@ std::vector<PosePair> LoadPosePairs(const std::string& list_path,
 }
 
 void WritePosePairsText(const std::string& path, const std::vector<PosePair>& pairs) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp);
-    if (!out) throw IoError("cannot write '" + tmp + "'");
-    out.precision(17);
-    for (const auto& p : pairs) {
-      out << p.image0 << ' ' << p.image1 << ' ' << p.rot0 << ' ' << p.rot1;
-      for (double v : p.K0.val) out << ' ' << v;
-      for (double v : p.K1.val) out << ' ' << v;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) out << ' ' << p.T_0to1.R(r, c);
-        out << ' ' << p.T_0to1.t[r];
-      }
-      out << " 0 0 0 1\n";
+  std::ostringstream out;
+  out.precision(17);
+  for (const auto& p : pairs) {
+    out << p.image0 << ' ' << p.image1 << ' ' << p.rot0 << ' ' << p.rot1;
+    for (double v : p.K0.val) out << ' ' << v;
+    for (double v : p.K1.val) out << ' ' << v;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) out << ' ' << p.T_0to1.R(r, c);
+      out << ' ' << p.T_0to1.t[r];
     }
-    if (!out) throw IoError("cannot write '" + tmp + "'");
+    out << " 0 0 0 1\n";
   }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw IoError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+  io::WriteFileAtomic(path, out.str());
 }
 
 RelativePose RelativeFromExtrinsics(const cv::Matx33d& R0,

@@ -8,7 +8,7 @@
 
 #include "ness/error.hpp"
 
-#include "libness/src/parallel_for.hpp"
+#include "base/util/parallel_for.hpp"
 
 namespace ness {
 namespace {
@@ -21,7 +21,7 @@ std::vector<double> Range(double first, double last, double step) {
   return v;
 }
 
-using internal::ParallelFor;
+using util::ParallelFor;
 
 double& ThresholdOf(PoseEvalOptions& o) {
   return o.estimator == PoseEstimator::kFundamental ? o.fundamental.threshold_px
@@ -63,7 +63,7 @@ PoseEvalOptions TunePose(const std::vector<PosePair>& pairs,
   for (double v : t.threshold_grid)
     if (!(v > 0 && std::isfinite(v)))
       throw InvalidArgument("TunePose: threshold grid values must be > 0");
-  const int threads = internal::ResolveThreadCount(tuning.num_threads);
+  const int threads = util::ResolveThreadCount(tuning.num_threads);
 
   // The two-nearest-neighbour searches of every pair, once.
   struct Search {

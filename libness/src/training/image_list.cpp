@@ -8,21 +8,10 @@
 #include <fstream>
 
 #include "ness/error.hpp"
+#include "ness/image_input.hpp"
 
 namespace ness::training {
 namespace fs = std::filesystem;
-
-bool HasImageExtension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) {
-    return static_cast<char>(std::tolower(c));
-  });
-  for (const char* e :
-       {".jpg", ".jpeg", ".png", ".ppm", ".pgm", ".bmp", ".tif", ".tiff", ".webp"}) {
-    if (ext == e) return true;
-  }
-  return false;
-}
 
 namespace {
 

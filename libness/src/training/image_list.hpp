@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Image lists for training and validation: a data_lists/ text file (one image path per line,
 // relative to a dataset root; blank lines and lines starting with '#' are ignored) or a folder
-// (every .jpg/.jpeg/.png/.ppm/.pgm/.bmp/.tif/.tiff/.webp file below it, sorted by path).
+// (every file below it with an image extension of ness::HasImageExtension, ness/image_input.hpp,
+// sorted by path).
 #pragma once
 
 #include <string>
@@ -14,8 +15,5 @@ namespace ness::training {
 // sorted). Throws IoError naming the list (and the line) when the list cannot be read, a listed
 // file does not exist, or the list is empty. Files are not decoded here.
 std::vector<std::string> LoadImageList(const std::string& list, const std::string& root = "");
-
-// True for the file extensions a folder scan picks up (case-insensitive).
-bool HasImageExtension(const std::string& path);
 
 }  // namespace ness::training

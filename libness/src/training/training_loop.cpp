@@ -12,6 +12,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "libness/src/training/counter_rng.hpp"
 
 namespace ness::training {
@@ -69,13 +70,7 @@ void TruncateLog(const std::string& path, long long last) {
     if (j["iteration"].get<long long>() <= last) kept += line + "\n";
   }
   in.close();
-  const std::string tmp = path + ".tmp.truncate";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << kept;
-    if (!out) throw IoError("cannot rewrite training log '" + tmp + "'");
-  }
-  fs::rename(tmp, path);
+  io::WriteFileAtomic(path, kept);
 }
 
 bool Better(const ValidationResult& r, double best) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "ness/image_input.hpp"
+
 #include "libness/src/training/image_list.hpp"
 #include "tests/test_util.hpp"
 

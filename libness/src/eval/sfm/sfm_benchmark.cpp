@@ -12,8 +12,8 @@
 #include "ness/error.hpp"
 #include "ness/feature_io.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "libness/src/eval/sfm/colmap_text.hpp"
-#include "libness/src/io/atomic_file.hpp"
 
 namespace ness {
 namespace {
