@@ -8,6 +8,7 @@
 #include "ness/error.hpp"
 
 #include "host/cl/opencl.hpp"
+#include "host/nn/safetensors.hpp"
 #include "libness/src/training/counter_rng.hpp"
 
 namespace ness::training {
@@ -37,6 +38,9 @@ UNetTrainer<T>::UNetTrainer(std::shared_ptr<host::Runtime> runtime, const Traini
   if (!options_.Check(&error)) throw InvalidArgument(error);
   engine_ = std::make_unique<host::nn::UNetEngine<T>>(
       *runtime_, TrainingArch(options_), DeriveSeed(options_.seed, RngStream::kInit, 0));
+  if (!options_.init_model.empty()) {
+    engine_->SetWeights(host::nn::ReadSafetensors(options_.init_model), options_.init_model);
+  }
   targets_ = std::make_unique<OnlineTargets>(runtime_, options_);
   adam_.lr = options_.learning_rate;
   if (!adam_.Check(&error)) throw InvalidArgument(error);
