@@ -30,6 +30,7 @@ if(NESS_FUZZ)
   return()
 endif()
 
+add_subdirectory(base)
 add_subdirectory(kernels)
 add_subdirectory(host)
 add_subdirectory(libness)

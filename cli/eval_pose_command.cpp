@@ -21,6 +21,7 @@
 #include "ness/pose_eval.hpp"
 #include "ness/pose_tune.hpp"
 
+#include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
 
 namespace ness::cli {
@@ -112,7 +113,7 @@ void RunTune(const EvalPoseArgs& a,
   j["threshold_grid"] = trace.threshold_grid;
   j["threshold_r_maa"] = trace.threshold_r_maa;
   j["threshold_t_maa"] = trace.threshold_t_maa;
-  WriteFileAtomic(a.output, j.dump(2) + "\n");
+  io::WriteFileAtomic(a.output, j.dump(2) + "\n");
   std::printf(
       "tuned %s: lowe_ratio %.2f, inlier_threshold_px %.2f (R-mAA %.4f, t-mAA %.4f) -> %s\n",
       method.c_str(),
@@ -128,7 +129,8 @@ void RunEvalPose(const EvalPoseArgs& a) {
   PoseEvalOptions opt;
   opt.estimator = ParsePoseEstimator(a.estimator);
   const bool essential = opt.estimator == PoseEstimator::kEssential;
-  // Spec defaults (NeSS-ST tuned values): IMC-PT F 0.99 / 0.6 px, ScanNet E 0.90 / 2.2 px.
+  // The defaults of docs/evaluation.md sections 5.2 and 7.2 (NeSS-ST tuned values): IMC-PT F 0.99 /
+  // 0.6 px, ScanNet E 0.90 / 2.2 px.
   opt.match.ratio = a.ratio > 0 ? a.ratio : (essential ? 0.90 : 0.99);
   opt.fundamental.threshold_px = a.threshold > 0 ? a.threshold : 0.6;
   opt.essential.threshold_px = a.threshold > 0 ? a.threshold : 2.2;
@@ -303,7 +305,8 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--cache", a->cache, "HDF5 feature cache (resumes when present)");
   c->add_flag("--tune",
               a->tune,
-              "sweep the Lowe ratio, then the inlier threshold (spec grids), on these (validation) "
+              "sweep the Lowe ratio, then the inlier threshold (docs/evaluation.md section 8), on "
+              "these (validation) "
               "pairs, objective R-mAA + t-mAA; --output receives the chosen values");
   c->add_option("--params", a->params, "tuned parameters JSON written by --tune");
   c->add_flag("--quiet", a->quiet, "no progress on stderr");

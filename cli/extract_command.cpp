@@ -21,6 +21,7 @@
 #include "ness/image_input.hpp"
 #include "ness/ness_model.hpp"
 #include "ness/stability.hpp"
+#include "ness/version.hpp"
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
@@ -227,7 +228,7 @@ void RunExtract(const ExtractArgs& args) {
               {"descriptor", ToString(descriptor_kind)},
               {"descriptor_size", Decimal(descriptor_options.keypoint_size)},
               {"with_stability", args.with_stability || stability_detector ? "on" : "off"},
-              {"producer", "ness extract 0.1.0"}};
+              {"producer", "ness extract " NESS_VERSION}};
   if (detector_options.subpixel) {
     settings["subpixel_min_det"] = Decimal(detector_options.subpixel_min_det);
     settings["subpixel_min_rel_det"] = Decimal(detector_options.subpixel_min_rel_det);
@@ -260,9 +261,9 @@ void RunExtract(const ExtractArgs& args) {
     std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
   }
 
-  // --with-stability: lambda (spec section 5) of every output keypoint at its integer pixel,
-  // with one fixed set of homographies (default StabilityOptions, seed 0) for every image. SS-ST
-  // and RS-ST fill it themselves.
+  // --with-stability: lambda (docs/algorithm.md section 5) of every output keypoint at its integer
+  // pixel, with one fixed set of homographies (default StabilityOptions, seed 0) for every image.
+  // SS-ST and RS-ST fill it themselves.
   std::unique_ptr<StabilityScorer> scorer;
   std::vector<Homography> stability_homographies;
   if (args.with_stability && !stability_detector) {
@@ -441,10 +442,11 @@ void RegisterExtractCommand(CLI::App& app) {
       ->capture_default_str();
   AddScoreThresholdOption(c, &args->score_threshold);
   c->add_flag("--no-subpixel", args->no_subpixel, "keep keypoints at pixel centres");
-  c->add_option("--subpixel",
-                args->subpixel_method,
-                "newton (spec section 4, default) | tensor (structure-tensor search, more "
-                "accurate, slower; shi-tomasi and harris)")
+  c->add_option(
+       "--subpixel",
+       args->subpixel_method,
+       "newton (docs/algorithm.md section 4, default) | tensor (structure-tensor search, more "
+       "accurate, slower; shi-tomasi and harris)")
       ->check(CLI::IsMember({"newton", "tensor"}));
   c->add_option("--max-pixels",
                 args->max_pixels,

@@ -2,8 +2,8 @@
 # libFuzzer targets for the parsers (-DNESS_FUZZ=ON, clang only; docs/reliability.md, section
 # Fuzzing; scripts/fuzz.sh builds and runs them). Only the sources the parsers need are compiled,
 # with coverage instrumentation, ASan and UBSan, so that the build stays short. They are found by
-# file name anywhere under host/, libness/ and cli/, so moving a file between folders needs no
-# change here.
+# file name anywhere under base/, host/, libness/ and cli/, so moving a file between folders
+# needs no change here.
 set(NESS_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
   -fno-omit-frame-pointer -g)
 
@@ -11,9 +11,9 @@ set(NESS_FUZZ_SOURCE_NAMES
   safetensors.cpp checkpoint.cpp npy_reader.cpp npy.cpp calibration_io.cpp atomic_file.cpp
   pose_pairs.cpp eval_result.cpp hpatches.cpp image_input.cpp bounded_read.cpp feature_arrays.cpp
   image_header.cpp jpeg_decoder.cpp hdf5_util.cpp hdf5_writer.cpp per_image_writers.cpp
-  feature_io.cpp output_lock.cpp output_settings.cpp path_safety.cpp tuned_params.cpp)
+  feature_io.cpp output_lock.cpp output_settings.cpp path_safety.cpp tuned_params.cpp csv.cpp)
 file(GLOB_RECURSE NESS_FUZZ_CANDIDATES CONFIGURE_DEPENDS
-  "${PROJECT_SOURCE_DIR}/host/*.cpp" "${PROJECT_SOURCE_DIR}/libness/src/*.cpp"
+  "${PROJECT_SOURCE_DIR}/base/*.cpp" "${PROJECT_SOURCE_DIR}/host/*.cpp" "${PROJECT_SOURCE_DIR}/libness/src/*.cpp"
   "${PROJECT_SOURCE_DIR}/cli/*.cpp")
 set(NESS_FUZZ_SOURCES)
 foreach(name IN LISTS NESS_FUZZ_SOURCE_NAMES)
@@ -36,8 +36,13 @@ ness_target_defaults(ness_fuzz_parsers)
 target_compile_options(ness_fuzz_parsers PUBLIC ${NESS_FUZZ_FLAGS})
 target_compile_options(ness_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(ness_fuzz_parsers PUBLIC -fsanitize=address,undefined)
+# The generated ness/version.hpp, as base/ makes it.
+set(NESS_FUZZ_GENERATED_INCLUDE_DIR "${CMAKE_BINARY_DIR}/generated/include")
+configure_file("${PROJECT_SOURCE_DIR}/base/version.hpp.in"
+  "${NESS_FUZZ_GENERATED_INCLUDE_DIR}/ness/version.hpp" @ONLY)
 target_include_directories(ness_fuzz_parsers PUBLIC
-  ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libness/include)
+  ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libness/include ${PROJECT_SOURCE_DIR}/base/include
+  ${NESS_FUZZ_GENERATED_INCLUDE_DIR})
 target_link_libraries(ness_fuzz_parsers PUBLIC
   opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5 nlohmann_json::nlohmann_json
   ZLIB::ZLIB JPEG::JPEG CLI11::CLI11 Threads::Threads)

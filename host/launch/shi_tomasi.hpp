@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Launcher of the Shi-Tomasi family kernels (kernels/detector/: grey.cl, score.cl, nms.cl):
-// device grey conversion, dense base score map S (spec section 2), 5x5 NMS with threshold and
-// border, and the sub-pixel Newton step (section 4), plus exact top-k selection on the host.
-// INTERNAL (ness::host): libness's Detector uses it, and so can SS-ST / NeSS-ST code that needs
-// the NMS candidates and the grey image. Not thread-safe: one pipeline per thread.
+// device grey conversion, dense base score map S (docs/algorithm.md section 2), 5x5 NMS with
+// threshold and border, and the sub-pixel Newton step (docs/algorithm.md section 4), plus exact
+// top-k selection on the host. INTERNAL (ness::host): libness's Detector uses it, and so can SS-ST
+// / NeSS-ST code that needs the NMS candidates and the grey image. Not thread-safe: one pipeline
+// per thread.
 //
 // Device layouts (row-major float, padded so that the kernels never bounds-check):
 //   grey:  PaddedLayout{pad = 2}, grey(x, y) at [(y + 2) * pitch + x + 2], 0 outside the image.
@@ -16,8 +17,6 @@
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include "ness/detector.hpp"
 
 #include "host/buffer.hpp"
 #include "host/launch/launch_util.hpp"
@@ -39,7 +38,8 @@ struct PaddedLayout {
 };
 
 // One NMS survivor. (x, y): integer pixel (its centre is (x + 0.5, y + 0.5)); score: S there;
-// (dx, dy): the raw, unbounded Newton offset of spec section 4 (0, 0 when det H <= min det).
+// (dx, dy): the raw, unbounded Newton offset of docs/algorithm.md section 4 (0, 0 when det H <= min
+// det).
 struct Candidate {
   int x = 0;
   int y = 0;
@@ -58,15 +58,18 @@ struct CandidateRecord {
 
 // Orders records by score descending, then raster index ascending (a strict total order, so the
 // result never depends on the order the device produced them in). Keeps the first k (all when
-// k < 0 or k >= size). Never pads. Selection on the host (nth_element + sort): measured
-// 0.15 ms for 5.8k candidates at 640x480 and 0.36 ms for 41k at 1920x1080 (building.jpg,
-// benchmarks/detector_benchmark select_ms); the device alternative is TopKRecordsOnDevice
-// (DetectorOptions::select_on_device), slower on PoCL (see ness/detector.hpp).
+// k < 0 or k >= size). Never pads. Selection on the host (nth_element + sort); the device
+// alternative is TopKRecordsOnDevice (DetectorOptions::select_on_device), slower on PoCL
+// (benchmarks/README.md).
 void SelectTopK(std::vector<CandidateRecord>* records, int k);
 
+// The dense base score maps score.cl computes (its -DKIND values, in this order); the public
+// DetectorKind names the same four plus the detectors built on them.
+enum class BaseScore { kShiTomasi = 0, kHarris = 1, kDoH = 2, kLoG = 3 };
+
 struct ShiTomasiConfig {
-  DetectorKind kind = DetectorKind::kShiTomasi;  // kShiTomasi, kHarris, kDoH or kLoG
-  int nms_size = 5;                              // odd, 1..31
+  BaseScore kind = BaseScore::kShiTomasi;
+  int nms_size = 5;  // odd, 1..31
   float harris_k = 0.04f;
   // The Newton step is taken only at a maximum of the quadratic model with
   // det H > subpixel_min_det and det H > subpixel_min_rel_det * S^2 (DetectorOptions).

@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/util/parallel_for.hpp"
 #include "host/launch/shi_tomasi.hpp"
 #include "host/runtime.hpp"
 #include "libness/src/subpixel_tensor.hpp"
@@ -25,7 +26,7 @@ class BaseDetector : public Detector {
  public:
   explicit BaseDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
-    config_.kind = options.kind;
+    config_.kind = BaseScoreOf(options.kind);
     config_.nms_size = options.nms_size;
     config_.harris_k = options.harris_k;
     config_.subpixel_min_det = options.subpixel_min_det;
@@ -127,13 +128,10 @@ class BaseDetector : public Detector {
       };
       const size_t threads =
           records.size() < 256 ? 1 : std::clamp<size_t>(std::thread::hardware_concurrency(), 1, 4);
-      std::vector<std::thread> pool;
       const size_t chunk = (records.size() + threads - 1) / threads;
-      for (size_t t = 1; t < threads; ++t)
-        pool.emplace_back(
-            work, std::min(records.size(), t * chunk), std::min(records.size(), (t + 1) * chunk));
-      work(0, std::min(records.size(), chunk));
-      for (auto& th : pool) th.join();
+      util::ParallelFor(threads, static_cast<int>(threads), [&](size_t t) {
+        work(std::min(records.size(), t * chunk), std::min(records.size(), (t + 1) * chunk));
+      });
     }
     Detection out;
     out.width = image.cols;
@@ -186,6 +184,22 @@ class BaseDetector : public Detector {
 };
 
 }  // namespace
+
+host::BaseScore BaseScoreOf(DetectorKind kind) {
+  switch (kind) {
+    case DetectorKind::kShiTomasi:
+      return host::BaseScore::kShiTomasi;
+    case DetectorKind::kHarris:
+      return host::BaseScore::kHarris;
+    case DetectorKind::kDoH:
+      return host::BaseScore::kDoH;
+    case DetectorKind::kLoG:
+      return host::BaseScore::kLoG;
+    default:
+      throw InvalidArgument("ShiTomasiPipeline: detector '" + ToString(kind) +
+                            "' has no base score map (use shi-tomasi, harris, doh or log)");
+  }
+}
 
 void ApplySubpixelPolicy(SubpixelOutlier policy, float* dx, float* dy) {
   const bool outlier = !(std::abs(*dx) <= 0.5f && std::abs(*dy) <= 0.5f);

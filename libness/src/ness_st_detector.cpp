@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// NeSS-ST (spec section 3): Shi-Tomasi NMS candidates (S > threshold, border) from the
+// NeSS-ST (docs/algorithm.md section 3): Shi-Tomasi NMS candidates (S > threshold, border) from the
 // detector pipeline, ranked by exp(-NeSS) at their pixel, top k (ties: raster order), then the
 // sub-pixel offset of S. The NeSS map comes from the U-Net on the same device.
 #include "libness/src/ness_st_detector.hpp"
@@ -21,7 +21,7 @@ class NessStDetector : public Detector {
   explicit NessStDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
     host::ShiTomasiConfig config;
-    config.kind = DetectorKind::kShiTomasi;
+    config.kind = host::BaseScore::kShiTomasi;
     config.nms_size = options.nms_size;
     config.subpixel_min_det = options.subpixel_min_det;
     config.subpixel_min_rel_det = options.subpixel_min_rel_det;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The result of one evaluation run (one method on one dataset), as `ness eval` writes it and
-// `ness report` reads it. JSON layout (issue 6 contract; every key at top level):
+// `ness report` reads it. JSON layout (every key at top level; docs/evaluation.md section 1):
 //   method, dataset, protocol ("homography" | "pose"), num_pairs, num_failures,
 //   parameters {name: number|string}, timing {name: seconds}, versions {name: string},
 //   summaries, e.g. h_maa {all, illumination, viewpoint} / r_maa {all, ...} / t_maa {...} /
@@ -46,9 +46,6 @@ EvalResult ParseEvalResult(const std::string& json_text, const std::string& sour
 // Reads / atomically writes (temporary file, then rename) a result file. Throw IoError.
 EvalResult ReadEvalResult(const std::string& path);
 void WriteEvalResult(const std::string& path, const EvalResult& result);
-
-// Writes `text` to `path` through a temporary file and a rename. Throws IoError.
-void WriteFileAtomic(const std::string& path, const std::string& text);
 
 // Accuracy curve: acc(tau) = fraction of `errors` <= tau (inclusive), for every tau; +inf and
 // NaN errors count as failures. Empty errors give zeros.
