@@ -4,13 +4,13 @@
 #include <cstdint>
 
 #include "fuzz/fuzz_util.hpp"
-#include "host/training/checkpoint.hpp"
+#include "libness/src/training/checkpoint.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = ness::fuzz::WriteScratch("checkpoint.safetensors", data, size);
   ness::fuzz::Parses([&] {
-    const auto state = ness::host::training::ReadCheckpoint(path);
-    (void)ness::host::training::ExtractModel(state);
+    const auto state = ness::training::ReadCheckpoint(path);
+    (void)ness::training::ExtractModel(state);
   });
   return 0;
 }
