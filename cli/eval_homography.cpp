@@ -10,8 +10,8 @@
 #include <sstream>
 
 #include "ness/error.hpp"
-#include "ness/eval_result.hpp"
-#include "ness/homography_eval.hpp"
+#include "ness/eval/eval_result.hpp"
+#include "ness/eval/homography_eval.hpp"
 
 #include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"

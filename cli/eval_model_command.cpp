@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "ness/error.hpp"
+#include "ness/eval/eval_result.hpp"
 #include "ness/eval/model_analysis.hpp"
-#include "ness/eval_result.hpp"
 #include "ness/image_input.hpp"
 
 #include "base/io/atomic_file.hpp"

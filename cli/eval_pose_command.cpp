@@ -1,33 +1,20 @@
 // SPDX-License-Identifier: MIT
 // `ness eval pose`: relative-pose mAA of one detector on a pair list (SuperGlue pairs text, or
-// the IMC-PT / MegaDepth / ScanNet CSV lists): features per image in parallel threads, then
-// matching + F (OpenCV USAC) or E (OpenGV) estimation per pair, also threaded; progress on
-// stderr; a pair whose estimation fails or throws counts as 180 degrees.
-#include <atomic>
-#include <chrono>
+// the IMC-PT / MegaDepth / ScanNet CSV lists). The options and their defaults; the protocol is
+// EvaluatePoseProtocol / TunePoseProtocol (ness/eval/pose_protocol.hpp).
 #include <cstdio>
-#include <filesystem>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <thread>
 
 #include "ness/error.hpp"
-#include "ness/eval_features.hpp"
-#include "ness/eval_result.hpp"
-#include "ness/pose_eval.hpp"
-#include "ness/pose_tune.hpp"
+#include "ness/eval/eval_result.hpp"
+#include "ness/eval/pose_protocol.hpp"
 
 #include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
 
 namespace ness::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct EvalPoseArgs {
   std::string pairs, root, layout = "auto", estimator = "fundamental", output, method, dataset;
@@ -39,94 +26,39 @@ struct EvalPoseArgs {
   int max_iterations = -1, threads = 0, limit = 0;
 };
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// Runs fn(i) for i in [0, n) on `threads` workers, printing progress every ~2 s.
-template <typename Fn>
-void ParallelFor(size_t n, int threads, const char* what, bool progress, Fn&& fn) {
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex error_mutex;
-  std::string first_error;
-  const double start = Now();
-  auto worker = [&](int id) {
-    try {
-      auto state = fn.MakeState(id);
-      for (size_t i; (i = next++) < n;) {
-        fn(state, i);
-        const size_t d = ++done;
-        static std::atomic<double> last{0};
-        const double now = Now();
-        if (progress && (now - last.load() > 2.0 || d == n)) {
-          last = now;
-          std::fprintf(stderr, "\r%s %zu/%zu (%.1f s)", what, d, n, now - start);
-          std::fflush(stderr);
-        }
-      }
-    } catch (const std::exception& e) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (first_error.empty()) first_error = e.what();
-      next = n;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker, t);
-  for (auto& t : pool) t.join();
-  if (progress) std::fprintf(stderr, "\n");
-  if (!first_error.empty()) throw Error(first_error);
-}
-
-// --tune: ratio, then threshold sweeps on these (validation) pairs; writes the chosen values.
-void RunTune(const EvalPoseArgs& a,
-             const std::vector<PosePair>& pairs,
-             const std::map<std::pair<std::string, int>, size_t>& index,
-             const std::vector<Features>& features,
-             const PoseEvalOptions& opt,
-             const std::string& method,
-             const std::string& dataset,
-             int threads) {
-  std::vector<const Features*> f0, f1;
-  for (const auto& p : pairs) {
-    f0.push_back(&features[index.at({p.image0, p.rot0})]);
-    f1.push_back(&features[index.at({p.image1, p.rot1})]);
-  }
-  PoseTuningOptions tuning;
-  tuning.num_threads = threads;
-  tuning.progress = !a.quiet;
-  PoseTuningTrace trace;
-  const PoseEvalOptions tuned = TunePose(pairs, f0, f1, opt, tuning, &trace);
+// --tune: writes the chosen ratio and threshold (and the sweeps) for --params.
+void WriteTuned(const EvalPoseArgs& a, const PoseProtocolTuning& t) {
   nlohmann::json j;
-  j["method"] = method;
-  j["dataset"] = dataset;
+  j["method"] = t.method;
+  j["dataset"] = t.dataset;
   j["protocol"] = "pose";
   j["estimator"] = a.estimator;
   j["objective"] = "r_maa+t_maa";
-  j["num_pairs"] = pairs.size();
-  j["lowe_ratio"] = trace.best_ratio;
-  j["inlier_threshold_px"] = trace.best_threshold;
-  j["best_r_maa"] = trace.best_r_maa;
-  j["best_t_maa"] = trace.best_t_maa;
-  j["ratio_grid"] = trace.ratio_grid;
-  j["ratio_r_maa"] = trace.ratio_r_maa;
-  j["ratio_t_maa"] = trace.ratio_t_maa;
-  j["threshold_grid"] = trace.threshold_grid;
-  j["threshold_r_maa"] = trace.threshold_r_maa;
-  j["threshold_t_maa"] = trace.threshold_t_maa;
+  j["num_pairs"] = t.num_pairs;
+  j["lowe_ratio"] = t.trace.best_ratio;
+  j["inlier_threshold_px"] = t.trace.best_threshold;
+  j["best_r_maa"] = t.trace.best_r_maa;
+  j["best_t_maa"] = t.trace.best_t_maa;
+  j["ratio_grid"] = t.trace.ratio_grid;
+  j["ratio_r_maa"] = t.trace.ratio_r_maa;
+  j["ratio_t_maa"] = t.trace.ratio_t_maa;
+  j["threshold_grid"] = t.trace.threshold_grid;
+  j["threshold_r_maa"] = t.trace.threshold_r_maa;
+  j["threshold_t_maa"] = t.trace.threshold_t_maa;
   io::WriteFileAtomic(a.output, j.dump(2) + "\n");
   std::printf(
       "tuned %s: lowe_ratio %.2f, inlier_threshold_px %.2f (R-mAA %.4f, t-mAA %.4f) -> %s\n",
-      method.c_str(),
-      tuned.match.ratio,
-      trace.best_threshold,
-      trace.best_r_maa,
-      trace.best_t_maa,
+      t.method.c_str(),
+      t.tuned.match.ratio,
+      t.trace.best_threshold,
+      t.trace.best_r_maa,
+      t.trace.best_t_maa,
       a.output.c_str());
 }
 
 void RunEvalPose(const EvalPoseArgs& a) {
-  const double t_start = Now();
-  PoseEvalOptions opt;
+  PoseProtocolOptions po;
+  PoseEvalOptions& opt = po.eval;
   opt.estimator = ParsePoseEstimator(a.estimator);
   const bool essential = opt.estimator == PoseEstimator::kEssential;
   // The defaults of docs/evaluation.md sections 5.2 and 7.2 (NeSS-ST tuned values): IMC-PT F 0.99 /
@@ -147,133 +79,37 @@ void RunEvalPose(const EvalPoseArgs& a) {
     opt.fundamental.max_iterations = a.max_iterations;
     opt.essential.max_iterations = a.max_iterations;
   }
-  PoseLayout layout = ParsePoseLayout(a.layout);
-  if (layout == PoseLayout::kAuto) layout = DetectPoseLayout(a.pairs);
-  opt.pixel_offset =
-      a.pixel_offset >= 0 ? a.pixel_offset : (layout == PoseLayout::kPairsText ? 0.0 : 0.5);
-  opt.match.num_threads = 1;  // pairs are parallel already
-  FeatureOptions feature_options = a.features;
-  DefaultModelFor(feature_options.detector, &feature_options.model);
-  ApplyScoreThreshold(feature_options.detector,
+  po.layout = ParsePoseLayout(a.layout);
+  po.pixel_offset = a.pixel_offset;
+  po.features = a.features;
+  DefaultModelFor(po.features.detector, &po.features.model);
+  ApplyScoreThreshold(po.features.detector,
                       a.score_threshold,
-                      &feature_options.score_threshold,
-                      &feature_options.stability_saliency_threshold,
-                      &feature_options.ness_saliency_threshold);
-  std::string error;
-  if (!opt.Check(&error) || !feature_options.Check(&error)) throw InvalidArgument(error);
-
-  std::vector<PosePair> pairs = LoadPosePairs(a.pairs, a.root, layout);
-  if (a.limit > 0 && static_cast<int>(pairs.size()) > a.limit) pairs.resize(a.limit);
-  if (pairs.empty()) throw IoError("pair list '" + a.pairs + "' holds no pairs");
-  const std::string root = a.root.empty() ? fs::path(a.pairs).parent_path().string() : a.root;
-  const int threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
-
-  // Unique (image, rotation) keys.
-  std::map<std::pair<std::string, int>, size_t> index;
-  std::vector<std::pair<std::string, int>> images;
-  for (const auto& p : pairs) {
-    for (auto key : {std::make_pair(p.image0, p.rot0), std::make_pair(p.image1, p.rot1)}) {
-      if (index.emplace(key, images.size()).second) images.push_back(key);
-    }
-  }
-  if (!a.quiet)
-    std::fprintf(stderr,
-                 "eval pose: %zu pairs, %zu images, %s, %s + %s, %d threads\n",
-                 pairs.size(),
-                 images.size(),
-                 a.estimator.c_str(),
-                 a.features.detector.c_str(),
-                 a.features.descriptor.c_str(),
-                 threads);
-
-  std::vector<PoseImage> pose_images;
-  for (const auto& [path, rot] : images) pose_images.push_back({path, rot});
-  PoseFeatureOptions fo;
-  fo.features = feature_options;
-  fo.root = root;
-  fo.cache_path = a.cache;
-  fo.num_threads = threads;
-  fo.progress = !a.quiet;
-  const PoseFeatureSet fs_set = ExtractPoseFeatures(pose_images, fo);
-  const std::vector<Features>& features = fs_set.features;
-  const double extract_wall = fs_set.wall_seconds;
-  const std::string method =
-      a.method.empty() ? a.features.detector + "+" + a.features.descriptor : a.method;
-  const std::string dataset = a.dataset.empty() ? fs::path(a.pairs).stem().string() : a.dataset;
+                      &po.features.score_threshold,
+                      &po.features.stability_saliency_threshold,
+                      &po.features.ness_saliency_threshold);
+  po.pairs = a.pairs;
+  po.root = a.root;
+  po.cache = a.cache;
+  po.num_threads = a.threads;
+  po.limit = a.limit;
+  po.method = a.method;
+  po.dataset = a.dataset;
+  po.progress = !a.quiet;
   if (a.tune) {
-    RunTune(a, pairs, index, features, opt, method, dataset, threads);
+    WriteTuned(a, TunePoseProtocol(po));
     return;
   }
-
-  std::vector<PosePairResult> results(pairs.size());
-  struct PairFn {
-    const std::vector<PosePair>& pairs;
-    const std::map<std::pair<std::string, int>, size_t>& index;
-    const std::vector<Features>& features;
-    const PoseEvalOptions& opt;
-    std::vector<PosePairResult>& results;
-    int MakeState(int) { return 0; }
-    void operator()(int, size_t i) {
-      const PosePair& p = pairs[i];
-      results[i] = EvaluatePosePair(
-          features[index.at({p.image0, p.rot0})], features[index.at({p.image1, p.rot1})], p, opt);
-    }
-  };
-  const double t_pairs = Now();
-  ParallelFor(
-      pairs.size(), threads, "pairs", !a.quiet, PairFn{pairs, index, features, opt, results});
-  const double pairs_wall = Now() - t_pairs;
-
-  EvalResult r;
-  r.method = method;
-  r.dataset = dataset;
-  SummarizePose(results, pairs, opt.max_threshold_deg, &r);
-  r.text_parameters["estimator"] = a.estimator;
-  r.text_parameters["layout"] = ToString(layout);
-  r.text_parameters["detector"] = a.features.detector;
-  r.text_parameters["descriptor"] = a.features.descriptor;
-  r.numeric_parameters["num_keypoints"] = a.features.num_keypoints;
-  r.numeric_parameters["patch_size"] = a.features.patch_size;
-  r.numeric_parameters["score_threshold"] = feature_options.score_threshold;
-  const DetectorSettings settings = feature_options.EffectiveSettings();
-  r.numeric_parameters.insert(settings.numeric.begin(), settings.numeric.end());
-  r.text_parameters.insert(settings.text.begin(), settings.text.end());
-  r.numeric_parameters["ratio"] = opt.match.ratio;
-  r.numeric_parameters["threshold_px"] =
-      essential ? opt.essential.threshold_px : opt.fundamental.threshold_px;
-  r.numeric_parameters["confidence"] =
-      essential ? opt.essential.confidence : opt.fundamental.confidence;
-  r.numeric_parameters["max_iterations"] =
-      essential ? opt.essential.max_iterations : opt.fundamental.max_iterations;
-  r.numeric_parameters["min_inliers"] =
-      essential ? opt.essential.min_inliers : opt.fundamental.min_inliers;
-  r.numeric_parameters["pixel_offset"] = opt.pixel_offset;
-  if (!essential) r.text_parameters["usac"] = ToString(opt.fundamental.preset);
-  double ex = 0, mt = 0, es = 0;
-  for (double s : fs_set.extract_seconds) ex += s;
-  for (const auto& pr : results) {
-    mt += pr.match_seconds;
-    es += pr.estimate_seconds;
-  }
-  r.timing["extract_per_image"] = fs_set.extracted > 0 ? ex / fs_set.extracted : 0.0;
-  r.numeric_parameters["num_images"] = static_cast<double>(images.size());
-  r.numeric_parameters["feature_cache_hits"] = fs_set.cache_hits;
-  r.numeric_parameters["images_extracted"] = fs_set.extracted;
-  r.timing["match_per_pair"] = mt / static_cast<double>(pairs.size());
-  r.timing["estimate_per_pair"] = es / static_cast<double>(pairs.size());
-  r.timing["extract_wall"] = extract_wall;
-  r.timing["pairs_wall"] = pairs_wall;
-  r.timing["total_s"] = Now() - t_start;  // list loading + features (cache hits are free) + pairs
-  r.versions["opencv"] = CV_VERSION;
+  const EvalResult r = EvaluatePoseProtocol(po);
   WriteEvalResult(a.output, r);
   std::printf("%s on %s: R-mAA %.4f  t-mAA %.4f  failures %d/%d  (%.3f s/image extract)\n",
               r.method.c_str(),
               r.dataset.c_str(),
-              r.summaries["r_maa"]["all"],
-              r.summaries["t_maa"]["all"],
+              r.summaries.at("r_maa").at("all"),
+              r.summaries.at("t_maa").at("all"),
               r.num_failures,
               r.num_pairs,
-              r.timing["extract_per_image"]);
+              r.timing.at("extract_per_image"));
 }
 
 }  // namespace

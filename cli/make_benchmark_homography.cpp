@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "ness/benchmark_maker.hpp"
+#include "ness/eval/benchmark_maker.hpp"
 
 #include "cli/commands.hpp"
 

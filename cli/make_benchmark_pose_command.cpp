@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "ness/pose_benchmark.hpp"
+#include "ness/eval/pose_benchmark.hpp"
 
 #include "cli/commands.hpp"
 

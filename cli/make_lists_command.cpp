@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
 // `ness make-lists DATASET --root DIR --output LIST.csv`: regenerates the IMC-PT / MegaDepth /
 // ScanNet pair lists from a copy of the dataset with the documented rules and a fixed seed
-// (ness/make_lists.hpp); prints the pairs per scene.
+// (ness/eval/make_lists.hpp); prints the pairs per scene.
 #include <cstdio>
 #include <memory>
 #include <sstream>
 
 #include "ness/error.hpp"
-#include "ness/make_lists.hpp"
+#include "ness/eval/make_lists.hpp"
 
 #include "cli/commands.hpp"
 

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "ness/report.hpp"
+#include "ness/eval/report.hpp"
 
 #include "cli/commands.hpp"
 

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "ness/error.hpp"
+#include "ness/eval/training_validation.hpp"
 #include "ness/training.hpp"
 
 #include "cli/commands.hpp"
@@ -98,7 +99,8 @@ void RegisterTrainCommand(CLI::App& app) {
     sa.sa_handler = OnStopSignal;
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
-    const TrainingSummary s = Train(args->options, [] { return g_stop_signal != 0; });
+    const TrainingSummary s = Train(
+        args->options, [] { return g_stop_signal != 0; }, MakeHomographyValidation(args->options));
     std::printf("%s", s.Summary().c_str());
     std::fflush(stdout);
     if (s.interrupted) {

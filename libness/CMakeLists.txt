@@ -1,6 +1,11 @@
 # SPDX-License-Identifier: MIT
-# libness: the public C++ API (headers in include/ness/), a shared library exported as Ness::ness.
+# libness: the core public C++ API (headers in include/ness/*.hpp), a shared library exported as
+# Ness::ness, and the evaluation API (include/ness/eval/, src/eval/), the shared library ness_eval
+# (Ness::ness_eval) above it. The core's sources are src/ less src/eval/ and src/pose/.
 file(GLOB_RECURSE NESS_LIB_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+list(FILTER NESS_LIB_SOURCES EXCLUDE REGEX "/src/(eval|pose)/")
+file(GLOB_RECURSE NESS_EVAL_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/eval/*.cpp"
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/pose/*.cpp")
 add_library(ness SHARED ${NESS_LIB_SOURCES} $<TARGET_OBJECTS:ness_base> $<TARGET_OBJECTS:ness_host>
   $<TARGET_OBJECTS:ness_kernels>)
 add_library(Ness::ness ALIAS ness)
@@ -21,9 +26,21 @@ target_include_directories(ness PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ness
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d
   PRIVATE OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
-          opengv nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG SQLite::SQLite3)
+          nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG)
 
-# ness_internal: for tests and benchmarks, libness plus the internal host headers.
+# ness_eval: the evaluation protocols, benchmark makers and reports over the core API.
+add_library(ness_eval SHARED ${NESS_EVAL_SOURCES})
+add_library(Ness::ness_eval ALIAS ness_eval)
+ness_target_defaults(ness_eval)
+set_target_properties(ness_eval PROPERTIES VERSION ${PROJECT_VERSION}
+                                           SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(ness_eval PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(ness_eval
+  PUBLIC ness
+  PRIVATE ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp opengv
+          nlohmann_json::nlohmann_json SQLite::SQLite3)
+
+# ness_internal: for tests and benchmarks, both libraries plus the internal host headers.
 add_library(ness_internal INTERFACE)
-target_link_libraries(ness_internal INTERFACE ness OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen)
+target_link_libraries(ness_internal INTERFACE ness ness_eval OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(ness_internal INTERFACE ${PROJECT_SOURCE_DIR})

@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: MIT
 # The layering of ARCHITECTURE.md, checked on the sources: base/ includes nothing of the project
 # but itself; host/ includes base/ headers and its own, never libness/ (no include path leads
-# there either); the public headers include only public headers; cli/ uses the public API and the base. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
+# there either); the public headers include only public headers; the core library (libness/src and
+# include/ness/*.hpp, less the evaluation code of src/eval/ and src/pose/) includes nothing of the
+# evaluation library (ness/eval/, libness/src/eval/, libness/src/pose/); cli/ uses the public API
+# and the base. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
 file(GLOB BASE_PUBLIC RELATIVE ${SRC}/base/include ${SRC}/base/include/ness/*.hpp)
 set(failures "")
 function(check_layer dir allowed_regex)
@@ -18,12 +21,32 @@ function(check_layer dir allowed_regex)
     endforeach()
   endforeach()
 endfunction()
+# check_core(files...): none of the files includes the evaluation library.
+function(check_core)
+  foreach(f IN LISTS ARGN)
+    file(RELATIVE_PATH rel ${SRC} ${f})
+    if(rel MATCHES "^libness/src/(eval|pose)/")
+      continue()
+    endif()
+    file(STRINGS ${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"")
+    foreach(line IN LISTS lines)
+      string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([^\"]+)\".*" "\\1" inc "${line}")
+      if(inc MATCHES "^(ness/eval/|libness/src/eval/|libness/src/pose/)")
+        set(failures "${failures}\n  ${rel}: #include \"${inc}\" (core -> evaluation)")
+      endif()
+    endforeach()
+  endforeach()
+  set(failures "${failures}" PARENT_SCOPE)
+endfunction()
 string(REPLACE ";" "|" base_headers "${BASE_PUBLIC}")
 string(REPLACE "." "\\." base_headers "${base_headers}")
 check_layer(base "^(${base_headers}|base/.*)$")
 check_layer(host "^(${base_headers}|base/.*|host/.*)$")
 check_layer(libness/include "^ness/.*$")
 check_layer(cli "^(ness/.*|base/.*|cli/.*)$")
+file(GLOB core_headers ${SRC}/libness/include/ness/*.hpp)
+file(GLOB_RECURSE core_sources ${SRC}/libness/src/*.hpp ${SRC}/libness/src/*.cpp)
+check_core(${core_headers} ${core_sources})
 if(failures)
   message(FATAL_ERROR "Includes across the layers (see ARCHITECTURE.md):${failures}")
 endif()

@@ -142,13 +142,6 @@ bool ExtractionOptions::Check(std::string* error) const {
   return true;
 }
 
-std::string ReplaceExtension(const std::string& dir,
-                             const std::string& name,
-                             const std::string& extension) {
-  return (std::filesystem::path(dir) / std::filesystem::path(name).replace_extension(extension))
-      .string();
-}
-
 ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,

@@ -31,7 +31,7 @@ std::string NessMapPath(const ExtractionOptions& options, const std::string& nam
 }
 
 std::string DrawingPath(const ExtractionOptions& options, const std::string& name) {
-  return ReplaceExtension(options.draw_dir, name, ".png");
+  return (fs::path(options.draw_dir) / fs::path(name).replace_extension(".png")).string();
 }
 
 void CheckExtractionOutputs(const std::vector<ImageEntry>& images,

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // ness::Train: options and data checks, then the resumable loop of libness/src/training with the
 // device U-Net train step (libness/src/training/unet_trainer) and, when a validation list is given,
-// the homography-mAA validator (libness/src/training/training_validation).
+// the validator (libness/src/training/training_validation) over the caller's HomographyValidation.
 #include "ness/training.hpp"
 
 #include <algorithm>
@@ -17,9 +17,16 @@
 
 namespace ness {
 
-TrainingSummary Train(const TrainingOptions& options, const std::function<bool()>& stop_requested) {
+TrainingSummary Train(const TrainingOptions& options,
+                      const std::function<bool()>& stop_requested,
+                      const HomographyValidation& validation) {
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
+  const bool validates = !options.val_list.empty() && options.validate_every > 0;
+  if (validates && !(validation.make_benchmark && validation.score))
+    throw InvalidArgument(
+        "Train: a validation list needs a HomographyValidation "
+        "(ness/eval/training_validation.hpp)");
   const auto train = training::LoadImageList(options.train_list, options.data_root);
   std::vector<std::string> val;
   if (!options.val_list.empty()) val = training::LoadImageList(options.val_list, options.data_root);
@@ -45,8 +52,8 @@ TrainingSummary Train(const TrainingOptions& options, const std::function<bool()
 
   std::unique_ptr<internal::TrainingValidator> validator;
   training::Validator validate;
-  if (!val.empty() && options.validate_every > 0) {
-    validator = std::make_unique<internal::TrainingValidator>(options, val);
+  if (!val.empty() && validates) {
+    validator = std::make_unique<internal::TrainingValidator>(options, val, validation);
     validate = [&](training::TrainModel&) { return validator->Run(trainer); };
   }
   const training::LoopSummary s =

@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "ness/error.hpp"
-#include "ness/eval_features.hpp"
+#include "ness/eval/eval_features.hpp"
 
 #include "tests/test_util.hpp"
 

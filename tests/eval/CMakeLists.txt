@@ -1,6 +1,5 @@
 # SPDX-License-Identifier: MIT
-# Evaluation tests: matching, metrics, list parsing, benchmark maker, reports.
-ness_add_test(NAME eval/matching_test SRCS matching_test.cpp)
+# Evaluation tests (libness/src/eval/, target ness_eval): metrics, list parsing, benchmark maker, reports.
 ness_add_test(NAME eval/homography_metrics_test SRCS homography_metrics_test.cpp)
 ness_add_test(NAME eval/hpatches_test SRCS hpatches_test.cpp)
 ness_add_test(NAME eval/graf_test SRCS graf_test.cpp LABELS device)
@@ -12,3 +11,4 @@ ness_add_test(NAME eval/sfm/colmap_text_test SRCS sfm/colmap_text_test.cpp)
 ness_add_test(NAME eval/sfm/sfm_benchmark_test SRCS sfm/sfm_benchmark_test.cpp)
 ness_add_test(NAME eval/sfm/sfm_eval_test SRCS sfm/sfm_eval_test.cpp LABELS device)
 ness_add_test(NAME eval/model_analysis_test SRCS model_analysis_test.cpp)
+add_subdirectory(pose)

@@ -2,7 +2,7 @@
 // make-benchmark homography: byte-identical output for the same seed, different for another
 // seed, ground truth consistent with the rendered images, and an end-to-end evaluation on it
 // (SIFT + RootSIFT; with the HDF5 feature cache and its resume).
-#include "ness/benchmark_maker.hpp"
+#include "ness/eval/benchmark_maker.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,8 @@
 #include <sstream>
 
 #include "ness/error.hpp"
-#include "ness/homography_eval.hpp"
-#include "ness/hpatches.hpp"
+#include "ness/eval/homography_eval.hpp"
+#include "ness/eval/hpatches.hpp"
 
 #include "tests/test_util.hpp"
 

@@ -5,7 +5,7 @@
 // OpenCV's default thresholds leave few or none), and on a normal photo the same k as their
 // default thresholds do when those leave k or more; their settings are reported. SS-ST gets its
 // saliency threshold and keeps the detector's order.
-#include "ness/eval_features.hpp"
+#include "ness/eval/eval_features.hpp"
 
 #include <gtest/gtest.h>
 

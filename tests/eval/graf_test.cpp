@@ -10,8 +10,8 @@
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "ness/eval_features.hpp"
-#include "ness/homography_metrics.hpp"
+#include "ness/eval/eval_features.hpp"
+#include "ness/eval/homography_metrics.hpp"
 #include "ness/matching.hpp"
 
 #include "tests/test_util.hpp"

@@ -3,14 +3,15 @@
 // (MMA 1, repeatability 1, corner error 0), partial cases with known fractions, visibility,
 // failures (+inf), accuracy curves and mAA, and the localisation error of points displaced by
 // known offsets.
-#include "ness/homography_metrics.hpp"
+#include "ness/eval/homography_metrics.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_result.hpp"
 
+#include "libness/src/eval/accuracy.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {

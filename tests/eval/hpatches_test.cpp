@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // HPatches folder scanning, pair-list parsing on fixtures written here, errors naming the file
 // and the line, homography files, and the shipped data_lists/hpatches splits.
-#include "ness/hpatches.hpp"
+#include "ness/eval/hpatches.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // EvalResult JSON round trip and lenient reading (pose results as the pose protocol writes
 // them), malformed files naming the file, and report generation (tables, best three, ranking,
 // inline SVG, Markdown beside the HTML).
-#include "ness/report.hpp"
+#include "ness/eval/report.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "ness/error.hpp"
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_result.hpp"
 
 #include "tests/test_util.hpp"
 

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ness/error.hpp"
+#include "ness/eval/training_validation.hpp"
 #include "ness/ness_model.hpp"
 
 #include "tests/libness/training/training_test_util.hpp"
@@ -56,7 +57,8 @@ TEST(Train, LogsValidatesKeepsBestAndResumes) {
   o.val_crops_per_image = 1;
   o.seed = 9;
   int steps = 0;
-  const TrainingSummary first = Train(o, [&] { return ++steps == 3; });
+  const TrainingSummary first = Train(
+      o, [&] { return ++steps == 3; }, MakeHomographyValidation(o));
   EXPECT_TRUE(first.interrupted);
   EXPECT_EQ(first.iteration, 3);
   EXPECT_GT(first.iterations_per_second, 0);
@@ -64,7 +66,7 @@ TEST(Train, LogsValidatesKeepsBestAndResumes) {
   EXPECT_TRUE(std::isfinite(first.final_loss));
 
   o.resume = true;
-  const TrainingSummary second = Train(o);
+  const TrainingSummary second = Train(o, nullptr, MakeHomographyValidation(o));
   EXPECT_FALSE(second.interrupted);
   EXPECT_EQ(second.first_iteration, 3);
   EXPECT_EQ(second.iteration, 4);
@@ -110,6 +112,15 @@ TEST(Train, RejectsMissingData) {
   o.train_list = "/nonexistent/list.txt";
   o.output_dir = test::ScratchDir().string();
   EXPECT_THROW(Train(o), IoError);
+}
+
+TEST(Train, ValidationListNeedsHomographyValidation) {
+  TrainingOptions o;
+  o.train_list = "/nonexistent/list.txt";
+  o.val_list = "/nonexistent/val.txt";
+  o.validate_every = 2;
+  o.output_dir = test::ScratchDir().string();
+  EXPECT_THROW(Train(o), InvalidArgument);
 }
 
 }  // namespace

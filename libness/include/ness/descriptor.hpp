@@ -49,10 +49,10 @@ cv::Mat ComputeDescriptors(const cv::Mat& image,
                            const DescriptorOptions& options);
 
 // The one descriptor implementation, shared by ComputeDescriptors and evaluation
-// (ness/eval_features.hpp DescribePoints). name: "sift", "rootsift" (as above), "orb" or "brisk"
-// (OpenCV's binary descriptors, unpacked to one 0/1 float per bit, bit b of byte c at column
-// 8 c + b, so that squared L2 equals the Hamming distance: 256 and 512 floats). Every point is
-// upright (angle 0), octave 0, cv::KeyPoint::size = keypoint_size (> 0); points are in OpenCV's
+// (ness/eval/eval_features.hpp DescribePoints). name: "sift", "rootsift" (as above), "orb" or
+// "brisk" (OpenCV's binary descriptors, unpacked to one 0/1 float per bit, bit b of byte c at
+// column 8 c + b, so that squared L2 equals the Hamming distance: 256 and 512 floats). Every point
+// is upright (angle 0), octave 0, cv::KeyPoint::size = keypoint_size (> 0); points are in OpenCV's
 // convention (pixel centres at integers). image: as ComputeDescriptors accepts.
 struct PointDescriptors {
   cv::Mat descriptors;    // CV_32F, one row per kept point (0 rows: still the right width)

@@ -116,9 +116,4 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 const ExtractionOptions& options,
                                 const ExtractionCallbacks& callbacks);
 
-// "<dir>/<name>" with the extension replaced by `extension` (".png"), for drawings.
-std::string ReplaceExtension(const std::string& dir,
-                             const std::string& name,
-                             const std::string& extension);
-
 }  // namespace ness

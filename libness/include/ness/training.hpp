@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "ness/detector.hpp"
@@ -29,7 +30,7 @@ struct TrainingOptions {
   // folder when data_root is empty) or a folder of images. val_list: held-out validation photos,
   // the same forms, or empty for no validation. Validation (every validate_every iterations):
   // homography mAA of NeSS-ST with the current weights on HPatches-format sequences made once
-  // from these photos (MakeHomographyBenchmark, in output_dir/validation/), the metric that
+  // from these photos (HomographyValidation below, in output_dir/validation/), the metric that
   // picks best.safetensors, and the mean loss (inference mode) on fixed crops of them.
   std::string train_list;
   std::string val_list;
@@ -116,10 +117,26 @@ struct TrainingSummary {
   std::string Summary() const;
 };
 
+// The homography half of validation: makes the held-out benchmark and scores a detector on it.
+// It is evaluation code, so the evaluation library supplies it (ness::MakeHomographyValidation,
+// ness/eval/training_validation.hpp) and `ness train` passes it to Train.
+struct HomographyValidation {
+  // Writes an HPatches-format benchmark of the photos in photos_dir into bench_dir.
+  std::function<void(const std::string& photos_dir, const std::string& bench_dir)> make_benchmark;
+  // H-mAA by split ("all", "illumination", "viewpoint") on the benchmark in bench_dir of a
+  // detector name ("ness-st" with a model file, "shi-tomasi" with "").
+  std::function<std::map<std::string, double>(
+      const std::string& bench_dir, const std::string& detector, const std::string& model)>
+      score;
+};
+
 // Runs (or resumes) training. stop_requested is polled after every iteration (the CLI's
 // SIGINT/SIGTERM flag); when it returns true, a checkpoint is written and Train returns.
-// Throws InvalidArgument (options), IoError (data, checkpoints), DeviceError.
+// validation: needed when options validate (a val_list and validate_every > 0).
+// Throws InvalidArgument (options, a validation list without validation), IoError (data,
+// checkpoints), DeviceError.
 TrainingSummary Train(const TrainingOptions& options,
-                      const std::function<bool()>& stop_requested = nullptr);
+                      const std::function<bool()>& stop_requested = nullptr,
+                      const HomographyValidation& validation = {});
 
 }  // namespace ness

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Synthetic HPatches-layout benchmark (ness/benchmark_maker.hpp). Randomness comes from a
+// Synthetic HPatches-layout benchmark (ness/eval/benchmark_maker.hpp). Randomness comes from a
 // mt19937 seeded per sequence with (seed, sequence index), turned into numbers by our own
 // formulas (not std:: distributions, whose output differs between standard libraries).
-#include "ness/benchmark_maker.hpp"
+#include "ness/eval/benchmark_maker.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,8 +14,8 @@
 #include <sstream>
 
 #include "ness/error.hpp"
-#include "ness/eval_result.hpp"
-#include "ness/hpatches.hpp"
+#include "ness/eval/eval_result.hpp"
+#include "ness/eval/hpatches.hpp"
 
 #include "base/io/atomic_file.hpp"
 

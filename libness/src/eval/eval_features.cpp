@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-// FeatureExtractor (ness/eval_features.hpp): our detectors through ness::Detector, OpenCV's
+// FeatureExtractor (ness/eval/eval_features.hpp): our detectors through ness::Detector, OpenCV's
 // (sift, orb, akaze, cv-shi-tomasi) by name with their thresholds at the floor and the k
 // strongest distinct locations kept, then one shared descriptor step at a fixed upright support
 // size.
-#include "ness/eval_features.hpp"
+#include "ness/eval/eval_features.hpp"
 
 #include <algorithm>
 #include <cmath>

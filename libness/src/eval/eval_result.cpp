@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // JSON serialisation of ness::EvalResult (nlohmann::json), atomic file writes and the accuracy
 // curve shared by the homography and pose protocols.
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_result.hpp"
 
 #include <unistd.h>
 
@@ -17,6 +17,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "libness/src/eval/accuracy.hpp"
 
 namespace ness {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <string>
 
-#include "ness/eval_features.hpp"
+#include "ness/eval/eval_features.hpp"
 
 namespace ness::eval {
 

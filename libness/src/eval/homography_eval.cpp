@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The HPatches protocol driver (ness/homography_eval.hpp): extraction (cached, resumable),
+// The HPatches protocol driver (ness/eval/homography_eval.hpp): extraction (cached, resumable),
 // two-way nearest-neighbour searches once per pair, then scoring per (ratio, threshold), in
 // parallel over pairs with results stored by pair index (deterministic for any thread count).
-#include "ness/homography_eval.hpp"
+#include "ness/eval/homography_eval.hpp"
 
 #include <flann/config.h>
 
@@ -23,6 +23,7 @@
 
 #include "base/util/parallel_for.hpp"
 #include "feature_cache.hpp"
+#include "libness/src/eval/accuracy.hpp"
 
 namespace ness {
 namespace {

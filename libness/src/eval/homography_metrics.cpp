@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// HPatches metrics (ness/homography_metrics.hpp): repeatability, localisation error, MMA, RANSAC
-// homography and the mean corner error of the HPatches protocol.
-#include "ness/homography_metrics.hpp"
+// HPatches metrics (ness/eval/homography_metrics.hpp): repeatability, localisation error, MMA,
+// RANSAC homography and the mean corner error of the HPatches protocol.
+#include "ness/eval/homography_metrics.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// HPatches folders and pair lists (ness/hpatches.hpp): scanning, CSV parsing with errors that
+// HPatches folders and pair lists (ness/eval/hpatches.hpp): scanning, CSV parsing with errors that
 // name the file and the line, and homography files.
-#include "ness/hpatches.hpp"
+#include "ness/eval/hpatches.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "ness/error.hpp"
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_result.hpp"
 
 #include "base/io/atomic_file.hpp"
 #include "base/util/csv.hpp"

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Report rendering (ness/report.hpp): tables with the best three per column, a ranking across
+// Report rendering (ness/eval/report.hpp): tables with the best three per column, a ranking across
 // datasets by each dataset's primary metric, and inline SVG line charts, in HTML and Markdown.
-#include "ness/report.hpp"
+#include "ness/eval/report.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -5,12 +5,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
-#include "ness/benchmark_maker.hpp"
 #include "ness/error.hpp"
-#include "ness/homography_eval.hpp"
 
 #include "host/nn/safetensors.hpp"
 #include "libness/src/training/counter_rng.hpp"
@@ -32,31 +32,19 @@ std::string ReadText(const fs::path& p) {
   return ss.str();
 }
 
-double Summary(const EvalResult& r, const std::string& split) {
-  auto it = r.summaries.find("h_maa");
-  if (it == r.summaries.end()) return 0;
-  auto jt = it->second.find(split);
-  return jt == it->second.end() ? 0 : jt->second;
-}
-
-EvalResult Evaluate(const std::vector<HomographyPair>& pairs,
-                    const TrainingOptions& o,
-                    const std::string& detector,
-                    const std::string& model) {
-  HomographyEvalOptions eo;
-  eo.features.detector = detector;
-  eo.features.model = model;
-  eo.features.num_keypoints = o.val_num_keypoints;
-  eo.features.device = o.device;
-  eo.dataset = "ness-train-validation";
-  return EvaluateHomography(pairs, eo);
+double Split(const std::map<std::string, double>& maa, const std::string& split) {
+  auto it = maa.find(split);
+  return it == maa.end() ? 0 : it->second;
 }
 
 }  // namespace
 
 TrainingValidator::TrainingValidator(const TrainingOptions& options,
-                                     const std::vector<std::string>& val_images)
-    : options_(options), dir_((fs::path(options.output_dir) / "validation").string()) {
+                                     const std::vector<std::string>& val_images,
+                                     HomographyValidation validation)
+    : options_(options),
+      validation_(std::move(validation)),
+      dir_((fs::path(options.output_dir) / "validation").string()) {
   if (val_images.empty()) throw InvalidArgument("TrainingValidator: no validation photos");
   const fs::path dir(dir_), photos = dir / "photos", bench = dir / "hpatches";
   nlohmann::json settings = {{"width", options.val_image_width},
@@ -78,16 +66,12 @@ TrainingValidator::TrainingValidator(const TrainingOptions& options,
       fs::create_symlink(src, dst, ec);
       if (ec) fs::copy_file(src, dst);
     }
-    HomographyBenchmarkOptions bo;
-    bo.width = options.val_image_width;
-    bo.height = options.val_image_height;
-    bo.seed = static_cast<uint32_t>(options.seed);
-    MakeHomographyBenchmark(photos.string(), bench.string(), bo);
+    validation_.make_benchmark(photos.string(), bench.string());
     std::ofstream out(stamp);
     out << settings.dump();
     if (!out) throw IoError("cannot write '" + stamp.string() + "'");
   }
-  pairs_ = ScanHPatchesFolder(bench.string());
+  bench_ = bench.string();
 
   // Fixed loss crops: every photo val_crops_per_image times (one pass per "epoch" of the
   // scheduler's permutation), the same crops at every validation.
@@ -118,12 +102,12 @@ training::ValidationResult TrainingValidator::Run(training::UNetTrainer<float>& 
 
   const std::string model = (fs::path(dir_) / "model.safetensors").string();
   host::nn::WriteSafetensors(model, trainer.engine().GetWeights());
-  const EvalResult e = Evaluate(pairs_, options_, "ness-st", model);
-  r.value = Summary(e, "all");
-  r.extra["h_maa_illumination"] = Summary(e, "illumination");
-  r.extra["h_maa_viewpoint"] = Summary(e, "viewpoint");
+  const std::map<std::string, double> maa = validation_.score(bench_, "ness-st", model);
+  r.value = Split(maa, "all");
+  r.extra["h_maa_illumination"] = Split(maa, "illumination");
+  r.extra["h_maa_viewpoint"] = Split(maa, "viewpoint");
   if (shi_tomasi_maa_ < 0)
-    shi_tomasi_maa_ = Summary(Evaluate(pairs_, options_, "shi-tomasi", ""), "all");
+    shi_tomasi_maa_ = Split(validation_.score(bench_, "shi-tomasi", ""), "all");
   r.extra["shi_tomasi_h_maa"] = shi_tomasi_maa_;
   return r;
 }

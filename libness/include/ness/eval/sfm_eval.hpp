@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "ness/eval_features.hpp"
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_features.hpp"
+#include "ness/eval/eval_result.hpp"
 
 namespace ness {
 
