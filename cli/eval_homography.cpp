@@ -15,6 +15,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 namespace ness::cli {
 namespace {
@@ -35,7 +36,7 @@ void Run(Args& a) {
     if (a.ratio < 0) a.eval.ratio = p.ratio;
     if (a.threshold < 0) a.eval.ransac.threshold = p.threshold_px;
   }
-  a.eval.progress = !a.quiet;
+  a.eval.progress = StderrProgress(a.quiet);
   ApplyScoreThreshold(a.eval.features.detector,
                       a.score_threshold,
                       &a.eval.features.score_threshold,

@@ -12,6 +12,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 namespace ness::cli {
 namespace {
@@ -95,7 +96,7 @@ void RunEvalPose(const EvalPoseArgs& a) {
   po.limit = a.limit;
   po.method = a.method;
   po.dataset = a.dataset;
-  po.progress = !a.quiet;
+  po.progress = StderrProgress(a.quiet);
   if (a.tune) {
     WriteTuned(a, TunePoseProtocol(po));
     return;

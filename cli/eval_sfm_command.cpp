@@ -9,6 +9,7 @@
 #include "ness/eval/sfm_eval.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 namespace ness::cli {
 namespace {
@@ -28,11 +29,7 @@ void Run(Args& a) {
                       &a.eval.features.ness_saliency_threshold);
   DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
   if (a.eval.work_dir.empty()) a.eval.work_dir = a.output + ".work";
-  if (!a.quiet) {
-    a.eval.progress = [](const std::string& line) {
-      std::fprintf(stderr, "[ness eval sfm] %s\n", line.c_str());
-    };
-  }
+  a.eval.progress = StderrProgress(a.quiet, "[ness eval sfm] ");
   const EvalResult r = EvaluateSfm(a.root, a.eval);
   WriteEvalResult(a.output, r);
   auto get = [&](const char* key) {

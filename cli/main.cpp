@@ -11,8 +11,10 @@
 #include "ness/version.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 int main(int argc, char** argv) {
+  ness::SetWarningHandler(ness::cli::StderrProgress(false, "ness: "));
   CLI::App app{"ness: NeSS-ST keypoints on OpenCL (PoCL on CPUs, GPU drivers in production)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ness " NESS_VERSION);

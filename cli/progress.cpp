@@ -11,6 +11,13 @@
 
 namespace ness::cli {
 
+ProgressCallback StderrProgress(bool quiet, const std::string& prefix) {
+  if (quiet) return {};
+  return [prefix](const std::string& line) {
+    std::fprintf(stderr, "%s%s\n", prefix.c_str(), line.c_str());
+  };
+}
+
 namespace {
 
 std::string Clock(double seconds) {

@@ -6,7 +6,13 @@
 #include <chrono>
 #include <string>
 
+#include "ness/progress.hpp"
+
 namespace ness::cli {
+
+// The printer of the libraries' progress lines (ness/progress.hpp): "<prefix><line>" on stderr;
+// empty when quiet.
+ProgressCallback StderrProgress(bool quiet, const std::string& prefix = "");
 
 class ProgressReporter {
  public:

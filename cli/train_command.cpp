@@ -12,6 +12,7 @@
 #include "ness/training.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 namespace ness::cli {
 namespace {
@@ -93,6 +94,7 @@ void RegisterTrainCommand(CLI::App& app) {
   c->callback([args] {
     args->options.base_detector = ParseDetectorKind(args->base_detector);
     args->options.target = ParseTrainingTarget(args->target);
+    args->options.progress = StderrProgress(false);
     std::string error;
     if (!args->options.Check(&error)) throw InvalidArgument(error);
     struct sigaction sa {};

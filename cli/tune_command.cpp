@@ -9,6 +9,7 @@
 #include "ness/tune.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 namespace ness::cli {
 
@@ -33,8 +34,7 @@ void RegisterTuneCommand(CLI::App& app) {
   cmd->add_flag("--quiet", *quiet, "Do not print one line per candidate");
   cmd->callback([options, no_save, quiet] {
     options->save = !*no_save;
-    auto print = [](const std::string& line, void*) { std::fprintf(stderr, "%s\n", line.c_str()); };
-    const TuneReport report = RunTune(*options, *quiet ? nullptr : +print, nullptr);
+    const TuneReport report = RunTune(*options, StderrProgress(*quiet));
     std::printf("%s", report.Summary().c_str());
   });
 }

@@ -6,7 +6,6 @@
 
 #include <atomic>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +13,7 @@
 #include <vector>
 
 #include "ness/error.hpp"
+#include "ness/progress.hpp"
 
 #include "base/io/atomic_file.hpp"
 #include "host/cl/cl_error.hpp"
@@ -53,9 +53,7 @@ bool GetU64(const std::string& in, size_t* pos, uint64_t* v) {
   return true;
 }
 
-void LogCache(const std::string& message) {
-  std::fprintf(stderr, "ness: program cache: %s\n", message.c_str());
-}
+void LogCache(const std::string& message) { Warn("program cache: " + message); }
 
 std::string DeviceName(const cl::Device& device) { return device.getInfo<CL_DEVICE_NAME>(); }
 

@@ -8,6 +8,7 @@ target_include_directories(ness_test_main PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_test(NAME layers_test COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.cmake)
+ness_add_test(NAME base/progress_test SRCS base/progress_test.cpp)
 ness_add_test(NAME host/sha256_test SRCS host/sha256_test.cpp)
 ness_add_test(NAME host/cl_error_test SRCS host/cl_error_test.cpp)
 ness_add_test(NAME host/kernel_registry_test SRCS host/kernel_registry_test.cpp)

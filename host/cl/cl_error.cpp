@@ -2,10 +2,12 @@
 // OpenCL status names (OpenCL 3.0 core plus the ICD loader's -1001) and the check helpers.
 #include "host/cl/cl_error.hpp"
 
-#include <cstdio>
 #include <sstream>
 
 #include "ness/error.hpp"
+#include "ness/progress.hpp"
+
+#include "base/util/format.hpp"
 
 namespace ness::host {
 
@@ -160,13 +162,15 @@ void CheckCl(cl_int status, const char* call, const std::string& what, const cha
 
 void CheckClNoThrow(cl_int status, const char* call, const char* file, int line) noexcept {
   if (status == CL_SUCCESS) return;
-  std::fprintf(stderr,
-               "ness: ignoring OpenCL error %s (%d) in %s at %s:%d\n",
-               ClErrorName(status),
-               status,
-               call,
-               file,
-               line);
+  try {
+    Warn(util::Format("ignoring OpenCL error %s (%d) in %s at %s:%d",
+                      ClErrorName(status),
+                      status,
+                      call,
+                      file,
+                      line));
+  } catch (...) {  // out of memory for the message: dropped
+  }
 }
 
 }  // namespace ness::host

@@ -39,6 +39,7 @@ TrainingSummary Train(const TrainingOptions& options,
   lo.checkpoint_every = options.checkpoint_every;
   lo.validate_every = options.validate_every;
   lo.log_every = options.log_every;
+  lo.progress = options.progress;
   lo.output_dir = options.output_dir;
   lo.resume = options.resume;
   lo.seed = options.seed;

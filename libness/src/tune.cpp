@@ -37,9 +37,7 @@ std::string TuneReport::Summary() const {
   return s.str();
 }
 
-TuneReport RunTune(const TuneOptions& options,
-                   void (*progress)(const std::string& line, void* user),
-                   void* user) {
+TuneReport RunTune(const TuneOptions& options, const ProgressCallback& progress) {
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
   const std::string cache_dir =
@@ -56,9 +54,7 @@ TuneReport RunTune(const TuneOptions& options,
   search.width = options.width;
   search.height = options.height;
   search.repeats = options.repeats;
-  const auto result = host::nn::TuneConvTiles(*rt, search, [&](const std::string& line) {
-    if (progress) progress(line, user);
-  });
+  const auto result = host::nn::TuneConvTiles(*rt, search, progress);
   TuneReport report;
   report.device = rt->info();
   report.profile = host::nn::NnProfileName(search.profile);

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -15,6 +14,7 @@
 #include <string>
 
 #include "ness/error.hpp"
+#include "ness/progress.hpp"
 
 #include "base/io/atomic_file.hpp"
 #include "host/launch/nn/conv3x3.hpp"
@@ -107,7 +107,7 @@ bool LoadTunedTiles(const std::string& path, const DeviceInfo& device, NnTiles* 
     *tiles = loaded;
     return true;
   } catch (const Error& e) {
-    std::fprintf(stderr, "ness: ignoring tuned tiles: %s\n", e.what());
+    Warn(std::string("ignoring tuned tiles: ") + e.what());
     return false;
   }
 }

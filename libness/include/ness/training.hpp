@@ -11,6 +11,7 @@
 
 #include "ness/detector.hpp"
 #include "ness/device.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -77,10 +78,12 @@ struct TrainingOptions {
   int network_width = 16;
 
   // Run control.
-  uint64_t seed = 0;             // order, crops, homographies, initial weights
-  int checkpoint_every = 500;    // iterations
-  int validate_every = 2000;     // iterations (0: never)
-  int log_every = 10;            // iterations between stderr progress lines
+  uint64_t seed = 0;           // order, crops, homographies, initial weights
+  int checkpoint_every = 500;  // iterations
+  int validate_every = 2000;   // iterations (0: never)
+  int log_every = 10;          // iterations between progress lines
+  // Progress lines (every log_every iterations, each validation, a stop); empty: none.
+  ProgressCallback progress;
   bool resume = false;           // continue output_dir/checkpoint.safetensors
   int workers = 2;               // decoding threads of the batch scheduler, in [1, 256]
   int queue_capacity = 2;        // prefetched batches, in [1, 64]

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ness/device.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -39,8 +40,6 @@ struct TuneReport {
 
 // Throws InvalidArgument (bad options; saving with the disk cache off), DeviceError,
 // BuildError, IoError (the file cannot be written).
-TuneReport RunTune(const TuneOptions& options,
-                   void (*progress)(const std::string& line, void* user) = nullptr,
-                   void* user = nullptr);
+TuneReport RunTune(const TuneOptions& options, const ProgressCallback& progress = {});
 
 }  // namespace ness

@@ -9,7 +9,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <memory>
@@ -21,6 +20,7 @@
 #include "ness/error.hpp"
 #include "ness/version.hpp"
 
+#include "base/util/format.hpp"
 #include "base/util/parallel_for.hpp"
 #include "feature_cache.hpp"
 #include "libness/src/eval/accuracy.hpp"
@@ -39,20 +39,21 @@ using util::ResolveThreadCount;
 
 class Progress {
  public:
-  Progress(bool on, std::string what, int total) : on_(on), what_(std::move(what)), total_(total) {}
+  Progress(ProgressCallback report, std::string what, int total)
+      : report_(std::move(report)), what_(std::move(what)), total_(total) {}
   void Step() {
-    if (!on_) return;
+    if (!report_) return;
     std::lock_guard<std::mutex> lock(mu_);
     ++done_;
     const int pct = total_ ? 100 * done_ / total_ : 100;
     if (pct >= next_pct_ || done_ == total_) {
-      std::fprintf(stderr, "[ness eval] %s %d/%d (%d%%)\n", what_.c_str(), done_, total_, pct);
+      report_(util::Format("[ness eval] %s %d/%d (%d%%)", what_.c_str(), done_, total_, pct));
       next_pct_ = pct + 10;
     }
   }
 
  private:
-  bool on_;
+  ProgressCallback report_;
   std::string what_;
   int total_;
   int done_ = 0;
@@ -76,7 +77,7 @@ struct PairScore {
 std::vector<PairSearch> SearchPairs(const std::vector<HomographyPair>& pairs,
                                     const FeatureSet& fs,
                                     int threads,
-                                    bool progress) {
+                                    const ProgressCallback& progress) {
   std::vector<PairSearch> out(pairs.size());
   Progress prog(progress, "matching", static_cast<int>(pairs.size()));
   ParallelFor(pairs.size(), threads, [&](size_t i) {
@@ -144,7 +145,7 @@ std::vector<PairScore> ScoreAll(const std::vector<HomographyPair>& pairs,
                                 const std::vector<PairSearch>& searches,
                                 const HomographyEvalOptions& opt,
                                 bool classical,
-                                bool progress) {
+                                const ProgressCallback& progress) {
   std::vector<PairScore> scores(pairs.size());
   Progress prog(progress, "estimation", static_cast<int>(pairs.size()));
   ParallelFor(pairs.size(), ResolveThreadCount(opt.num_threads), [&](size_t i) {
@@ -220,11 +221,10 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
     }
   }
   if (options.progress && cache) {
-    std::fprintf(stderr,
-                 "[ness eval] feature cache %s: %d of %zu images cached\n",
-                 options.cache_path.c_str(),
-                 fs.cache_hits,
-                 fs.keys.size());
+    options.progress(util::Format("[ness eval] feature cache %s: %d of %zu images cached",
+                                  options.cache_path.c_str(),
+                                  fs.cache_hits,
+                                  fs.keys.size()));
   }
   // Our detectors own one device queue: one extraction thread. OpenCV detectors: one per core.
   const bool ours =
@@ -367,11 +367,10 @@ EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
   if (opt.progress && r.num_failures > 0) {
     for (size_t i = 0; i < pairs.size(); ++i) {
       if (!scores[i].failure.empty())
-        std::fprintf(stderr,
-                     "[ness eval] failure: %s -> %s: %s\n",
-                     pairs[i].image1.c_str(),
-                     pairs[i].image2.c_str(),
-                     scores[i].failure.c_str());
+        opt.progress(util::Format("[ness eval] failure: %s -> %s: %s",
+                                  pairs[i].image1.c_str(),
+                                  pairs[i].image2.c_str(),
+                                  scores[i].failure.c_str()));
     }
   }
   return r;
@@ -409,14 +408,11 @@ HomographyEvalOptions TuneHomography(const std::vector<HomographyPair>& pairs,
     double best = -1, best_v = grid[0];
     for (double v : grid) {
       (is_ratio ? cur.ratio : cur.ransac.threshold) = v;
-      const double m = HMaa(ScoreAll(pairs, hs, fs, searches, cur, false, false));
+      const double m = HMaa(ScoreAll(pairs, hs, fs, searches, cur, false, nullptr));
       maa->push_back(m);
       if (options.progress)
-        std::fprintf(stderr,
-                     "[ness eval] tune %s = %.3f: H-mAA %.4f\n",
-                     is_ratio ? "ratio" : "threshold",
-                     v,
-                     m);
+        options.progress(util::Format(
+            "[ness eval] tune %s = %.3f: H-mAA %.4f", is_ratio ? "ratio" : "threshold", v, m));
       if (m > best) {
         best = m;
         best_v = v;

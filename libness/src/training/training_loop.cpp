@@ -13,6 +13,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/format.hpp"
 #include "libness/src/training/counter_rng.hpp"
 
 namespace ness::training {
@@ -146,14 +147,13 @@ LoopSummary RunTrainingLoop(TrainModel& model,
     }
     j["best"] = better;
     log << j.dump() << "\n" << std::flush;
-    if (!options.quiet) {
-      std::fprintf(stderr,
-                   "ness train: validation at %lld: %s = %.6g%s%s\n",
-                   it,
-                   r.metric.c_str(),
-                   r.value,
-                   better ? " (best)" : "",
-                   extras.c_str());
+    if (options.progress) {
+      options.progress(util::Format("ness train: validation at %lld: %s = %.6g%s%s",
+                                    it,
+                                    r.metric.c_str(),
+                                    r.value,
+                                    better ? " (best)" : "",
+                                    extras.c_str()));
     }
     return r;
   };
@@ -201,17 +201,17 @@ LoopSummary RunTrainingLoop(TrainModel& model,
       last_val = buf;
     }
     const bool stop = stop_requested && stop_requested();
-    if (!options.quiet && (it % options.log_every == 0 || it == options.iterations || stop)) {
-      std::fprintf(stderr,
-                   "ness train: it %lld/%lld loss %.6f %.3f it/s ETA %s data-wait %.3fs "
-                   "val %s\n",
-                   it,
-                   options.iterations,
-                   s.loss,
-                   rate,
-                   FormatDuration((options.iterations - it) / rate).c_str(),
-                   st.wait_seconds,
-                   last_val.c_str());
+    if (options.progress && (it % options.log_every == 0 || it == options.iterations || stop)) {
+      options.progress(
+          util::Format("ness train: it %lld/%lld loss %.6f %.3f it/s ETA %s data-wait %.3fs "
+                       "val %s",
+                       it,
+                       options.iterations,
+                       s.loss,
+                       rate,
+                       FormatDuration((options.iterations - it) / rate).c_str(),
+                       st.wait_seconds,
+                       last_val.c_str()));
     }
     if (stop) {
       summary.interrupted = true;
@@ -225,11 +225,11 @@ LoopSummary RunTrainingLoop(TrainModel& model,
   summary.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
   summary.best_metric = state.best_metric;
   summary.best_iteration = state.best_iteration;
-  if (!options.quiet && summary.interrupted) {
-    std::fprintf(stderr,
-                 "ness train: stopped at iteration %lld; checkpoint %s (continue with --resume)\n",
-                 it,
-                 ckpt_path.c_str());
+  if (options.progress && summary.interrupted) {
+    options.progress(util::Format(
+        "ness train: stopped at iteration %lld; checkpoint %s (continue with --resume)",
+        it,
+        ckpt_path.c_str()));
   }
   return summary;
 }

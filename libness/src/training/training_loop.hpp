@@ -2,7 +2,7 @@
 // The outer loop of `ness train`, independent of the network: batches from the
 // BatchScheduler, one TrainModel::Step per iteration, validation and best-model keeping every
 // validate_every iterations, checkpoints every checkpoint_every iterations and when a stop is
-// requested (SIGINT/SIGTERM in the CLI), progress on stderr and a JSONL log.
+// requested (SIGINT/SIGTERM in the CLI), progress lines and a JSONL log.
 // Resume contract: iteration i always uses batch i and homography seed DeriveSeed(seed,
 // kHomography, i); the model/optimiser state is restored bit for bit from the checkpoint, so an
 // interrupted and resumed run equals an uninterrupted one with the same seed.
@@ -16,6 +16,8 @@
 #include <map>
 #include <string>
 #include <vector>
+
+#include "ness/progress.hpp"
 
 #include "libness/src/training/batch_scheduler.hpp"
 #include "libness/src/training/checkpoint.hpp"
@@ -67,7 +69,7 @@ struct LoopOptions {
   uint64_t seed = 0;
   std::string config;               // canonical JSON of the trajectory-shaping options
   BatchSchedulerOptions scheduler;  // seed, first/end iteration are set by the loop
-  bool quiet = false;               // no stderr progress
+  ProgressCallback progress;        // progress lines; empty: none
 
   bool Check(std::string* error) const;
 };

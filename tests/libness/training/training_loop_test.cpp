@@ -31,7 +31,6 @@ LoopOptions Options(const std::filesystem::path& dir, long long iterations) {
   o.scheduler.crop_size = 32;
   o.scheduler.batch_size = 2;
   o.scheduler.num_workers = 2;
-  o.quiet = true;
   return o;
 }
 

@@ -71,7 +71,6 @@ class UNetTrainerTest : public ::testing::Test {
     o.scheduler.crop_size = t.crop_size;
     o.scheduler.batch_size = t.batch_size;
     o.scheduler.num_workers = 2;
-    o.quiet = true;
     return o;
   }
   std::filesystem::path dir_;

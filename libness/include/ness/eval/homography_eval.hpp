@@ -15,6 +15,7 @@
 #include "ness/eval/eval_result.hpp"
 #include "ness/eval/homography_metrics.hpp"
 #include "ness/eval/hpatches.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -27,10 +28,10 @@ struct HomographyEvalOptions {
   // A keypoint is correctly re-detected for the localisation error when its nearest image-2
   // keypoint is within this many px of its true warp (SuperPoint's HPatches table: 3). > 0.
   double localization_threshold = 3.0;
-  int num_threads = 0;     // 0 = hardware concurrency
-  std::string cache_path;  // HDF5 feature cache ("" = none)
-  std::string dataset;     // name written to the result ("" = "hpatches")
-  bool progress = false;   // progress lines on stderr
+  int num_threads = 0;        // 0 = hardware concurrency
+  std::string cache_path;     // HDF5 feature cache ("" = none)
+  std::string dataset;        // name written to the result ("" = "hpatches")
+  ProgressCallback progress;  // progress lines; empty: none
 
   bool Check(std::string* error) const;
 };

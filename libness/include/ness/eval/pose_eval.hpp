@@ -14,6 +14,7 @@
 #include "ness/eval/pose_metrics.hpp"
 #include "ness/eval/pose_pairs.hpp"
 #include "ness/matching.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -80,10 +81,10 @@ struct PoseImage {
 
 struct PoseFeatureOptions {
   FeatureOptions features;
-  std::string root;        // images are read from root / PoseImage::path
-  std::string cache_path;  // HDF5 feature cache ("" = none): loaded first, written per image
-  int num_threads = 0;     // 0 = all cores; one FeatureExtractor per thread
-  bool progress = false;   // progress and cache status on stderr
+  std::string root;           // images are read from root / PoseImage::path
+  std::string cache_path;     // HDF5 feature cache ("" = none): loaded first, written per image
+  int num_threads = 0;        // 0 = all cores; one FeatureExtractor per thread
+  ProgressCallback progress;  // progress and cache status; empty: none
 
   bool Check(std::string* error) const;
 };

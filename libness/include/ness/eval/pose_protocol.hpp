@@ -14,6 +14,7 @@
 #include "ness/eval/pose_eval.hpp"
 #include "ness/eval/pose_pairs.hpp"
 #include "ness/eval/pose_tune.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -26,13 +27,13 @@ struct PoseProtocolOptions {
   // for the CSV layouts.
   PoseEvalOptions eval;
   double pixel_offset = -1;
-  FeatureOptions features;  // used as given (model and thresholds already resolved)
-  std::string cache;        // HDF5 feature cache ("" = none)
-  int num_threads = 0;      // 0 = all cores
-  int limit = 0;            // > 0: only the first `limit` pairs
-  std::string method;       // "" = "<detector>+<descriptor>"
-  std::string dataset;      // "" = the list file's stem
-  bool progress = false;    // progress on stderr
+  FeatureOptions features;    // used as given (model and thresholds already resolved)
+  std::string cache;          // HDF5 feature cache ("" = none)
+  int num_threads = 0;        // 0 = all cores
+  int limit = 0;              // > 0: only the first `limit` pairs
+  std::string method;         // "" = "<detector>+<descriptor>"
+  std::string dataset;        // "" = the list file's stem
+  ProgressCallback progress;  // progress lines; empty: none
 };
 
 // The result file of `ness eval pose`: summaries and curves (SummarizePose), the parameters that

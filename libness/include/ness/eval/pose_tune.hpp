@@ -9,6 +9,7 @@
 
 #include "ness/eval/eval_features.hpp"
 #include "ness/eval/pose_eval.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -23,7 +24,7 @@ struct PoseTuningOptions {
   std::vector<double> ratio_grid;      // each in (0, 1]; empty = the default of the estimator
   std::vector<double> threshold_grid;  // pixels, each > 0; empty = the default of the estimator
   int num_threads = 0;                 // 0 = hardware concurrency
-  bool progress = false;               // one line per grid point on stderr
+  ProgressCallback progress;           // one line per grid point; empty: none
 };
 
 // The grids of docs/evaluation.md section 8: fundamental (IMC-PT) ratio 0.93..1.00 step 0.01,

@@ -23,6 +23,7 @@
 
 #include "ness/eval/eval_features.hpp"
 #include "ness/eval/eval_result.hpp"
+#include "ness/progress.hpp"
 
 namespace ness {
 
@@ -42,7 +43,7 @@ struct SfmEvalOptions {
   int random_seed = 0;  // COLMAP's --random_seed
   std::string dataset;  // name in the result ("" = the root's folder name)
   // Called with a line of progress ("scene_000: mapping") when set.
-  std::function<void(const std::string&)> progress;
+  ProgressCallback progress;
 
   bool Check(std::string* error) const;
 };

@@ -4,7 +4,6 @@
 // one entry stored per image as soon as it is done, so that a rerun resumes.
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -15,6 +14,7 @@
 #include "ness/error.hpp"
 #include "ness/eval/pose_eval.hpp"
 
+#include "base/util/format.hpp"
 #include "libness/src/eval/feature_cache.hpp"
 
 namespace ness {
@@ -67,12 +67,12 @@ PoseFeatureSet ExtractPoseFeatures(const std::vector<PoseImage>& images,
     }
   }
   if (options.progress && cache) {
-    std::fprintf(stderr,
-                 "[ness eval] feature cache %s: %d of %zu images cached, %zu to extract\n",
-                 options.cache_path.c_str(),
-                 out.cache_hits,
-                 images.size(),
-                 todo.size());
+    options.progress(
+        util::Format("[ness eval] feature cache %s: %d of %zu images cached, %zu to extract",
+                     options.cache_path.c_str(),
+                     out.cache_hits,
+                     images.size(),
+                     todo.size()));
   }
   const int hw = static_cast<int>(std::thread::hardware_concurrency());
   const int threads =
@@ -114,11 +114,8 @@ PoseFeatureSet ExtractPoseFeatures(const std::vector<PoseImage>& images,
         const double now = Now();
         if (options.progress && (now - last_print > 2.0 || done == todo.size())) {
           last_print = now;
-          std::fprintf(stderr,
-                       "[ness eval] features %zu/%zu extracted (%.1f s)\n",
-                       done,
-                       todo.size(),
-                       now - start);
+          options.progress(util::Format(
+              "[ness eval] features %zu/%zu extracted (%.1f s)", done, todo.size(), now - start));
         }
       }
     } catch (const std::exception& e) {

@@ -5,7 +5,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -15,6 +14,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/format.hpp"
 #include "base/util/parallel_for.hpp"
 
 namespace ness {
@@ -72,14 +72,13 @@ Prepared Prepare(const PoseProtocolOptions& o) {
   }
   p.num_images = images.size();
   if (o.progress)
-    std::fprintf(stderr,
-                 "eval pose: %zu pairs, %zu images, %s, %s + %s, %d threads\n",
-                 p.pairs.size(),
-                 images.size(),
-                 ToString(p.opt.estimator).c_str(),
-                 o.features.detector.c_str(),
-                 o.features.descriptor.c_str(),
-                 p.threads);
+    o.progress(util::Format("eval pose: %zu pairs, %zu images, %s, %s + %s, %d threads",
+                            p.pairs.size(),
+                            images.size(),
+                            ToString(p.opt.estimator).c_str(),
+                            o.features.detector.c_str(),
+                            o.features.descriptor.c_str(),
+                            p.threads));
 
   PoseFeatureOptions fo;
   fo.features = o.features;
@@ -115,11 +114,9 @@ EvalResult EvaluatePoseProtocol(const PoseProtocolOptions& options) {
     if (now - last.load() > 2.0 || d == n) {
       std::lock_guard<std::mutex> lock(print_mutex);
       last = now;
-      std::fprintf(stderr, "\rpairs %zu/%zu (%.1f s)", d, n, now - t_pairs);
-      std::fflush(stderr);
+      options.progress(util::Format("pairs %zu/%zu (%.1f s)", d, n, now - t_pairs));
     }
   });
-  if (options.progress) std::fprintf(stderr, "\n");
   const double pairs_wall = Now() - t_pairs;
 
   EvalResult r;

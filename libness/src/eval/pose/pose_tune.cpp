@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "ness/error.hpp"
 
+#include "base/util/format.hpp"
 #include "base/util/parallel_for.hpp"
 
 namespace ness {
@@ -107,12 +107,11 @@ PoseEvalOptions TunePose(const std::vector<PosePair>& pairs,
       rs->push_back(r);
       ts->push_back(tm);
       if (tuning.progress)
-        std::fprintf(stderr,
-                     "[ness eval] tune %s = %.3f: R-mAA %.4f t-mAA %.4f\n",
-                     is_ratio ? "ratio" : "threshold",
-                     v,
-                     r,
-                     tm);
+        tuning.progress(util::Format("[ness eval] tune %s = %.3f: R-mAA %.4f t-mAA %.4f",
+                                     is_ratio ? "ratio" : "threshold",
+                                     v,
+                                     r,
+                                     tm));
       if (r + tm > best) {
         best = r + tm;
         best_v = v;
