@@ -8,9 +8,11 @@
 #include <string>
 
 #include "ness/error.hpp"
+#include "ness/eval/training_validation.hpp"
 #include "ness/training.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 
 namespace ness::cli {
 namespace {
@@ -92,13 +94,15 @@ void RegisterTrainCommand(CLI::App& app) {
   c->callback([args] {
     args->options.base_detector = ParseDetectorKind(args->base_detector);
     args->options.target = ParseTrainingTarget(args->target);
+    args->options.progress = StderrProgress(false);
     std::string error;
     if (!args->options.Check(&error)) throw InvalidArgument(error);
     struct sigaction sa {};
     sa.sa_handler = OnStopSignal;
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
-    const TrainingSummary s = Train(args->options, [] { return g_stop_signal != 0; });
+    const TrainingSummary s = Train(
+        args->options, [] { return g_stop_signal != 0; }, MakeHomographyValidation(args->options));
     std::printf("%s", s.Summary().c_str());
     std::fflush(stdout);
     if (s.interrupted) {

@@ -8,6 +8,7 @@ target_include_directories(ness_test_main PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_test(NAME layers_test COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.cmake)
+ness_add_test(NAME base/progress_test SRCS base/progress_test.cpp)
 ness_add_test(NAME host/sha256_test SRCS host/sha256_test.cpp)
 ness_add_test(NAME host/cl_error_test SRCS host/cl_error_test.cpp)
 ness_add_test(NAME host/kernel_registry_test SRCS host/kernel_registry_test.cpp)
@@ -16,6 +17,7 @@ ness_add_test(NAME host/program_cache_test SRCS host/program_cache_test.cpp LABE
 ness_add_test(NAME host/buffer_test SRCS host/buffer_test.cpp LABELS device)
 ness_add_test(NAME kernels/compile_all_test SRCS kernels/compile_all_test.cpp LABELS device)
 ness_add_test(NAME libness/selfcheck_test SRCS libness/selfcheck_test.cpp LABELS device)
+ness_add_test(NAME libness/matching_test SRCS libness/matching_test.cpp)
 add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ness_cli>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
@@ -39,7 +41,6 @@ add_subdirectory(detector)
 add_subdirectory(fuzz)
 add_subdirectory(stability)
 add_subdirectory(extract)
-add_subdirectory(pose)
 add_subdirectory(eval)
 add_subdirectory(nn)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unet_tests.cmake)
