@@ -5,7 +5,7 @@
 #include <cstdint>
 
 #include "fuzz/fuzz_util.hpp"
-#include "libness/src/pose/calibration_io.hpp"
+#include "libness/src/eval/pose/calibration_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace pi = ness::pose_internal;

@@ -9,9 +9,9 @@
 #include <cstdint>
 
 #include "fuzz/fuzz_util.hpp"
+#include "libness/src/eval/pose/calibration_io.hpp"
 #include "libness/src/io/hdf5_util.hpp"
 #include "libness/src/io/output_settings.hpp"
-#include "libness/src/pose/calibration_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;

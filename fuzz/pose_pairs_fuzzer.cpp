@@ -9,7 +9,7 @@
 #include "ness/pose_pairs.hpp"
 
 #include "fuzz/fuzz_util.hpp"
-#include "libness/src/pose/calibration_io.hpp"
+#include "libness/src/eval/pose/calibration_io.hpp"
 
 namespace {
 
