@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_result.hpp"
 
 #include "fuzz/fuzz_util.hpp"
 

@@ -3,7 +3,7 @@
 // and the 3x3 homography files (H_1_<j>) it names.
 #include <cstdint>
 
-#include "ness/hpatches.hpp"
+#include "ness/eval/hpatches.hpp"
 
 #include "fuzz/fuzz_util.hpp"
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <fstream>
 
-#include "ness/pose_pairs.hpp"
+#include "ness/eval/pose_pairs.hpp"
 
 #include "fuzz/fuzz_util.hpp"
 #include "libness/src/eval/pose/calibration_io.hpp"

@@ -15,10 +15,10 @@
 #include <vector>
 
 #include "ness/error.hpp"
-#include "ness/eval_result.hpp"
+#include "ness/eval/eval_result.hpp"
+#include "ness/eval/pose_pairs.hpp"
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
-#include "ness/pose_pairs.hpp"
 
 #include "libness/src/pose/npy_reader.hpp"
 #include "tests/test_util.hpp"
