@@ -2,7 +2,8 @@
 # Builds the libFuzzer targets of the parsers (fuzz/, clang with ASan + UBSan) in build-fuzz/ and
 # runs each on its seed corpus (docs/reliability.md, section Fuzzing).
 #   scripts/fuzz.sh [--time SECONDS | --runs N] [TARGET...]
-# --time: seconds per target (default 10); --runs: executions per target instead. No TARGET: all.
+# --time: seconds per target (default 10); --runs: executions per target instead. No TARGET:
+# all but hdf5 (see below).
 # New inputs go to build-fuzz/corpus/<target> (the seeds in fuzz/corpus/ are only read), a
 # failing input to build-fuzz/artifacts/. Exits non-zero at the first target that fails; the last
 # lines of each run (executions, time) are printed.
@@ -34,6 +35,9 @@ targets=("$@")
 if [[ ${#targets[@]} -eq 0 ]]; then
   for f in fuzz/*_fuzzer.cpp; do
     t=$(basename "$f" _fuzzer.cpp)
+    # hdf5 finds memory errors inside libhdf5 1.10.8 within minutes (docs/reliability.md,
+    # section Fuzzing), which ness cannot fix: run it by name.
+    [[ $t == hdf5 ]] && continue
     targets+=("$t")
   done
 fi
