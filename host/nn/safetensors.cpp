@@ -60,30 +60,34 @@ Json ParseHeaderJson(const uint8_t* begin, const uint8_t* end, const std::string
   std::string duplicate;
   bool too_deep = false;
   // Only depth <= 2 containers exist in a valid header (file object > tensor object > shape).
+  // The callback records a problem and discards the value instead of throwing: an exception
+  // thrown through nlohmann's callback parser ends in std::terminate (a header naming a tensor
+  // twice aborted the process; docs/reliability.md, section Fuzzing).
   auto callback = [&](int depth, Json::parse_event_t event, Json& parsed) {
+    if (too_deep || !duplicate.empty()) return false;
     if ((event == Json::parse_event_t::object_start || event == Json::parse_event_t::array_start) &&
         depth > 2) {
       too_deep = true;
-      throw std::runtime_error("nesting");
+      return false;
     }
     if (event == Json::parse_event_t::key && depth == 1) {
       const std::string key = parsed.get<std::string>();
       if (!top_keys.insert(key).second) {
         duplicate = key;
-        throw std::runtime_error("duplicate");
+        return false;
       }
     }
     return true;
   };
+  Json header;
   try {
-    return Json::parse(begin, end, callback);
+    header = Json::parse(begin, end, callback);
   } catch (const Json::exception& e) {
     Fail(name, std::string("header is not valid JSON: ") + e.what());
-  } catch (const std::runtime_error&) {
-    if (too_deep) Fail(name, "header JSON is nested deeper than a safetensors header can be");
-    if (!duplicate.empty()) Fail(name, "header names tensor '" + duplicate + "' twice");
-    throw;
   }
+  if (too_deep) Fail(name, "header JSON is nested deeper than a safetensors header can be");
+  if (!duplicate.empty()) Fail(name, "header names tensor '" + duplicate + "' twice");
+  return header;
 }
 
 std::vector<Entry> ValidateHeader(const Json& header,

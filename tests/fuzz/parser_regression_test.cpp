@@ -20,6 +20,7 @@
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
 
+#include "host/nn/safetensors.hpp"
 #include "libness/src/pose/npy_reader.hpp"
 #include "tests/test_util.hpp"
 
@@ -227,6 +228,21 @@ TEST(EvalResultRegressionTest, NumberBeyondDoubleIsAnIoError) {
   EXPECT_NE(ErrorOf([&] {
               ParseEvalResult("{\"num_pairs\": 22222222222222222222E2222}", "r.json");
             }).find("r.json: not valid JSON"),
+            std::string::npos);
+}
+
+// A header naming a tensor twice: the duplicate was reported by an exception thrown through
+// nlohmann's callback parser, which ends in std::terminate.
+TEST(SafetensorsRegressionTest, TensorNamedTwiceIsAnIoError) {
+  const std::string json = R"({"w":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
+                           R"("w":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})";
+  std::string file(8, '\0');
+  file[0] = static_cast<char>(json.size());
+  file += json + std::string(4, '\0');
+  const std::vector<uint8_t> bytes(file.begin(), file.end());
+  EXPECT_NE(ErrorOf([&] {
+              host::nn::ParseSafetensors(bytes, "m.safetensors");
+            }).find("header names tensor 'w' twice"),
             std::string::npos);
 }
 
