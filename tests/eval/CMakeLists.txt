@@ -12,3 +12,10 @@ ness_add_test(NAME eval/sfm/sfm_benchmark_test SRCS sfm/sfm_benchmark_test.cpp)
 ness_add_test(NAME eval/sfm/sfm_eval_test SRCS sfm/sfm_eval_test.cpp LABELS device)
 ness_add_test(NAME eval/model_analysis_test SRCS model_analysis_test.cpp)
 add_subdirectory(pose)
+if(NESS_ENABLE_ASAN)
+  # LeakSanitizer's tracer crashes at the exit-time scan of this process ("Tracer caught signal
+  # 11", as nn/elementwise_test) after every test has passed: the OpenCV detectors run on OpenCV's
+  # worker threads next to PoCL's. Address and UB checks stay on.
+  set_property(TEST eval/eval_features_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
