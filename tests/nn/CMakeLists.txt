@@ -14,6 +14,7 @@ if(NESS_ENABLE_ASAN)
   # TLS entry of the main thread, "DTLS 18 at 0x23e7-..."), 9 of 10 runs, after every test has
   # passed. Address and UB checks stay on; the same kernels' host code is leak-checked by the
   # other nn tests.
-  set_property(TEST nn/elementwise_test APPEND PROPERTY ENVIRONMENT
+  # nn/maxpool_test hit the same crash in both tries of a sanitizer run on an AMD EPYC machine.
+  set_property(TEST nn/elementwise_test nn/maxpool_test APPEND PROPERTY ENVIRONMENT
                "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
 endif()
