@@ -8,7 +8,7 @@ set(NESS_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
   -fno-omit-frame-pointer -g)
 
 set(NESS_FUZZ_SOURCE_NAMES
-  safetensors.cpp checkpoint.cpp npy_reader.cpp npy.cpp calibration_io.cpp atomic_file.cpp
+  safetensors.cpp checkpoint.cpp npy.cpp npz.cpp pickle.cpp calibration_io.cpp atomic_file.cpp
   pose_pairs.cpp eval_result.cpp hpatches.cpp image_input.cpp bounded_read.cpp feature_arrays.cpp
   image_header.cpp jpeg_decoder.cpp hdf5_util.cpp hdf5_writer.cpp per_image_writers.cpp
   feature_io.cpp output_lock.cpp output_settings.cpp path_safety.cpp tuned_params.cpp csv.cpp)

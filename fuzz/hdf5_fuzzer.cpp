@@ -10,6 +10,7 @@
 
 #include "fuzz/fuzz_util.hpp"
 #include "libness/src/eval/pose/calibration_io.hpp"
+#include "libness/src/io/hdf5_handle.hpp"
 #include "libness/src/io/hdf5_util.hpp"
 #include "libness/src/io/output_settings.hpp"
 
@@ -23,8 +24,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (H5Fis_hdf5(path.c_str()) <= 0) return 0;
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) return 0;
+  const ness::io::Hdf5Handle h5(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!h5.valid()) return 0;
+  const hid_t file = h5.get();
   ness::fuzz::Parses([&] {
     (void)ness::io::Hdf5ImageGroups(file, path);
     const auto listed = ness::io::ReadStringAttribute(file, "ness_settings");
@@ -34,6 +36,5 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
     }
   });
-  H5Fclose(file);
   return 0;
 }

@@ -5,10 +5,10 @@
 #include <string>
 
 #include "fuzz/fuzz_util.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/npy.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data), size);
-  ness::fuzz::Parses([&] { (void)ness::pose_internal::ParseNpy(bytes, "fuzz.npy"); });
+  ness::fuzz::Parses([&] { (void)ness::io::ParseNpy(bytes, "fuzz.npy"); });
   return 0;
 }

@@ -6,15 +6,15 @@
 #include <string>
 
 #include "fuzz/fuzz_util.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/npy.hpp"
+#include "libness/src/io/npz.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  namespace pi = ness::pose_internal;
   const std::string path = ness::fuzz::WriteScratch("fuzz.npz", data, size);
   std::map<std::string, std::string> entries;
-  if (!ness::fuzz::Parses([&] { entries = pi::ReadNpzEntries(path); })) return 0;
+  if (!ness::fuzz::Parses([&] { entries = ness::io::ReadNpzEntries(path); })) return 0;
   for (const auto& entry : entries) {
-    ness::fuzz::Parses([&] { (void)pi::ParseNpy(entry.second, "fuzz.npz:" + entry.first); });
+    ness::fuzz::Parses([&] { (void)ness::io::ParseNpy(entry.second, "fuzz.npz:" + entry.first); });
   }
   return 0;
 }

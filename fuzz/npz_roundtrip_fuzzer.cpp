@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Fuzzes the .npy / .npz writer (libness/src/io/npy) against the reader: arrays built from the
+// Fuzzes the .npy / .npz writer (libness/src/io/npy, npz) against the reader: arrays built from the
 // input (names, shapes, float32 / float64 / int64 values) are encoded, read back and must come
 // back equal.
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include "fuzz/fuzz_util.hpp"
 #include "libness/src/io/npy.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/npz.hpp"
 
 namespace {
 
@@ -19,7 +19,6 @@ bool SameValue(double a, double b) { return (std::isnan(a) && std::isnan(b)) || 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  namespace pi = ness::pose_internal;
   ness::fuzz::InputReader in(data, size);
   std::vector<ness::io::NpyArray> arrays;
   std::vector<std::vector<double>> expected;
@@ -65,12 +64,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint8_t> bytes;
   if (!ness::fuzz::Parses([&] { bytes = ness::io::EncodeNpz(arrays); })) return 0;
   const std::string path = ness::fuzz::WriteScratch("roundtrip.npz", bytes.data(), bytes.size());
-  const std::map<std::string, std::string> entries = pi::ReadNpzEntries(path);
+  const std::map<std::string, std::string> entries = ness::io::ReadNpzEntries(path);
   if (entries.size() != arrays.size()) std::abort();
   for (size_t i = 0; i < arrays.size(); ++i) {
     const auto it = entries.find(arrays[i].name);
     if (it == entries.end()) std::abort();
-    const pi::NpyContent content = pi::ParseNpy(it->second, arrays[i].name);
+    const ness::io::NpyContent content = ness::io::ParseNpy(it->second, arrays[i].name);
     if (content.is_object || content.array.shape.size() != arrays[i].shape.size()) std::abort();
     for (size_t d = 0; d < arrays[i].shape.size(); ++d) {
       if (static_cast<uint64_t>(content.array.shape[d]) != arrays[i].shape[d]) std::abort();

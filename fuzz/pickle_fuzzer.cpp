@@ -5,13 +5,13 @@
 #include <string>
 
 #include "fuzz/fuzz_util.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/pickle.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data), size);
   ness::fuzz::Parses(
-      [&] { (void)ness::pose_internal::ParsePickledArrayDict(bytes, "fuzz.pickle"); });
+      [&] { (void)ness::io::ParsePickledArrayDict(bytes, "fuzz.pickle"); });
   ness::fuzz::Parses(
-      [&] { (void)ness::pose_internal::ParsePickledPairDict(bytes, "fuzz.pickle"); });
+      [&] { (void)ness::io::ParsePickledPairDict(bytes, "fuzz.pickle"); });
   return 0;
 }

@@ -1,11 +1,10 @@
 # SPDX-License-Identifier: MIT
 # libness: the core public C++ API (headers in include/ness/*.hpp), a shared library exported as
 # Ness::ness, and the evaluation API (include/ness/eval/, src/eval/), the shared library ness_eval
-# (Ness::ness_eval) above it. The core's sources are src/ less src/eval/ and src/pose/.
+# (Ness::ness_eval) above it. The core's sources are src/ less src/eval/.
 file(GLOB_RECURSE NESS_LIB_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
-list(FILTER NESS_LIB_SOURCES EXCLUDE REGEX "/src/(eval|pose)/")
-file(GLOB_RECURSE NESS_EVAL_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/eval/*.cpp"
-     "${CMAKE_CURRENT_SOURCE_DIR}/src/pose/*.cpp")
+list(FILTER NESS_LIB_SOURCES EXCLUDE REGEX "/src/eval/")
+file(GLOB_RECURSE NESS_EVAL_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/eval/*.cpp")
 add_library(ness SHARED ${NESS_LIB_SOURCES} $<TARGET_OBJECTS:ness_base> $<TARGET_OBJECTS:ness_host>
   $<TARGET_OBJECTS:ness_kernels>)
 add_library(Ness::ness ALIAS ness)

@@ -2,8 +2,8 @@
 # The layering of ARCHITECTURE.md, checked on the sources: base/ includes nothing of the project
 # but itself; host/ includes base/ headers and its own, never libness/ (no include path leads
 # there either); the public headers include only public headers; the core library (libness/src and
-# include/ness/*.hpp, less the evaluation code of src/eval/ and src/pose/) includes nothing of the
-# evaluation library (ness/eval/, libness/src/eval/, libness/src/pose/); cli/ uses the public API
+# include/ness/*.hpp, less the evaluation code of src/eval/) includes nothing of the evaluation
+# library (ness/eval/, libness/src/eval/); cli/ uses the public API
 # and the base. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
 file(GLOB BASE_PUBLIC RELATIVE ${SRC}/base/include ${SRC}/base/include/ness/*.hpp)
 set(failures "")
@@ -25,13 +25,13 @@ endfunction()
 function(check_core)
   foreach(f IN LISTS ARGN)
     file(RELATIVE_PATH rel ${SRC} ${f})
-    if(rel MATCHES "^libness/src/(eval|pose)/")
+    if(rel MATCHES "^libness/src/eval/")
       continue()
     endif()
     file(STRINGS ${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"")
     foreach(line IN LISTS lines)
       string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([^\"]+)\".*" "\\1" inc "${line}")
-      if(inc MATCHES "^(ness/eval/|libness/src/eval/|libness/src/pose/)")
+      if(inc MATCHES "^(ness/eval/|libness/src/eval/)")
         set(failures "${failures}\n  ${rel}: #include \"${inc}\" (core -> evaluation)")
       endif()
     endforeach()

@@ -19,6 +19,7 @@
 
 #include "ness/error.hpp"
 
+#include "libness/src/io/hdf5_handle.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {
@@ -113,16 +114,14 @@ void ExpectArraysMatch(const nlohmann::json& g, const ImageFeatures& f) {
 }
 
 std::vector<float> ReadHdf5Floats(hid_t file, const std::string& path, std::vector<hsize_t>* dims) {
-  const hid_t set = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
-  EXPECT_GE(set, 0) << path;
-  if (set < 0) return {};
-  const hid_t space = H5Dget_space(set);
-  dims->resize(static_cast<size_t>(H5Sget_simple_extent_ndims(space)));
-  H5Sget_simple_extent_dims(space, dims->data(), nullptr);
-  std::vector<float> v(static_cast<size_t>(H5Sget_simple_extent_npoints(space)));
-  if (!v.empty()) H5Dread(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Sclose(space);
-  H5Dclose(set);
+  const io::Hdf5Handle set(H5Dopen2(file, path.c_str(), H5P_DEFAULT));
+  EXPECT_TRUE(set.valid()) << path;
+  if (!set.valid()) return {};
+  const io::Hdf5Handle space(H5Dget_space(set.get()));
+  dims->resize(static_cast<size_t>(H5Sget_simple_extent_ndims(space.get())));
+  H5Sget_simple_extent_dims(space.get(), dims->data(), nullptr);
+  std::vector<float> v(static_cast<size_t>(H5Sget_simple_extent_npoints(space.get())));
+  if (!v.empty()) H5Dread(set.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
   return v;
 }
 
@@ -153,8 +152,10 @@ TEST(FeatureIoTest, Hdf5HlocLayoutReadBackWithCApiAndH5py) {
   ASSERT_TRUE(fs::exists(options.output));
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), {}), 1) << "temporary file left";
 
-  const hid_t file = H5Fopen(options.output.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  ASSERT_GE(file, 0);
+  {
+  const io::Hdf5Handle h5(H5Fopen(options.output.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  ASSERT_TRUE(h5.valid());
+  const hid_t file = h5.get();
   std::vector<hsize_t> dims;
   const auto kp = ReadHdf5Floats(file, "/a.jpg/keypoints", &dims);
   EXPECT_EQ(dims, (std::vector<hsize_t>{37, 2}));
@@ -167,7 +168,7 @@ TEST(FeatureIoTest, Hdf5HlocLayoutReadBackWithCApiAndH5py) {
   H5O_info_t info;
   ASSERT_GE(H5Oget_info_by_name(file, "/seq/night", &info, H5P_DEFAULT), 0);
   EXPECT_EQ(info.type, H5O_TYPE_GROUP);  // '/' nests groups, as h5py/hloc do
-  H5Fclose(file);
+  }
 
   const auto dump = PythonDump("h5", options.output);
   ASSERT_TRUE(dump.contains("a.jpg")) << dump.dump().substr(0, 300);
@@ -403,10 +404,9 @@ TEST(FeatureIoTest, ResumeRefusesOtherSettings) {
     auto writer = FeatureWriter::Create(o);
     writer->Write(MakeFeatures("a.jpg", 3, 0, false));
     writer->Commit();
-    const hid_t file = H5Fopen(old.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    ASSERT_GE(file, 0);
-    H5Adelete(file, "ness_settings");
-    H5Fclose(file);
+    const io::Hdf5Handle file(H5Fopen(old.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+    ASSERT_TRUE(file.valid());
+    H5Adelete(file.get(), "ness_settings");
   }
   FeatureWriterOptions newer = options;
   newer.output = old;

@@ -21,13 +21,14 @@
 #include "ness/image_input.hpp"
 
 #include "host/nn/safetensors.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/npy.hpp"
+#include "libness/src/io/npz.hpp"
+#include "libness/src/io/pickle.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {
 namespace {
 
-namespace pi = pose_internal;
 namespace fs = std::filesystem;
 
 // A version-1.0 .npy file with header dict `header` and `data` behind it.
@@ -66,18 +67,18 @@ std::string ReadBytes(const fs::path& path) {
 // std::invalid_argument out of the reader.
 TEST(NpyRegressionTest, ShapeEntryThatIsNoNumberIsAnIoError) {
   const std::string bytes = Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, x), }");
-  EXPECT_NE(ErrorOf([&] { pi::ParseNpy(bytes, "f.npy"); }).find("f.npy: .npy shape entry 'x'"),
+  EXPECT_NE(ErrorOf([&] { io::ParseNpy(bytes, "f.npy"); }).find("f.npy: .npy shape entry 'x'"),
             std::string::npos);
   EXPECT_NE(ErrorOf([&] {
-              pi::ParseNpy(Npy("{'descr': '<f8', 'shape': (1,), }"), "f.npy");
+              io::ParseNpy(Npy("{'descr': '<f8', 'shape': (1,), }"), "f.npy");
             }).find("lacks 'fortran_order'"),
             std::string::npos);
   EXPECT_NE(ErrorOf([&] {
-              pi::ParseNpy(Npy("{'descr': '<f8', 'fortran_order': 1, 'shape': (1,), }"), "f.npy");
+              io::ParseNpy(Npy("{'descr': '<f8', 'fortran_order': 1, 'shape': (1,), }"), "f.npy");
             }).find("'fortran_order' is not True or False"),
             std::string::npos);
   EXPECT_NE(ErrorOf([&] {
-              pi::ParseNpy(
+              io::ParseNpy(
                   Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999,), }"),
                   "f.npy");
             }).find("is not an integer in [0, 2^31)"),
@@ -91,7 +92,7 @@ TEST(NpyRegressionTest, ShapeWhoseProductOverflowsIsRefused) {
       Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (65536, 65536, 65536, 65536), }",
           std::string(64, '\0'));
   EXPECT_NE(ErrorOf([&] {
-              pi::ParseNpy(bytes, "f.npy");
+              io::ParseNpy(bytes, "f.npy");
             }).find("f.npy: the array's shape holds more elements than its data"),
             std::string::npos);
 }
@@ -100,7 +101,7 @@ TEST(NpyRegressionTest, ShapeWhoseProductOverflowsIsRefused) {
 TEST(NpyRegressionTest, PickleTupleOnEmptyStackIsAnIoError) {
   const std::string pickle = "\x80\x02\x85.";
   EXPECT_NE(ErrorOf([&] {
-              pi::ParsePickledArrayDict(pickle, "p.pkl");
+              io::ParsePickledArrayDict(pickle, "p.pkl");
             }).find("p.pkl: malformed pickle (stack underflow)"),
             std::string::npos);
 }
@@ -113,7 +114,7 @@ TEST(NpyRegressionTest, PickleSelfReferenceIsParsedWithoutALeak) {
       "\x80\x02]q\0h\0a}q\x01h\x01"
       "a.",
       15);
-  const auto dict = pi::ParsePickledArrayDict(pickle, "p.pkl");
+  const auto dict = io::ParsePickledArrayDict(pickle, "p.pkl");
   EXPECT_TRUE(dict.empty());
 }
 
@@ -129,7 +130,7 @@ TEST(NpyRegressionTest, PickleWithSharedNestedListsIsSearchedOnce) {
   }
   pickle += ".";
   EXPECT_NE(ErrorOf([&] {
-              pi::ParsePickledArrayDict(pickle, "p.pkl");
+              io::ParsePickledArrayDict(pickle, "p.pkl");
             }).find("p.pkl: the pickle holds no dict"),
             std::string::npos);
 }
@@ -163,7 +164,7 @@ TEST(NpyRegressionTest, NpzEntryDeclaringAHugeSizeIsRefusedBeforeAllocating) {
   const fs::path path = test::ScratchDir() / "bomb.npz";
   WriteBytes(path, zip);
   EXPECT_NE(
-      ErrorOf([&] { pi::ReadNpzEntries(path.string()); }).find("entry 'a.npy': corrupt sizes"),
+      ErrorOf([&] { io::ReadNpzEntries(path.string()); }).find("entry 'a.npy': corrupt sizes"),
       std::string::npos);
 }
 

@@ -10,6 +10,8 @@
 
 #include "ness/error.hpp"
 
+#include "libness/src/io/hdf5_handle.hpp"
+
 namespace ness::eval {
 namespace {
 
@@ -22,73 +24,58 @@ std::string GroupName(const std::string& key) {
 
 void WriteFloats(hid_t group, const char* name, const float* data, hsize_t rows, hsize_t cols) {
   hsize_t dims[2] = {rows, cols};
-  hid_t space = H5Screate_simple(2, dims, nullptr);
-  hid_t set =
-      H5Dcreate2(group, name, H5T_NATIVE_FLOAT, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (rows * cols > 0) H5Dwrite(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-  H5Dclose(set);
-  H5Sclose(space);
+  const io::Hdf5Handle space(H5Screate_simple(2, dims, nullptr));
+  const io::Hdf5Handle set(H5Dcreate2(
+      group, name, H5T_NATIVE_FLOAT, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  if (rows * cols > 0) H5Dwrite(set.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
 }
 
 bool ReadFloats(
     hid_t group, const char* name, std::vector<float>* out, hsize_t* rows, hsize_t* cols) {
-  hid_t set = H5Dopen2(group, name, H5P_DEFAULT);
-  if (set < 0) return false;
-  hid_t space = H5Dget_space(set);
+  const io::Hdf5Handle set(H5Dopen2(group, name, H5P_DEFAULT));
+  if (!set.valid()) return false;
+  const io::Hdf5Handle space(H5Dget_space(set.get()));
   hsize_t dims[2] = {0, 0};
-  const int nd = H5Sget_simple_extent_dims(space, dims, nullptr);
-  bool ok = nd == 2;
-  if (ok) {
-    out->resize(dims[0] * dims[1]);
-    if (!out->empty())
-      ok = H5Dread(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) >= 0;
-    *rows = dims[0];
-    *cols = dims[1];
-  }
-  H5Sclose(space);
-  H5Dclose(set);
-  return ok;
+  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) != 2) return false;
+  out->resize(dims[0] * dims[1]);
+  *rows = dims[0];
+  *cols = dims[1];
+  return out->empty() ||
+         H5Dread(set.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) >= 0;
 }
 
 void WriteIntAttr(hid_t obj, const char* name, int v) {
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t attr = H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT);
-  H5Awrite(attr, H5T_NATIVE_INT, &v);
-  H5Aclose(attr);
-  H5Sclose(space);
+  const io::Hdf5Handle space(H5Screate(H5S_SCALAR));
+  const io::Hdf5Handle attr(
+      H5Acreate2(obj, name, H5T_NATIVE_INT, space.get(), H5P_DEFAULT, H5P_DEFAULT));
+  H5Awrite(attr.get(), H5T_NATIVE_INT, &v);
 }
 
 int ReadIntAttr(hid_t obj, const char* name) {
   int v = 0;
-  hid_t attr = H5Aopen(obj, name, H5P_DEFAULT);
-  if (attr < 0) return -1;
-  H5Aread(attr, H5T_NATIVE_INT, &v);
-  H5Aclose(attr);
+  const io::Hdf5Handle attr(H5Aopen(obj, name, H5P_DEFAULT));
+  if (!attr.valid()) return -1;
+  H5Aread(attr.get(), H5T_NATIVE_INT, &v);
   return v;
 }
 
 std::string ReadSignature(hid_t file) {
-  hid_t attr = H5Aopen(file, "signature", H5P_DEFAULT);
-  if (attr < 0) return "";
-  hid_t type = H5Aget_type(attr);
-  const size_t n = H5Tget_size(type);
-  std::string s(n, '\0');
-  H5Aread(attr, type, s.data());
-  H5Tclose(type);
-  H5Aclose(attr);
+  const io::Hdf5Handle attr(H5Aopen(file, "signature", H5P_DEFAULT));
+  if (!attr.valid()) return "";
+  const io::Hdf5Handle type(H5Aget_type(attr.get()));
+  std::string s(H5Tget_size(type.get()), '\0');
+  H5Aread(attr.get(), type.get(), s.data());
   while (!s.empty() && s.back() == '\0') s.pop_back();
   return s;
 }
 
 void WriteSignature(hid_t file, const std::string& sig) {
-  hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, sig.size() + 1);
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t attr = H5Acreate2(file, "signature", type, space, H5P_DEFAULT, H5P_DEFAULT);
-  H5Awrite(attr, type, sig.c_str());
-  H5Aclose(attr);
-  H5Sclose(space);
-  H5Tclose(type);
+  const io::Hdf5Handle type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type.get(), sig.size() + 1);
+  const io::Hdf5Handle space(H5Screate(H5S_SCALAR));
+  const io::Hdf5Handle attr(
+      H5Acreate2(file, "signature", type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
+  H5Awrite(attr.get(), type.get(), sig.c_str());
 }
 
 }  // namespace
@@ -108,33 +95,33 @@ std::string FeatureSignature(const FeatureOptions& f) {
 FeatureCache::FeatureCache(const std::string& path, const std::string& signature) : path_(path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes here
   std::error_code ec;
+  io::Hdf5Handle file;
   if (std::filesystem::exists(path, ec)) {
-    file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    if (file_ < 0) throw IoError(path + ": not a readable HDF5 feature cache");
-    const std::string stored = ReadSignature(file_);
+    file = io::Hdf5Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+    if (!file.valid()) throw IoError(path + ": not a readable HDF5 feature cache");
+    const std::string stored = ReadSignature(file.get());
     if (stored != signature) {
-      H5Fclose(file_);
       throw IoError(path + ": feature cache of another method or parameters ('" + stored +
                     "', wanted '" + signature + "'); delete it or choose another --cache");
     }
   } else {
     if (std::filesystem::path(path).has_parent_path())
       std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
-    file_ = H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
-    if (file_ < 0) throw IoError(path + ": cannot create HDF5 feature cache");
-    WriteSignature(file_, signature);
+    file = io::Hdf5Handle(H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT));
+    if (!file.valid()) throw IoError(path + ": cannot create HDF5 feature cache");
+    WriteSignature(file.get(), signature);
   }
+  file_ = file.release();
 }
 
-FeatureCache::~FeatureCache() {
-  if (file_ >= 0) H5Fclose(file_);
-}
+FeatureCache::~FeatureCache() { io::Hdf5Handle(static_cast<hid_t>(file_)).Close(); }
 
 bool FeatureCache::Load(const std::string& key, Features* f) {
   const std::string name = GroupName(key);
   if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) <= 0) return false;
-  hid_t g = H5Gopen2(file_, name.c_str(), H5P_DEFAULT);
-  if (g < 0) return false;
+  const io::Hdf5Handle group(H5Gopen2(file_, name.c_str(), H5P_DEFAULT));
+  if (!group.valid()) return false;
+  const hid_t g = group.get();
   std::vector<float> pts, sc, desc;
   hsize_t pr = 0, pc = 0, sr = 0, scols = 0, dr = 0, dc = 0;
   const bool ok = ReadFloats(g, "points", &pts, &pr, &pc) &&
@@ -142,7 +129,6 @@ bool FeatureCache::Load(const std::string& key, Features* f) {
                   ReadFloats(g, "descriptors", &desc, &dr, &dc) && pc == 2 && sr == pr && dr == pr;
   f->width = ReadIntAttr(g, "width");
   f->height = ReadIntAttr(g, "height");
-  H5Gclose(g);
   if (!ok || f->width < 0 || f->height < 0) return false;  // incomplete entry: recompute
   f->points.resize(pr);
   f->scores.assign(sc.begin(), sc.end());
@@ -155,8 +141,10 @@ bool FeatureCache::Load(const std::string& key, Features* f) {
 void FeatureCache::Store(const std::string& key, const Features& f) {
   const std::string name = GroupName(key);
   if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(file_, name.c_str(), H5P_DEFAULT);
-  hid_t g = H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (g < 0) throw IoError(path_ + ": cannot write features of " + key);
+  const io::Hdf5Handle group(
+      H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  if (!group.valid()) throw IoError(path_ + ": cannot write features of " + key);
+  const hid_t g = group.get();
   std::vector<float> pts;
   for (const auto& p : f.points) {
     pts.push_back(p.x);
@@ -168,7 +156,6 @@ void FeatureCache::Store(const std::string& key, const Features& f) {
   WriteFloats(g, "descriptors", d.empty() ? nullptr : d.ptr<float>(), d.rows, d.cols);
   WriteIntAttr(g, "width", f.width);
   WriteIntAttr(g, "height", f.height);
-  H5Gclose(g);
   H5Fflush(file_, H5F_SCOPE_GLOBAL);
 }
 

@@ -7,6 +7,8 @@
 
 #include "ness/error.hpp"
 
+#include "libness/src/io/hdf5_handle.hpp"
+
 namespace ness::io {
 
 namespace {
@@ -59,24 +61,17 @@ std::set<std::string> Hdf5ImageGroups(hid_t file, const std::string& path) {
 
 std::optional<std::string> ReadStringAttribute(hid_t object, const std::string& name) {
   if (H5Aexists(object, name.c_str()) <= 0) return std::nullopt;
-  const hid_t attr = H5Aopen(object, name.c_str(), H5P_DEFAULT);
-  if (attr < 0) return std::nullopt;
-  const hid_t type = H5Aget_type(attr);
-  std::optional<std::string> value;
-  if (H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type)) {
-    std::string text(H5Tget_size(type), '\0');
-    const hid_t mem = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mem, text.size());
-    H5Tset_strpad(mem, H5T_STR_NULLPAD);
-    if (H5Aread(attr, mem, text.data()) >= 0) {
-      text.resize(std::min(text.size(), text.find('\0')));
-      value = text;
-    }
-    H5Tclose(mem);
-  }
-  H5Tclose(type);
-  H5Aclose(attr);
-  return value;
+  const Hdf5Handle attr(H5Aopen(object, name.c_str(), H5P_DEFAULT));
+  if (!attr.valid()) return std::nullopt;
+  const Hdf5Handle type(H5Aget_type(attr.get()));
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get())) return std::nullopt;
+  std::string text(H5Tget_size(type.get()), '\0');
+  const Hdf5Handle mem(H5Tcopy(H5T_C_S1));
+  H5Tset_size(mem.get(), text.size());
+  H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
+  if (H5Aread(attr.get(), mem.get(), text.data()) < 0) return std::nullopt;
+  text.resize(std::min(text.size(), text.find('\0')));
+  return text;
 }
 
 void WriteStringAttribute(hid_t object,
@@ -84,17 +79,15 @@ void WriteStringAttribute(hid_t object,
                           const std::string& value,
                           const std::string& file) {
   if (H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());
-  const hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, std::max<size_t>(1, value.size()));
-  H5Tset_strpad(type, H5T_STR_NULLPAD);
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t attr = H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t status = attr < 0 ? -1 : H5Awrite(attr, type, value.c_str());
-  const std::string reason = status < 0 ? Hdf5Reason() : "";
-  if (attr >= 0) H5Aclose(attr);
-  H5Sclose(space);
-  H5Tclose(type);
-  if (status < 0) throw IoError(file + ": cannot write the attribute " + name + ": " + reason);
+  const Hdf5Handle type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type.get(), std::max<size_t>(1, value.size()));
+  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+  const Hdf5Handle space(H5Screate(H5S_SCALAR));
+  const Hdf5Handle attr(
+      H5Acreate2(object, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
+  if (!attr.valid() || H5Awrite(attr.get(), type.get(), value.c_str()) < 0) {
+    throw IoError(file + ": cannot write the attribute " + name + ": " + Hdf5Reason());
+  }
 }
 
 std::string Hdf5Reason() {

@@ -20,6 +20,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "libness/src/io/feature_arrays.hpp"
+#include "libness/src/io/hdf5_handle.hpp"
 #include "libness/src/io/hdf5_util.hpp"
 #include "libness/src/io/output_lock.hpp"
 #include "libness/src/io/output_settings.hpp"
@@ -64,15 +65,15 @@ class Hdf5Writer : public FeatureWriter {
       }
       Open();
       try {
-        names_ = Hdf5ImageGroups(file_, out);
+        names_ = Hdf5ImageGroups(file_.get(), out);
       } catch (...) {
         Abandon();  // the working copy is removed; the output stays as it was
         throw;
       }
       CheckSettings();
     } else {
-      file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-      if (file_ < 0) {
+      file_ = Hdf5Handle(H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+      if (!file_.valid()) {
         throw IoError(out + ": cannot create the HDF5 file " + tmp_ + ": " + Hdf5Reason());
       }
     }
@@ -117,7 +118,7 @@ class Hdf5Writer : public FeatureWriter {
   }
 
   void Write(const ImageFeatures& features) override {
-    if (file_ < 0) throw InvalidArgument(options_.output + ": Write after Commit");
+    if (!file_.valid()) throw InvalidArgument(options_.output + ": Write after Commit");
     CheckImageName(features.name);
     const auto arrays = FeatureArrays(features);
     const std::string& name = features.name;
@@ -135,61 +136,66 @@ class Hdf5Writer : public FeatureWriter {
       throw IoError(options_.output + ": writing image '" + name + "' would delete image '" +
                     *nested + "' (a group inside it)");
     }
-    if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0)
-      H5Ldelete(file_, name.c_str(), H5P_DEFAULT);
-    const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    H5Pset_create_intermediate_group(lcpl, 1);
-    const hid_t group = H5Gcreate2(file_, name.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT);
-    H5Pclose(lcpl);
-    if (group < 0) {
-      throw IoError(options_.output + ": cannot create group '" + name + "': " + Hdf5Reason());
-    }
-    std::string reason;
-    for (const auto& a : arrays) {
-      std::vector<hsize_t> dims(a.shape.begin(), a.shape.end());
-      const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-      const hid_t set = H5Dcreate2(group,
-                                   a.name.c_str(),
-                                   Hdf5FileType(a.descr),
-                                   space,
-                                   H5P_DEFAULT,
-                                   H5P_DEFAULT,
-                                   H5P_DEFAULT);
-      if (set < 0 ||
-          (!a.data.empty() &&
-           H5Dwrite(set, Hdf5NativeType(a.descr), H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) <
-               0)) {
-        reason = Hdf5Reason();
-      }
-      if (set >= 0) H5Dclose(set);
-      H5Sclose(space);
-      if (!reason.empty()) break;
-    }
-    H5Gclose(group);
+    if (H5Lexists(file_.get(), name.c_str(), H5P_DEFAULT) > 0)
+      H5Ldelete(file_.get(), name.c_str(), H5P_DEFAULT);
+    const std::string reason = WriteGroup(name, arrays);
     if (!reason.empty()) {
-      H5Ldelete(file_, name.c_str(), H5P_DEFAULT);
+      H5Ldelete(file_.get(), name.c_str(), H5P_DEFAULT);
       throw IoError(options_.output + ": cannot write the datasets of '" + name + "': " + reason);
     }
     names_.insert(name);
   }
 
   void Checkpoint() override {
-    if (file_ < 0) return;
+    if (!file_.valid()) return;
     Close();
     CopyFileAtomic(tmp_, options_.output);
     Open();
   }
 
   void Commit() override {
-    if (file_ < 0) return;
+    if (!file_.valid()) return;
     Close();
     RenameFile(tmp_, options_.output);
   }
 
  private:
+  // Creates the group `name` holding `arrays`; "" when written, else HDF5's reason (the group
+  // is then incomplete). Throws IoError when the group cannot be created.
+  std::string WriteGroup(const std::string& name, const std::vector<NpyArray>& arrays) {
+    const Hdf5Handle lcpl(H5Pcreate(H5P_LINK_CREATE));
+    H5Pset_create_intermediate_group(lcpl.get(), 1);
+    const Hdf5Handle group(
+        H5Gcreate2(file_.get(), name.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT));
+    if (!group.valid()) {
+      throw IoError(options_.output + ": cannot create group '" + name + "': " + Hdf5Reason());
+    }
+    for (const auto& a : arrays) {
+      std::vector<hsize_t> dims(a.shape.begin(), a.shape.end());
+      const Hdf5Handle space(
+          H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+      const Hdf5Handle set(H5Dcreate2(group.get(),
+                                      a.name.c_str(),
+                                      Hdf5FileType(a.descr),
+                                      space.get(),
+                                      H5P_DEFAULT,
+                                      H5P_DEFAULT,
+                                      H5P_DEFAULT));
+      if (!set.valid() || (!a.data.empty() && H5Dwrite(set.get(),
+                                                        Hdf5NativeType(a.descr),
+                                                        H5S_ALL,
+                                                        H5S_ALL,
+                                                        H5P_DEFAULT,
+                                                        a.data.data()) < 0)) {
+        return Hdf5Reason();
+      }
+    }
+    return "";
+  }
+
   void Open() {
-    file_ = H5Fopen(tmp_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    if (file_ < 0) {
+    file_ = Hdf5Handle(H5Fopen(tmp_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+    if (!file_.valid()) {
       const std::string reason = Hdf5Reason();
       std::remove(tmp_.c_str());
       throw IoError(options_.output + ": cannot open the HDF5 file " + tmp_ + ": " + reason);
@@ -199,11 +205,10 @@ class Hdf5Writer : public FeatureWriter {
   // Flushes and closes the working file; throws IoError with HDF5's reason (the working file
   // is then removed; <output> keeps its last checkpoint).
   void Close() {
-    const herr_t flushed = H5Fflush(file_, H5F_SCOPE_GLOBAL);
+    const herr_t flushed = H5Fflush(file_.get(), H5F_SCOPE_GLOBAL);
     std::string reason = flushed < 0 ? Hdf5Reason() : "";
-    const herr_t closed = H5Fclose(file_);
+    const herr_t closed = file_.Close();
     if (closed < 0 && reason.empty()) reason = Hdf5Reason();
-    file_ = -1;
     if (flushed < 0 || closed < 0) {
       std::remove(tmp_.c_str());
       throw IoError(options_.output + ": cannot finish the HDF5 file: " + reason);
@@ -211,9 +216,8 @@ class Hdf5Writer : public FeatureWriter {
   }
 
   void Abandon() {
-    if (file_ >= 0) {
-      H5Fclose(file_);
-      file_ = -1;
+    if (file_.valid()) {
+      file_.Close();
       std::remove(tmp_.c_str());
     }
   }
@@ -225,12 +229,12 @@ class Hdf5Writer : public FeatureWriter {
       (void)value;
       keys.push_back(key);
     }
-    const std::optional<std::string> listed = ReadStringAttribute(file_, kSettingsKeys);
+    const std::optional<std::string> listed = ReadStringAttribute(file_.get(), kSettingsKeys);
     if (listed) {
       for (const auto& key : SplitKeys(*listed)) keys.push_back(key);
     }
     std::map<std::string, std::optional<std::string>> recorded;
-    for (const auto& key : keys) recorded[key] = ReadStringAttribute(file_, key);
+    for (const auto& key : keys) recorded[key] = ReadStringAttribute(file_.get(), key);
     const std::string mismatch =
         CompareSettings(options_.output, keys, recorded, options_.attributes, listed.has_value());
     if (!mismatch.empty()) {
@@ -241,10 +245,10 @@ class Hdf5Writer : public FeatureWriter {
 
   void WriteRootAttributes() {
     for (const auto& [key, value] : options_.attributes) {
-      WriteStringAttribute(file_, key, value, options_.output);
+      WriteStringAttribute(file_.get(), key, value, options_.output);
     }
-    WriteStringAttribute(file_, kSettingsKeys, JoinKeys(options_.attributes), options_.output);
-    WriteStringAttribute(file_,
+    WriteStringAttribute(file_.get(), kSettingsKeys, JoinKeys(options_.attributes), options_.output);
+    WriteStringAttribute(file_.get(),
                          "keypoint_convention",
                          "hloc: pixel centres at integer coordinates (x, y); COLMAP = +0.5",
                          options_.output);
@@ -254,7 +258,7 @@ class Hdf5Writer : public FeatureWriter {
   std::unique_ptr<OutputLock> lock_;
   std::vector<std::string> stale_;
   std::string tmp_;
-  hid_t file_ = -1;
+  Hdf5Handle file_;
   std::set<std::string> names_;
 };
 

@@ -1,27 +1,18 @@
 // SPDX-License-Identifier: MIT
-// .npy / .npz encoders (NumPy format 1.0; PKWARE APPNOTE zip, method 0 = stored).
+// .npy encoder and decoder (NumPy format 1.0 and 2.0 headers; object arrays through pickle.hpp).
 #include "libness/src/io/npy.hpp"
 
-#include <zlib.h>
-
+#include <climits>
 #include <cstring>
-#include <limits>
+#include <fstream>
+#include <sstream>
 
+#include "libness/src/io/pickle.hpp"
 #include "ness/error.hpp"
 
 namespace ness::io {
 
 namespace {
-
-void Put16(std::vector<uint8_t>& out, uint32_t v) {
-  out.push_back(static_cast<uint8_t>(v & 0xff));
-  out.push_back(static_cast<uint8_t>((v >> 8) & 0xff));
-}
-
-void Put32(std::vector<uint8_t>& out, uint32_t v) {
-  Put16(out, v & 0xffff);
-  Put16(out, v >> 16);
-}
 
 uint64_t Product(const std::vector<uint64_t>& shape) {
   uint64_t n = 1;
@@ -43,6 +34,107 @@ NpyArray MakeArray(std::string name,
   a.data.resize(values.size() * sizeof(T));  // x86/ARM hosts are little endian
   if (!values.empty()) std::memcpy(a.data.data(), values.data(), a.data.size());
   return a;
+}
+
+// UTF-32LE code points -> UTF-8 (NumPy '<U' strings; trailing NULs are padding).
+std::string Utf8FromUtf32(const char* p, size_t chars) {
+  std::string out;
+  for (size_t i = 0; i < chars; ++i) {
+    uint32_t c;
+    std::memcpy(&c, p + 4 * i, 4);
+    if (c == 0) break;
+    if (c < 0x80) {
+      out += static_cast<char>(c);
+    } else if (c < 0x800) {
+      out += static_cast<char>(0xc0 | (c >> 6));
+      out += static_cast<char>(0x80 | (c & 0x3f));
+    } else if (c < 0x10000) {
+      out += static_cast<char>(0xe0 | (c >> 12));
+      out += static_cast<char>(0x80 | ((c >> 6) & 0x3f));
+      out += static_cast<char>(0x80 | (c & 0x3f));
+    } else {
+      out += static_cast<char>(0xf0 | (c >> 18));
+      out += static_cast<char>(0x80 | ((c >> 12) & 0x3f));
+      out += static_cast<char>(0x80 | ((c >> 6) & 0x3f));
+      out += static_cast<char>(0x80 | (c & 0x3f));
+    }
+  }
+  return out;
+}
+
+template <typename T>
+double Load(const char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return static_cast<double>(v);
+}
+struct NpyHeader {
+  std::string descr;
+  bool fortran = false;
+  std::vector<int> shape;
+  size_t data_offset = 0;
+};
+
+NpyHeader ParseHeader(const std::string& b, const std::string& what) {
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0)
+    throw IoError(what + " is not a .npy file");
+  const int major = static_cast<unsigned char>(b[6]);
+  size_t len = 0, start = 0;
+  if (major == 1) {
+    len = static_cast<unsigned char>(b[8]) | (static_cast<unsigned char>(b[9]) << 8);
+    start = 10;
+  } else {
+    if (b.size() < 12) throw IoError(what + ": truncated .npy header");
+    for (int k = 0; k < 4; ++k)
+      len |= static_cast<size_t>(static_cast<unsigned char>(b[8 + k])) << (8 * k);
+    start = 12;
+  }
+  if (start + len > b.size()) throw IoError(what + ": truncated .npy header");
+  const std::string h = b.substr(start, len);
+  NpyHeader out;
+  out.data_offset = start + len;
+  // The header is a Python dict literal, e.g. {'descr': '<f8', 'fortran_order': False,
+  // 'shape': (3, 4), }: each value must have the form NumPy writes.
+  auto value_at = [&](const std::string& key) {
+    const size_t k = h.find("'" + key + "'");
+    if (k == std::string::npos) throw IoError(what + ": .npy header lacks '" + key + "'");
+    size_t p = h.find_first_not_of(' ', k + key.size() + 2);
+    if (p == std::string::npos || h[p] != ':') {
+      throw IoError(what + ": malformed .npy header (no ':' after '" + key + "')");
+    }
+    p = h.find_first_not_of(' ', p + 1);
+    if (p == std::string::npos) throw IoError(what + ": malformed .npy header ('" + key + "')");
+    return p;
+  };
+  size_t p = value_at("descr");
+  const size_t close = h[p] == '\'' ? h.find('\'', p + 1) : std::string::npos;
+  if (close == std::string::npos) throw IoError(what + ": unsupported .npy dtype (not a string)");
+  out.descr = h.substr(p + 1, close - p - 1);
+  p = value_at("fortran_order");
+  if (h.compare(p, 4, "True") == 0) {
+    out.fortran = true;
+  } else if (h.compare(p, 5, "False") != 0) {
+    throw IoError(what + ": malformed .npy header ('fortran_order' is not True or False)");
+  }
+  p = value_at("shape");
+  const size_t end = h[p] == '(' ? h.find(')', p) : std::string::npos;
+  if (end == std::string::npos) throw IoError(what + ": malformed .npy header ('shape')");
+  const std::string dims = h.substr(p + 1, end - p - 1);
+  std::stringstream ds(dims);
+  std::string tok;
+  while (std::getline(ds, tok, ',')) {
+    const size_t first = tok.find_first_not_of(' ');
+    if (first == std::string::npos) continue;
+    const size_t last = tok.find_last_not_of(' ');
+    const std::string digits = tok.substr(first, last - first + 1);
+    if (digits.empty() || digits.size() > 10 ||
+        digits.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoll(digits) > INT_MAX) {
+      throw IoError(what + ": .npy shape entry '" + digits + "' is not an integer in [0, 2^31)");
+    }
+    out.shape.push_back(std::stoi(digits));
+  }
+  return out;
 }
 
 }  // namespace
@@ -80,74 +172,134 @@ std::vector<uint8_t> EncodeNpy(const NpyArray& array) {
   header.append(total - preamble - header.size() - 1, ' ');
   header.push_back('\n');
   std::vector<uint8_t> out = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0};
-  Put16(out, static_cast<uint32_t>(header.size()));
+  out.push_back(static_cast<uint8_t>(header.size() & 0xff));  // header length, little endian
+  out.push_back(static_cast<uint8_t>(header.size() >> 8));
   out.insert(out.end(), header.begin(), header.end());
   out.insert(out.end(), array.data.begin(), array.data.end());
   return out;
 }
 
-std::vector<uint8_t> EncodeNpz(const std::vector<NpyArray>& arrays) {
-  constexpr uint64_t kMax = std::numeric_limits<uint32_t>::max();
-  constexpr uint32_t kDosTime = 0, kDosDate = (0 << 9) | (1 << 5) | 1;  // 1980-01-01 00:00
-  std::vector<uint8_t> out, central;
-  for (const auto& array : arrays) {
-    const std::vector<uint8_t> npy = EncodeNpy(array);
-    const std::string name = array.name + ".npy";
-    if (npy.size() >= kMax || out.size() >= kMax) {
-      throw InvalidArgument("npz entry '" + name + "' exceeds 4 GiB (ZIP64 is not supported)");
-    }
-    const uint32_t crc = static_cast<uint32_t>(
-        crc32(crc32(0L, Z_NULL, 0), npy.data(), static_cast<uInt>(npy.size())));
-    const auto offset = static_cast<uint32_t>(out.size());
-    const auto size = static_cast<uint32_t>(npy.size());
-    Put32(out, 0x04034b50);  // local file header
-    Put16(out, 20);          // version needed: 2.0
-    Put16(out, 0);           // flags
-    Put16(out, 0);           // method: stored
-    Put16(out, kDosTime);
-    Put16(out, kDosDate);
-    Put32(out, crc);
-    Put32(out, size);  // compressed
-    Put32(out, size);  // uncompressed
-    Put16(out, static_cast<uint32_t>(name.size()));
-    Put16(out, 0);  // extra field length
-    out.insert(out.end(), name.begin(), name.end());
-    out.insert(out.end(), npy.begin(), npy.end());
 
-    Put32(central, 0x02014b50);  // central directory header
-    Put16(central, 20);          // version made by
-    Put16(central, 20);          // version needed
-    Put16(central, 0);
-    Put16(central, 0);
-    Put16(central, kDosTime);
-    Put16(central, kDosDate);
-    Put32(central, crc);
-    Put32(central, size);
-    Put32(central, size);
-    Put16(central, static_cast<uint32_t>(name.size()));
-    Put16(central, 0);  // extra
-    Put16(central, 0);  // comment
-    Put16(central, 0);  // disk number
-    Put16(central, 0);  // internal attributes
-    Put32(central, 0);  // external attributes
-    Put32(central, offset);
-    central.insert(central.end(), name.begin(), name.end());
+std::string ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open '" + path + "'");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Decodes `count` elements of dtype `descr` ('<f8', '|u1', '<U12', '|S5', '|b1', ...) from raw
+// little-endian bytes into out->data (numbers) or out->strings (string dtypes).
+void DecodeNpyElements(const std::string& raw,
+                       const std::string& descr,
+                       size_t count,
+                       const std::string& what,
+                       DecodedNpyArray* out) {
+  if (descr.size() < 3) throw IoError(what + ": unsupported dtype '" + descr + "'");
+  const char order = descr[0], kind = descr[1];
+  const std::string digits = descr.substr(2);
+  // At most 6 digits: no supported item is larger (and std::stoul cannot overflow).
+  if (digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) {
+    throw IoError(what + ": unsupported dtype '" + descr + "'");
   }
-  if (out.size() + central.size() >= kMax) {
-    throw InvalidArgument("npz archive exceeds 4 GiB (ZIP64 is not supported)");
+  const size_t n = std::stoul(digits);
+  if (order == '>' && n > 1) {
+    throw IoError(what + ": big-endian dtype '" + descr + "' is not supported");
   }
-  const auto central_offset = static_cast<uint32_t>(out.size());
-  const auto central_size = static_cast<uint32_t>(central.size());
-  out.insert(out.end(), central.begin(), central.end());
-  Put32(out, 0x06054b50);  // end of central directory
-  Put16(out, 0);
-  Put16(out, 0);
-  Put16(out, static_cast<uint32_t>(arrays.size()));
-  Put16(out, static_cast<uint32_t>(arrays.size()));
-  Put32(out, central_size);
-  Put32(out, central_offset);
-  Put16(out, 0);  // comment length
-  return out;
+  const size_t size = kind == 'U' ? 4 * n : n;
+  if (size == 0 || raw.size() / size < count) throw IoError(what + ": array data is truncated");
+  out->data.clear();
+  out->strings.clear();
+  if (kind == 'U' || kind == 'S') {
+    for (size_t i = 0; i < count; ++i) {
+      const char* p = raw.data() + i * size;
+      if (kind == 'U') {
+        out->strings.push_back(Utf8FromUtf32(p, n));
+      } else {
+        out->strings.emplace_back(p, strnlen(p, n));
+      }
+    }
+    return;
+  }
+  out->data.resize(count);
+  for (size_t i = 0; i < count; ++i) {
+    const char* p = raw.data() + i * size;
+    double v;
+    if (kind == 'f' && n == 8) {
+      v = Load<double>(p);
+    } else if (kind == 'f' && n == 4) {
+      v = Load<float>(p);
+    } else if (kind == 'i' && n == 1) {
+      v = Load<int8_t>(p);
+    } else if (kind == 'i' && n == 2) {
+      v = Load<int16_t>(p);
+    } else if (kind == 'i' && n == 4) {
+      v = Load<int32_t>(p);
+    } else if (kind == 'i' && n == 8) {
+      v = Load<int64_t>(p);
+    } else if ((kind == 'u' || kind == 'b') && n == 1) {
+      v = Load<uint8_t>(p);
+    } else if (kind == 'u' && n == 2) {
+      v = Load<uint16_t>(p);
+    } else if (kind == 'u' && n == 4) {
+      v = Load<uint32_t>(p);
+    } else if (kind == 'u' && n == 8) {
+      v = Load<uint64_t>(p);
+    } else {
+      throw IoError(what + ": unsupported dtype '" + descr + "'");
+    }
+    out->data[i] = v;
+  }
+}
+
+size_t NpyElementCount(const std::vector<int>& shape, size_t limit, const std::string& what) {
+  size_t count = 1;
+  for (int d : shape) {
+    if (d < 0) throw IoError(what + ": negative array dimension");
+    if (d == 0) return 0;
+    if (count > limit / static_cast<size_t>(d)) {
+      throw IoError(what + ": the array's shape holds more elements than its data");
+    }
+    count *= static_cast<size_t>(d);
+  }
+  return count;
+}
+
+NpyContent ParseNpy(const std::string& b, const std::string& what) {
+  const NpyHeader h = ParseHeader(b, what);
+  if (h.fortran) throw IoError(what + ": Fortran-order arrays are not supported");
+  // Every element takes at least one byte of the file.
+  const size_t count = NpyElementCount(h.shape, b.size(), what);
+  if (h.descr.find('O') == std::string::npos) {
+    NpyContent c;
+    c.array.shape = h.shape;
+    std::string descr = h.descr;
+    if (descr[0] == '=') descr[0] = '<';
+    DecodeNpyElements(b.substr(h.data_offset), descr, count, what, &c.array);
+    return c;
+  }
+  NpyContent c = ParsePickledObjectArray(b.substr(h.data_offset), what);
+  if (c.objects.size() != count) {
+    throw IoError(what + ": object array holds " + std::to_string(c.objects.size()) +
+                  " elements, its shape " + std::to_string(count));
+  }
+  return c;
+}
+
+DecodedNpyArray ReadNpyArray(const std::string& path) {
+  NpyContent c = ParseNpy(ReadFileBytes(path), "'" + path + "'");
+  if (c.is_object) throw IoError("'" + path + "' holds pickled objects, not a numeric array");
+  if (!c.array.strings.empty()) throw IoError("'" + path + "' holds strings, not numbers");
+  return std::move(c.array);
+}
+
+std::map<std::string, DecodedNpyArray> ReadNpyPickledDict(const std::string& path) {
+  const std::string b = ReadFileBytes(path);
+  const NpyHeader h = ParseHeader(b, "'" + path + "'");
+  if (h.descr.find('O') == std::string::npos) {
+    throw IoError("'" + path + "' holds a numeric array, not a pickled dict");
+  }
+  return ParsePickledArrayDict(b.substr(h.data_offset), "'" + path + "'");
 }
 
 }  // namespace ness::io

@@ -20,6 +20,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "libness/src/io/feature_arrays.hpp"
+#include "libness/src/io/npz.hpp"
 #include "libness/src/io/output_lock.hpp"
 #include "libness/src/io/output_settings.hpp"
 #include "libness/src/io/writers.hpp"

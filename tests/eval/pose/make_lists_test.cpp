@@ -6,7 +6,6 @@
 #include "ness/eval/make_lists.hpp"
 
 #include <gtest/gtest.h>
-#include <hdf5.h>
 
 #include <Eigen/Geometry>
 #include <cstdlib>
@@ -18,6 +17,7 @@
 #include "ness/error.hpp"
 #include "ness/eval/pose_pairs.hpp"
 
+#include "libness/src/eval/pose/calibration_io.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {
@@ -253,21 +253,10 @@ TEST(MakeListsScanNet, SceneListValSplitAndErrors) {
 // ---------------------------------------------------------------- IMC-PT
 
 void WriteCalibH5(const fs::path& p) {
-  fs::create_directories(p.parent_path());
-  const hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  const double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, T[3] = {0, 0, 1},
-               K[9] = {700, 0, 400, 0, 700, 300, 0, 0, 1};
-  for (auto [name, data, n] :
-       {std::make_tuple("R", R, 9), std::make_tuple("T", T, 3), std::make_tuple("K", K, 9)}) {
-    hsize_t dims[1] = {static_cast<hsize_t>(n)};
-    const hid_t space = H5Screate_simple(1, dims, nullptr);
-    const hid_t ds =
-        H5Dcreate2(f, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-    H5Dclose(ds);
-    H5Sclose(space);
-  }
-  H5Fclose(f);
+  pose_internal::WriteH5Doubles(p.string(),
+                                {{"R", {9}, {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+                                 {"T", {3}, {0, 0, 1}},
+                                 {"K", {9}, {700, 0, 400, 0, 700, 300, 0, 0, 1}}});
 }
 
 TEST(MakeListsImcPt, ValPairsFromVisibilityKeys) {

@@ -5,7 +5,6 @@
 #include "ness/eval/pose_pairs.hpp"
 
 #include <gtest/gtest.h>
-#include <hdf5.h>
 
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -14,6 +13,7 @@
 #include "ness/error.hpp"
 #include "ness/eval/pose_eval.hpp"
 
+#include "libness/src/eval/pose/calibration_io.hpp"
 #include "tests/eval/pose/npy_fixtures.hpp"
 #include "tests/eval/pose/synthetic_scene.hpp"
 #include "tests/test_util.hpp"
@@ -38,19 +38,11 @@ void WriteHex(const fs::path& p, const char* hex) {
 
 void WriteH5(const fs::path& p,
              const std::vector<std::pair<std::string, std::vector<double>>>& sets) {
-  fs::create_directories(p.parent_path());
-  const hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  ASSERT_GE(f, 0);
+  std::vector<pose_internal::H5Dataset> datasets;
   for (const auto& [name, v] : sets) {
-    hsize_t dims[2] = {v.size() == 3 ? 3u : 3u, v.size() == 3 ? 1u : 3u};
-    const hid_t space = H5Screate_simple(v.size() == 3 ? 1 : 2, dims, nullptr);
-    const hid_t ds = H5Dcreate2(
-        f, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Dclose(ds);
-    H5Sclose(space);
+    datasets.push_back({name, v.size() == 3 ? std::vector<size_t>{3} : std::vector<size_t>{3, 3}, v});
   }
-  H5Fclose(f);
+  pose_internal::WriteH5Doubles(p.string(), datasets);
 }
 
 void ExpectNear(const cv::Matx33d& a, const cv::Matx33d& b, double tol) {

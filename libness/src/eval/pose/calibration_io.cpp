@@ -13,8 +13,9 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "libness/src/io/hdf5_handle.hpp"
 #include "libness/src/io/npy.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/npz.hpp"
 
 namespace ness::pose_internal {
 namespace {
@@ -32,35 +33,23 @@ cv::Matx33d ToMatx33(const std::vector<double>& v, size_t offset, size_t stride)
 std::vector<double> ReadH5Doubles(const std::string& path,
                                   const std::string& dataset,
                                   size_t count) {
-  H5E_auto2_t old_func;
-  void* old_data;
-  H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through IoError
   std::vector<double> out(count);
-  std::string error;
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) {
-    error = "cannot open HDF5 file";
-  } else {
-    const hid_t ds = H5Dopen2(file, dataset.c_str(), H5P_DEFAULT);
-    if (ds < 0) {
-      error = "no dataset '" + dataset + "'";
-    } else {
-      const hid_t space = H5Dget_space(ds);
-      const hssize_t n = H5Sget_simple_extent_npoints(space);
-      if (n != static_cast<hssize_t>(count)) {
-        error = "dataset '" + dataset + "' has " + std::to_string(n) + " elements, expected " +
-                std::to_string(count);
-      } else if (H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
-        error = "cannot read dataset '" + dataset + "' as numbers";
-      }
-      H5Sclose(space);
-      H5Dclose(ds);
+  {
+    const io::Hdf5ErrorsSilenced quiet;  // errors are reported through IoError
+    const io::Hdf5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+    if (!file.valid()) throw IoError("'" + path + "': cannot open HDF5 file");
+    const io::Hdf5Handle ds(H5Dopen2(file.get(), dataset.c_str(), H5P_DEFAULT));
+    if (!ds.valid()) throw IoError("'" + path + "': no dataset '" + dataset + "'");
+    const io::Hdf5Handle space(H5Dget_space(ds.get()));
+    const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+    if (n != static_cast<hssize_t>(count)) {
+      throw IoError("'" + path + "': dataset '" + dataset + "' has " + std::to_string(n) +
+                    " elements, expected " + std::to_string(count));
     }
-    H5Fclose(file);
+    if (H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
+      throw IoError("'" + path + "': cannot read dataset '" + dataset + "' as numbers");
+    }
   }
-  H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
-  if (!error.empty()) throw IoError("'" + path + "': " + error);
   for (double v : out) {
     if (!std::isfinite(v)) throw IoError("'" + path + "': dataset '" + dataset + "' is not finite");
   }
@@ -77,19 +66,19 @@ Calibration ReadImcPtCalibration(const std::string& path) {
 }
 
 Calibration ReadMegaDepthCalibration(const std::string& path) {
-  std::map<std::string, NpyArray> dict;
+  std::map<std::string, io::DecodedNpyArray> dict;
   const bool npz = path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0;
   if (npz) {
-    for (const auto& [name, bytes] : ReadNpzEntries(path)) {
+    for (const auto& [name, bytes] : io::ReadNpzEntries(path)) {
       if (name != "extrinsics" && name != "intrinsics") continue;
-      NpyContent c = ParseNpy(bytes, "'" + path + "' entry '" + name + "'");
+      io::NpyContent c = io::ParseNpy(bytes, "'" + path + "' entry '" + name + "'");
       if (c.is_object || c.array.data.empty()) {
         throw IoError("'" + path + "': entry '" + name + "' is not a numeric array");
       }
       dict[name] = std::move(c.array);
     }
   } else {
-    dict = ReadNpyPickledDict(path);
+    dict = io::ReadNpyPickledDict(path);
   }
   const char* container = npz ? "the archive" : "the dict";
   const auto ext = dict.find("extrinsics");
@@ -139,30 +128,40 @@ std::vector<double> ReadMatrixText(const std::string& path, int rows, int cols) 
   return out;
 }
 
+// Writes every dataset into `file`; false on the first failure.
+bool WriteH5Datasets(const io::Hdf5Handle& file, const std::vector<H5Dataset>& datasets) {
+  for (const H5Dataset& d : datasets) {
+    std::vector<hsize_t> dims(d.shape.begin(), d.shape.end());
+    const io::Hdf5Handle space(
+        H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+    const io::Hdf5Handle set(H5Dcreate2(file.get(),
+                                        d.name.c_str(),
+                                        H5T_IEEE_F64LE,
+                                        space.get(),
+                                        H5P_DEFAULT,
+                                        H5P_DEFAULT,
+                                        H5P_DEFAULT));
+    if (!space.valid() || !set.valid() ||
+        H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, d.values.data()) <
+            0) {
+      return false;
+    }
+  }
+  return true;
+}
+
 void WriteH5Doubles(const std::string& path, const std::vector<H5Dataset>& datasets) {
   io::CreateParentDirectories(path);
   const std::string tmp = io::TempPathFor(path);
-  H5E_auto2_t old_func;
-  void* old_data;
-  H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   bool ok = false;
-  const hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (file >= 0) {
-    ok = true;
-    for (const H5Dataset& d : datasets) {
-      std::vector<hsize_t> dims(d.shape.begin(), d.shape.end());
-      const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-      const hid_t set = H5Dcreate2(
-          file, d.name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-      ok = ok && space >= 0 && set >= 0 &&
-           H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, d.values.data()) >= 0;
-      if (set >= 0) H5Dclose(set);
-      if (space >= 0) H5Sclose(space);
+  {
+    const io::Hdf5ErrorsSilenced quiet;
+    io::Hdf5Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    if (file.valid()) {
+      ok = WriteH5Datasets(file, datasets);
+      ok = file.Close() >= 0 && ok;
     }
-    ok = H5Fclose(file) >= 0 && ok;
   }
-  H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
   if (!ok) {
     std::remove(tmp.c_str());
     throw IoError("cannot write HDF5 file '" + path + "'");

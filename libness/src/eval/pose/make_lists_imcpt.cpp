@@ -15,7 +15,9 @@
 #include "libness/src/eval/pose/calibration_io.hpp"
 #include "libness/src/eval/pose/colmap_model.hpp"
 #include "libness/src/eval/pose/make_lists_internal.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/hdf5_handle.hpp"
+#include "libness/src/io/npy.hpp"
+#include "libness/src/io/pickle.hpp"
 
 namespace ness::pose_internal {
 namespace {
@@ -35,11 +37,11 @@ void AddValScene(const MakeListsOptions& o, const std::string& scene, PairList* 
   probe.close();
   std::ifstream in(keys, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  NpyContent c = ParseNpy(bytes, "'" + keys.string() + "'");
+  io::NpyContent c = io::ParseNpy(bytes, "'" + keys.string() + "'");
   std::vector<std::string> names;
   if (c.is_object) {
     for (const auto& v : c.objects) {
-      if (v.kind != NpyValue::kString)
+      if (v.kind != io::NpyValue::kString)
         throw IoError("'" + keys.string() + "': an element is not a string");
       names.push_back(v.text);
     }
@@ -79,54 +81,39 @@ void AddValScene(const MakeListsOptions& o, const std::string& scene, PairList* 
 // The pickled object of a deepdish / PyTables file: the bytes of the first row of the dataset
 // "data" (or of the file's only dataset), stored as variable-length uint8 (an ObjectAtom VLArray).
 std::string ReadPickledH5(const std::string& path) {
-  H5E_auto2_t old_func;
-  void* old_data;
-  H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  std::string error, out;
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) {
-    error = "cannot open HDF5 file";
-  } else {
-    std::string name = "data";
-    if (H5Lexists(file, "data", H5P_DEFAULT) <= 0) {
-      hsize_t n = 0;
-      H5Gget_num_objs(file, &n);
-      name.clear();
-      if (n == 1) {
-        char buf[256] = {0};
-        H5Gget_objname_by_idx(file, 0, buf, sizeof(buf) - 1);
-        name = buf;
-      }
+  const io::Hdf5ErrorsSilenced quiet;
+  const io::Hdf5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!file.valid()) throw IoError("'" + path + "': cannot open HDF5 file");
+  std::string name = "data";
+  if (H5Lexists(file.get(), "data", H5P_DEFAULT) <= 0) {
+    hsize_t n = 0;
+    H5Gget_num_objs(file.get(), &n);
+    name.clear();
+    if (n == 1) {
+      char buf[256] = {0};
+      H5Gget_objname_by_idx(file.get(), 0, buf, sizeof(buf) - 1);
+      name = buf;
     }
-    const hid_t ds = name.empty() ? -1 : H5Dopen2(file, name.c_str(), H5P_DEFAULT);
-    if (ds < 0) {
-      error = "no dataset 'data' (a deepdish-pickled pair dict) and not exactly one dataset";
-    } else {
-      const hid_t type = H5Dget_type(ds);
-      const hid_t space = H5Dget_space(ds);
-      const hssize_t rows = H5Sget_simple_extent_npoints(space);
-      if (H5Tget_class(type) != H5T_VLEN || rows < 1) {
-        error = "dataset '" + name + "' is not a variable-length byte array (pickled object)";
-      } else {
-        std::vector<hvl_t> vl(rows);
-        const hid_t mem = H5Tvlen_create(H5T_NATIVE_UCHAR);
-        if (H5Dread(ds, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, vl.data()) < 0) {
-          error = "cannot read dataset '" + name + "'";
-        } else {
-          out.assign(static_cast<const char*>(vl[0].p), vl[0].len);
-          H5Dvlen_reclaim(mem, space, H5P_DEFAULT, vl.data());
-        }
-        H5Tclose(mem);
-      }
-      H5Sclose(space);
-      H5Tclose(type);
-      H5Dclose(ds);
-    }
-    H5Fclose(file);
   }
-  H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
-  if (!error.empty()) throw IoError("'" + path + "': " + error);
+  const io::Hdf5Handle ds(name.empty() ? -1 : H5Dopen2(file.get(), name.c_str(), H5P_DEFAULT));
+  if (!ds.valid()) {
+    throw IoError("'" + path +
+                  "': no dataset 'data' (a deepdish-pickled pair dict) and not exactly one dataset");
+  }
+  const io::Hdf5Handle type(H5Dget_type(ds.get()));
+  const io::Hdf5Handle space(H5Dget_space(ds.get()));
+  const hssize_t rows = H5Sget_simple_extent_npoints(space.get());
+  if (H5Tget_class(type.get()) != H5T_VLEN || rows < 1) {
+    throw IoError("'" + path + "': dataset '" + name +
+                  "' is not a variable-length byte array (pickled object)");
+  }
+  std::vector<hvl_t> vl(rows);
+  const io::Hdf5Handle mem(H5Tvlen_create(H5T_NATIVE_UCHAR));
+  if (H5Dread(ds.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, vl.data()) < 0) {
+    throw IoError("'" + path + "': cannot read dataset '" + name + "'");
+  }
+  std::string out(static_cast<const char*>(vl[0].p), vl[0].len);
+  H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, vl.data());
   return out;
 }
 
@@ -138,7 +125,7 @@ void AddTestScene(const MakeListsOptions& o, const std::string& scene, PairList*
   const fs::path test_dir = fs::path(o.root) / "imw-2020-test" / scene;
   const auto images = ReadColmapImages(images_bin);
   const auto cameras = ReadColmapCameras(cameras_bin);
-  const auto entries = ParsePickledPairDict(ReadPickledH5(pair_file), "'" + pair_file + "'");
+  const auto entries = io::ParsePickledPairDict(ReadPickledH5(pair_file), "'" + pair_file + "'");
   std::set<std::string> test_names;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(test_dir, ec)) {

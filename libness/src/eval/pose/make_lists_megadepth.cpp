@@ -12,7 +12,8 @@
 #include "libness/src/eval/pose/calibration_io.hpp"
 #include "libness/src/eval/pose/list_sampling.hpp"
 #include "libness/src/eval/pose/make_lists_internal.hpp"
-#include "libness/src/pose/npy_reader.hpp"
+#include "libness/src/io/npy.hpp"
+#include "libness/src/io/npz.hpp"
 
 namespace ness::pose_internal {
 namespace {
@@ -26,16 +27,16 @@ struct SceneInfo {
   size_t n = 0;
 };
 
-NpyContent Entry(const std::map<std::string, std::string>& entries,
+io::NpyContent Entry(const std::map<std::string, std::string>& entries,
                  const std::string& file,
                  const std::string& name) {
   const auto it = entries.find(name);
   if (it == entries.end()) throw IoError("'" + file + "': scene_info lacks '" + name + "'");
-  return ParseNpy(it->second, "'" + file + "' entry '" + name + "'");
+  return io::ParseNpy(it->second, "'" + file + "' entry '" + name + "'");
 }
 
 // A per-image string array: '<U' strings or an object array of str / None.
-std::vector<std::optional<std::string>> Strings(const NpyContent& c, const std::string& what) {
+std::vector<std::optional<std::string>> Strings(const io::NpyContent& c, const std::string& what) {
   std::vector<std::optional<std::string>> out;
   if (!c.is_object) {
     if (c.array.strings.empty() && !c.array.data.empty())
@@ -43,10 +44,10 @@ std::vector<std::optional<std::string>> Strings(const NpyContent& c, const std::
     for (const auto& s : c.array.strings) out.emplace_back(s);
     return out;
   }
-  for (const NpyValue& v : c.objects) {
-    if (v.kind == NpyValue::kString) {
+  for (const io::NpyValue& v : c.objects) {
+    if (v.kind == io::NpyValue::kString) {
       out.emplace_back(v.text);
-    } else if (v.kind == NpyValue::kNone) {
+    } else if (v.kind == io::NpyValue::kNone) {
       out.emplace_back(std::nullopt);
     } else {
       throw IoError(what + " holds an element that is neither a path nor None");
@@ -57,7 +58,7 @@ std::vector<std::optional<std::string>> Strings(const NpyContent& c, const std::
 
 // Per-image matrices of `size` values: a numeric (n, r, c) array or an object array of arrays /
 // None.
-std::vector<std::optional<std::vector<double>>> Matrices(const NpyContent& c,
+std::vector<std::optional<std::vector<double>>> Matrices(const io::NpyContent& c,
                                                          size_t size,
                                                          const std::string& what) {
   std::vector<std::optional<std::vector<double>>> out;
@@ -70,10 +71,10 @@ std::vector<std::optional<std::vector<double>>> Matrices(const NpyContent& c,
     }
     return out;
   }
-  for (const NpyValue& v : c.objects) {
-    if (v.kind == NpyValue::kNone) {
+  for (const io::NpyValue& v : c.objects) {
+    if (v.kind == io::NpyValue::kNone) {
       out.emplace_back(std::nullopt);
-    } else if (v.kind == NpyValue::kArray && v.array.data.size() == size) {
+    } else if (v.kind == io::NpyValue::kArray && v.array.data.size() == size) {
       out.emplace_back(v.array.data);
     } else {
       throw IoError(what + " holds an element that is neither a " + std::to_string(size) +
@@ -84,14 +85,14 @@ std::vector<std::optional<std::vector<double>>> Matrices(const NpyContent& c,
 }
 
 SceneInfo ReadSceneInfo(const std::string& file) {
-  const auto entries = ReadNpzEntries(file);
+  const auto entries = io::ReadNpzEntries(file);
   SceneInfo s;
   const std::string w = "'" + file + "': ";
   s.image_paths = Strings(Entry(entries, file, "image_paths"), w + "'image_paths'");
   s.depth_paths = Strings(Entry(entries, file, "depth_paths"), w + "'depth_paths'");
   s.intrinsics = Matrices(Entry(entries, file, "intrinsics"), 9, w + "'intrinsics'");
   s.poses = Matrices(Entry(entries, file, "poses"), 16, w + "'poses'");
-  const NpyContent ov = Entry(entries, file, "overlap_matrix");
+  const io::NpyContent ov = Entry(entries, file, "overlap_matrix");
   s.n = s.image_paths.size();
   if (ov.is_object || ov.array.shape.size() != 2 || ov.array.shape[0] != static_cast<int>(s.n) ||
       ov.array.shape[1] != static_cast<int>(s.n)) {
