@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Helpers shared by several commands: subcommand groups (`ness eval ...`, `ness make-benchmark
-// ...`), the default NeSS-ST model, --score-threshold and range checks of numeric options.
+// ...`), the default NeSS-ST model, the feature options, --score-threshold and range checks of
+// numeric options.
 #include <cstdio>
 
 #include "ness/error.hpp"
@@ -17,6 +18,11 @@ CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::st
   CLI::App* group = parent.add_subcommand(name, help);
   group->require_subcommand(1);
   return group;
+}
+
+CLI::App* AddEvalSubcommand(CLI::App& app, const std::string& name, const std::string& help) {
+  return GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols")
+      ->add_subcommand(name, help);
 }
 
 void DefaultModelFor(const std::string& detector, std::string* model) {
@@ -49,6 +55,34 @@ void ApplyScoreThreshold(const std::string& detector,
   } else {
     *score_threshold = arg.value;
   }
+}
+
+void AddFeatureOptions(CLI::App* command,
+                       FeatureOptions* features,
+                       ScoreThresholdArg* threshold,
+                       const std::string& detector_help,
+                       const std::string& descriptor_help,
+                       bool with_patch_size) {
+  command->add_option("--detector", features->detector, detector_help)->required();
+  command->add_option("--num-keypoints", features->num_keypoints, "top-k keypoints (2048)");
+  command->add_option("--descriptor", features->descriptor, descriptor_help);
+  if (with_patch_size) {
+    command->add_option(
+        "--patch-size",
+        features->patch_size,
+        "descriptor support size in px (cv::KeyPoint::size), in (0, 1024] (default 12)");
+  }
+  command->add_option("--model", features->model, "NeSS-ST model file (default the shipped model)");
+  AddScoreThresholdOption(command, threshold);
+}
+
+void ApplyFeatureArgs(const ScoreThresholdArg& threshold, FeatureOptions* features) {
+  ApplyScoreThreshold(features->detector,
+                      threshold,
+                      &features->score_threshold,
+                      &features->stability_saliency_threshold,
+                      &features->ness_saliency_threshold);
+  DefaultModelFor(features->detector, &features->model);
 }
 
 void RequireRange(const std::string& option, double value, double lo, double hi) {

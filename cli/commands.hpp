@@ -8,6 +8,7 @@
 
 #include "ness/device.hpp"
 #include "ness/error.hpp"
+#include "ness/eval/eval_features.hpp"
 
 namespace ness::cli {
 
@@ -30,6 +31,9 @@ void AddDeviceOptions(CLI::App* command, DeviceOptions* options);
 // subcommands under one group (`ness eval homography` / `ness eval pose`, `ness make-benchmark`).
 CLI::App* GetOrAddGroup(CLI::App& parent, const std::string& name, const std::string& help);
 
+// The subcommand `name` of the `ness eval` group (the group is created on first use).
+CLI::App* AddEvalSubcommand(CLI::App& app, const std::string& name, const std::string& help);
+
 // ness-st without --model: *model = ness::DefaultModelPath() (the shipped model). Other
 // detectors, or a model already given: unchanged.
 void DefaultModelFor(const std::string& detector, std::string* model);
@@ -50,6 +54,18 @@ void ApplyScoreThreshold(const std::string& detector,
                          float* score_threshold,
                          float* stability_saliency,
                          float* ness_saliency);
+
+// The feature options of `ness eval homography / pose / sfm`, filling *features: --detector
+// (required), --num-keypoints, --descriptor, --patch-size (when `with_patch_size`), --model and
+// --score-threshold (*threshold). The help of --detector and --descriptor is the command's.
+void AddFeatureOptions(CLI::App* command,
+                       FeatureOptions* features,
+                       ScoreThresholdArg* threshold,
+                       const std::string& detector_help,
+                       const std::string& descriptor_help,
+                       bool with_patch_size);
+// ApplyScoreThreshold on *features, then DefaultModelFor.
+void ApplyFeatureArgs(const ScoreThresholdArg& threshold, FeatureOptions* features);
 
 // Throws InvalidArgument "<option> = <value> is out of range [lo, hi]" unless lo <= value <= hi
 // (NaN is out of every range). The ranges are stated in each option's --help text.

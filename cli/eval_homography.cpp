@@ -37,12 +37,7 @@ void Run(Args& a) {
     if (a.threshold < 0) a.eval.ransac.threshold = p.threshold_px;
   }
   a.eval.progress = StderrProgress(a.quiet);
-  ApplyScoreThreshold(a.eval.features.detector,
-                      a.score_threshold,
-                      &a.eval.features.score_threshold,
-                      &a.eval.features.stability_saliency_threshold,
-                      &a.eval.features.ness_saliency_threshold);
-  DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
+  ApplyFeatureArgs(a.score_threshold, &a.eval.features);
   const auto pairs =
       a.pairs.empty() ? ScanHPatchesFolder(a.root) : ReadHomographyPairList(a.pairs, a.root);
   a.eval.dataset = a.dataset;
@@ -103,9 +98,9 @@ void Run(Args& a) {
 }  // namespace
 
 void RegisterEvalHomographyCommand(CLI::App& app) {
-  CLI::App* group = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
   auto a = std::make_shared<Args>();
-  CLI::App* c = group->add_subcommand(
+  CLI::App* c = AddEvalSubcommand(
+      app,
       "homography",
       "HPatches protocol: MMA, repeatability, localisation error, homography accuracy and mAA");
   c->add_option("--root", a->root, "dataset root (HPatches layout, or the base of --pairs paths)")
@@ -114,17 +109,12 @@ void RegisterEvalHomographyCommand(CLI::App& app) {
                 a->pairs,
                 "pair list CSV (,scene_name,image1,image2,h1,h2), e.g. "
                 "data_lists/hpatches/test_pairs.csv; default: every sequence under --root");
-  c->add_option("--detector", a->eval.features.detector, "detector name")->required();
-  c->add_option("--num-keypoints", a->eval.features.num_keypoints, "top-k keypoints (2048)");
-  c->add_option("--descriptor",
-                a->eval.features.descriptor,
-                "shared descriptor: rootsift (default), sift, orb, brisk");
-  c->add_option("--patch-size",
-                a->eval.features.patch_size,
-                "descriptor support size in px (cv::KeyPoint::size), in (0, 1024] (default 12)");
-  c->add_option(
-      "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
-  AddScoreThresholdOption(c, &a->score_threshold);
+  AddFeatureOptions(c,
+                    &a->eval.features,
+                    &a->score_threshold,
+                    "detector name",
+                    "shared descriptor: rootsift (default), sift, orb, brisk",
+                    true);
   c->add_option("--subpixel",
                 a->eval.features.subpixel,
                 "ours: sub-pixel step newton (default), newton-authors, tensor or none");

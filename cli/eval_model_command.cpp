@@ -72,10 +72,9 @@ void Run(Args& a) {
 }  // namespace
 
 void RegisterEvalModelCommand(CLI::App& app) {
-  CLI::App* group = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
   auto a = std::make_shared<Args>();
-  CLI::App* c = group->add_subcommand(
-      "model", "Predicted NeSS against measured lambda on every candidate of held-out images");
+  CLI::App* c = AddEvalSubcommand(
+      app, "model", "Predicted NeSS against measured lambda on every candidate of held-out images");
   c->add_option("inputs", a->inputs, "images, folders or list files")->required();
   c->add_option("--root", a->root, "root of list-file paths");
   c->add_option("--model", a->analysis.model, "NeSS model (default the shipped model)");

@@ -83,12 +83,7 @@ void RunEvalPose(const EvalPoseArgs& a) {
   po.layout = ParsePoseLayout(a.layout);
   po.pixel_offset = a.pixel_offset;
   po.features = a.features;
-  DefaultModelFor(po.features.detector, &po.features.model);
-  ApplyScoreThreshold(po.features.detector,
-                      a.score_threshold,
-                      &po.features.score_threshold,
-                      &po.features.stability_saliency_threshold,
-                      &po.features.ness_saliency_threshold);
+  ApplyFeatureArgs(a.score_threshold, &po.features);
   po.pairs = a.pairs;
   po.root = a.root;
   po.cache = a.cache;
@@ -117,18 +112,15 @@ void RunEvalPose(const EvalPoseArgs& a) {
 
 void RegisterEvalPoseCommand(CLI::App& app) {
   auto a = std::make_shared<EvalPoseArgs>();
-  CLI::App* eval = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
-  CLI::App* c = eval->add_subcommand("pose", "Relative-pose mAA on a pair list with ground truth");
+  CLI::App* c =
+      AddEvalSubcommand(app, "pose", "Relative-pose mAA on a pair list with ground truth");
   c->add_option("--pairs", a->pairs, "pairs text file or IMC-PT/MegaDepth/ScanNet CSV list")
       ->required();
   c->add_option("--root", a->root, "dataset root for relative paths (default: the list's folder)");
   c->add_option("--layout", a->layout, "auto, pairs, imcpt, megadepth, scannet (default: auto)");
   c->add_option("--estimator", a->estimator, "fundamental (OpenCV USAC) or essential (OpenGV)");
-  c->add_option("--detector", a->features.detector, "detector name")->required();
-  c->add_option("--num-keypoints", a->features.num_keypoints, "top-k keypoints (default 2048)");
-  c->add_option("--descriptor", a->features.descriptor, "descriptor (default rootsift)");
-  c->add_option("--model", a->features.model, "NeSS-ST model file (default the shipped model)");
-  AddScoreThresholdOption(c, &a->score_threshold);
+  AddFeatureOptions(
+      c, &a->features, &a->score_threshold, "detector name", "descriptor (default rootsift)", false);
   c->add_option("--ratio", a->ratio, "Lowe ratio (default 0.99 fundamental, 0.90 essential)");
   c->add_option("--threshold", a->threshold, "inlier threshold px (default 0.6 F, 2.2 E)");
   c->add_option("--usac", a->usac, "USAC preset for F: default, accurate, magsac (default magsac)");

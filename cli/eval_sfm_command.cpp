@@ -22,12 +22,7 @@ struct Args {
 };
 
 void Run(Args& a) {
-  ApplyScoreThreshold(a.eval.features.detector,
-                      a.score_threshold,
-                      &a.eval.features.score_threshold,
-                      &a.eval.features.stability_saliency_threshold,
-                      &a.eval.features.ness_saliency_threshold);
-  DefaultModelFor(a.eval.features.detector, &a.eval.features.model);
+  ApplyFeatureArgs(a.score_threshold, &a.eval.features);
   if (a.eval.work_dir.empty()) a.eval.work_dir = a.output + ".work";
   a.eval.progress = StderrProgress(a.quiet, "[ness eval sfm] ");
   const EvalResult r = EvaluateSfm(a.root, a.eval);
@@ -59,25 +54,18 @@ void Run(Args& a) {
 }  // namespace
 
 void RegisterEvalSfmCommand(CLI::App& app) {
-  CLI::App* group = GetOrAddGroup(app, "eval", "Evaluate detectors with the paper's protocols");
   auto a = std::make_shared<Args>();
-  CLI::App* c = group->add_subcommand(
-      "sfm", "COLMAP reconstruction (import, exhaustive matching, mapping) scored against poses");
+  CLI::App* c = AddEvalSubcommand(
+      app, "sfm", "COLMAP reconstruction (import, exhaustive matching, mapping) scored against poses");
   c->add_option(
        "--root", a->root, "a scene (images/ + COLMAP text model in sparse/) or a folder of scenes")
       ->required();
-  c->add_option(
-       "--detector", a->eval.features.detector, "detector name, or colmap-sift (COLMAP's own SIFT)")
-      ->required();
-  c->add_option("--num-keypoints", a->eval.features.num_keypoints, "top-k keypoints (2048)");
-  c->add_option(
-      "--descriptor", a->eval.features.descriptor, "shared descriptor: rootsift (default) or sift");
-  c->add_option("--patch-size",
-                a->eval.features.patch_size,
-                "descriptor support size in px, in (0, 1024] (default 12)");
-  c->add_option(
-      "--model", a->eval.features.model, "NeSS-ST model file (default the shipped model)");
-  AddScoreThresholdOption(c, &a->score_threshold);
+  AddFeatureOptions(c,
+                    &a->eval.features,
+                    &a->score_threshold,
+                    "detector name, or colmap-sift (COLMAP's own SIFT)",
+                    "shared descriptor: rootsift (default) or sift",
+                    true);
   c->add_option("--subpixel",
                 a->eval.features.subpixel,
                 "ours: sub-pixel step newton (default), newton-authors (their absolute gate), "

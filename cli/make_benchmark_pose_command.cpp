@@ -16,21 +16,13 @@ struct Args {
   PoseBenchmarkOptions options;
 };
 
-CLI::App* GroupOf(CLI::App& app, const std::string& name, const std::string& description) {
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
-    if (sub->get_name() == name) return sub;
-  }
-  CLI::App* sub = app.add_subcommand(name, description);
-  sub->require_subcommand(1);
-  return sub;
-}
 
 }  // namespace
 
 void RegisterMakeBenchmarkPoseCommand(CLI::App& app) {
   auto a = std::make_shared<Args>();
   CLI::App* group =
-      GroupOf(app, "make-benchmark", "Write synthetic benchmarks with exact ground truth");
+      GetOrAddGroup(app, "make-benchmark", "Write synthetic benchmarks with exact ground truth");
   CLI::App* c =
       group->add_subcommand("pose", "Two-view piecewise-planar scenes textured with photos");
   c->add_option(

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Shared test helpers: a per-test seed derived from the test's full name (so every test is
-// reproducible and independent of order), random fills, a scratch directory, and the shared
-// Runtime for device tests.
+// reproducible and independent of order), random fills, a scratch directory, file and error
+// helpers, and the shared Runtime for device tests.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -10,10 +10,16 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
 #include <vector>
+
+#include "ness/error.hpp"
 
 #include "host/runtime.hpp"
 
@@ -54,6 +60,65 @@ inline std::filesystem::path ScratchDir() {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// Writes `bytes` to `path` (binary), creating its parent folders.
+inline void WriteFile(const std::filesystem::path& path, const std::string& bytes) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+  EXPECT_TRUE(out.good()) << path;
+}
+
+// The bytes of the file at `path` ("" when it cannot be read).
+inline std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The message of the `E` that `fn` throws; `none` when it throws nothing.
+template <typename E = Error>
+std::string ErrorOf(const std::function<void()>& fn, const std::string& none = "(no error)") {
+  try {
+    fn();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return none;
+}
+
+// Expects `fn` to throw IoError with a message holding every one of `parts`.
+inline void ExpectIoErrorWith(const std::function<void()>& fn,
+                              const std::vector<std::string>& parts) {
+  try {
+    fn();
+    ADD_FAILURE() << "no IoError thrown";
+  } catch (const IoError& e) {
+    for (const auto& p : parts)
+      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what() << " lacks " << p;
+  }
+}
+
+// Expects options.Check to fail with an error naming `field`.
+template <typename Options>
+void ExpectCheckFails(const Options& options, const std::string& field) {
+  std::string error;
+  EXPECT_FALSE(options.Check(&error)) << field;
+  EXPECT_NE(error.find(field), std::string::npos) << error;
+}
+
+// Expects options.Check to refuse `negative`, NaN and infinity in the float `member`, named
+// `field` in the error.
+template <typename Options>
+void ExpectRejectsNegativeAndNonFinite(Options options,
+                                       float Options::*member,
+                                       const std::string& field,
+                                       float negative) {
+  for (float bad :
+       {negative, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    options.*member = bad;
+    ExpectCheckFails(options, field);
+  }
 }
 
 // The device tests run on (default selection or $NESS_DEVICE), with the disk cache off so that

@@ -9,6 +9,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/enum_names.hpp"
+
 namespace ness {
 namespace {
 
@@ -38,26 +40,20 @@ cv::Mat ToGrey8(const cv::Mat& image) {
   return out;
 }
 
+constexpr util::EnumName<DescriptorKind> kDescriptorNames[] = {
+    {DescriptorKind::kNone, "none"},
+    {DescriptorKind::kSift, "sift"},
+    {DescriptorKind::kRootSift, "rootsift"},
+};
+
 }  // namespace
 
-std::string ToString(DescriptorKind kind) {
-  switch (kind) {
-    case DescriptorKind::kNone:
-      return "none";
-    case DescriptorKind::kSift:
-      return "sift";
-    case DescriptorKind::kRootSift:
-      return "rootsift";
-  }
-  return "unknown";
-}
+std::string ToString(DescriptorKind kind) { return util::NameOf(kDescriptorNames, kind, "unknown"); }
 
 DescriptorKind ParseDescriptorKind(const std::string& name) {
-  if (name == "none") return DescriptorKind::kNone;
-  if (name == "sift") return DescriptorKind::kSift;
-  if (name == "rootsift") return DescriptorKind::kRootSift;
+  if (const auto kind = util::ValueNamed(kDescriptorNames, name)) return *kind;
   throw InvalidArgument("Unknown descriptor '" + name +
-                        "'; valid descriptors: none, sift, rootsift");
+                        "'; valid descriptors: " + util::NameList(kDescriptorNames));
 }
 
 bool DescriptorOptions::Check(std::string* error) const {

@@ -6,6 +6,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/enum_names.hpp"
 #include "libness/src/base_detector.hpp"
 #include "libness/src/ness_st_detector.hpp"
 #include "libness/src/stability/stability_detector.hpp"
@@ -13,11 +14,7 @@
 namespace ness {
 namespace {
 
-struct KindName {
-  DetectorKind kind;
-  const char* name;
-};
-constexpr KindName kKindNames[] = {
+constexpr util::EnumName<DetectorKind> kKindNames[] = {
     {DetectorKind::kShiTomasi, "shi-tomasi"},
     {DetectorKind::kHarris, "harris"},
     {DetectorKind::kDoH, "doh"},
@@ -40,20 +37,12 @@ bool Fail(std::string* error,
 
 }  // namespace
 
-std::string ToString(DetectorKind kind) {
-  for (const auto& k : kKindNames)
-    if (k.kind == kind) return k.name;
-  return "unknown";
-}
+std::string ToString(DetectorKind kind) { return util::NameOf(kKindNames, kind, "unknown"); }
 
 DetectorKind ParseDetectorKind(const std::string& name) {
-  std::string valid;
-  for (const auto& k : kKindNames) {
-    if (name == k.name) return k.kind;
-    valid += valid.empty() ? "" : ", ";
-    valid += k.name;
-  }
-  throw InvalidArgument("Unknown detector '" + name + "'; valid detectors: " + valid);
+  if (const auto kind = util::ValueNamed(kKindNames, name)) return *kind;
+  throw InvalidArgument("Unknown detector '" + name +
+                        "'; valid detectors: " + util::NameList(kKindNames));
 }
 
 bool DetectorOptions::Check(std::string* error) const {

@@ -10,28 +10,28 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/enum_names.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/io/writers.hpp"
 
 namespace ness {
 
-std::string ToString(FeatureFormat format) {
-  switch (format) {
-    case FeatureFormat::kHdf5:
-      return "hdf5";
-    case FeatureFormat::kColmap:
-      return "colmap";
-    case FeatureFormat::kNpz:
-      return "npz";
-  }
-  return "?";
-}
+namespace {
+
+constexpr util::EnumName<FeatureFormat> kFormatNames[] = {
+    {FeatureFormat::kHdf5, "hdf5"},
+    {FeatureFormat::kColmap, "colmap"},
+    {FeatureFormat::kNpz, "npz"},
+};
+
+}  // namespace
+
+std::string ToString(FeatureFormat format) { return util::NameOf(kFormatNames, format, "?"); }
 
 FeatureFormat ParseFeatureFormat(const std::string& name) {
-  for (auto f : {FeatureFormat::kHdf5, FeatureFormat::kColmap, FeatureFormat::kNpz}) {
-    if (ToString(f) == name) return f;
-  }
-  throw InvalidArgument("unknown feature format '" + name + "' (valid: hdf5, colmap, npz)");
+  if (const auto format = util::ValueNamed(kFormatNames, name)) return *format;
+  throw InvalidArgument("unknown feature format '" + name + "' (valid: " +
+                        util::NameList(kFormatNames) + ")");
 }
 
 bool FeatureWriterOptions::Check(std::string* error) const {

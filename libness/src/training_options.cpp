@@ -8,16 +8,27 @@
 #include "ness/ness_model.hpp"
 #include "ness/training.hpp"
 
+#include "base/util/enum_names.hpp"
+
 namespace ness {
 
+namespace {
+
+constexpr util::EnumName<TrainingTarget> kTargetNames[] = {
+    {TrainingTarget::kStability, "stability"},
+    {TrainingTarget::kRepeatability, "repeatability"},
+};
+
+}  // namespace
+
 std::string ToString(TrainingTarget target) {
-  return target == TrainingTarget::kStability ? "stability" : "repeatability";
+  return util::NameOf(kTargetNames, target, "repeatability");
 }
 
 TrainingTarget ParseTrainingTarget(const std::string& name) {
-  if (name == "stability") return TrainingTarget::kStability;
-  if (name == "repeatability") return TrainingTarget::kRepeatability;
-  throw InvalidArgument("unknown training target '" + name + "' (valid: stability, repeatability)");
+  if (const auto target = util::ValueNamed(kTargetNames, name)) return *target;
+  throw InvalidArgument("unknown training target '" + name + "' (valid: " +
+                        util::NameList(kTargetNames) + ")");
 }
 
 int TrainingOptions::EffectiveBorder() const {

@@ -30,12 +30,8 @@ TEST(FeatureOptions, ScoreThresholdMustBeFiniteAndNonNegative) {
   FeatureOptions o;
   std::string error;
   EXPECT_TRUE(o.Check(&error)) << error;
-  for (float bad :
-       {-1e-3f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
-    o.score_threshold = bad;
-    EXPECT_FALSE(o.Check(&error));
-    EXPECT_NE(error.find("score_threshold"), std::string::npos) << error;
-  }
+  test::ExpectRejectsNegativeAndNonFinite(
+      o, &FeatureOptions::score_threshold, "score_threshold", -1e-3f);
 }
 
 TEST(FeatureOptions, ScoreThresholdIsInTheCacheSignature) {

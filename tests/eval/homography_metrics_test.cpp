@@ -190,8 +190,7 @@ TEST(HomographyMetrics, RansacOptionsCheck) {
   std::string e;
   EXPECT_TRUE(o.Check(&e));
   o.threshold = 0;
-  EXPECT_FALSE(o.Check(&e));
-  EXPECT_NE(e.find("threshold"), std::string::npos);
+  test::ExpectCheckFails(o, "threshold");
   o = {};
   o.confidence = 1;
   EXPECT_FALSE(o.Check(&e));

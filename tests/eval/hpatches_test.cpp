@@ -17,23 +17,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void Write(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << text;
-}
-
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const IoError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(HPatchesList, ParsesTheAuthorsColumns) {
   const auto dir = test::ScratchDir();
-  Write(dir / "pairs.csv",
+  test::WriteFile(dir / "pairs.csv",
         ",scene_name,image1,image2,h1,h2\n"
         "0,i_a,i_a/1.ppm,i_a/2.ppm,i_a/H_1_2,i_a/H_1_2\n"
         "\n"
@@ -46,7 +32,7 @@ TEST(HPatchesList, ParsesTheAuthorsColumns) {
   EXPECT_EQ(pairs[1].image2, "/data/hp/v_b/6.ppm");
   EXPECT_EQ(pairs[1].homography, "/data/hp/v_b/H_1_6");
   // Columns in another order, without index and h2.
-  Write(dir / "b.csv", "h1,image2,image1,scene_name\nx/H,x/2.ppm,x/1.ppm,x\n");
+  test::WriteFile(dir / "b.csv", "h1,image2,image1,scene_name\nx/H,x/2.ppm,x/1.ppm,x\n");
   const auto b = ReadHomographyPairList((dir / "b.csv").string(), "r");
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].image1, "r/x/1.ppm");
@@ -55,28 +41,28 @@ TEST(HPatchesList, ParsesTheAuthorsColumns) {
 TEST(HPatchesList, MalformedListsNameFileAndLine) {
   const auto dir = test::ScratchDir();
   const std::string f = (dir / "bad.csv").string();
-  Write(f, ",scene_name,image1,image2,h1,h2\n0,a,a/1.ppm,a/2.ppm,a/H_1_2,a/H_1_2\n1,a,a/1.ppm\n");
-  std::string e = ErrorOf([&] { ReadHomographyPairList(f, "."); });
+  test::WriteFile(f, ",scene_name,image1,image2,h1,h2\n0,a,a/1.ppm,a/2.ppm,a/H_1_2,a/H_1_2\n1,a,a/1.ppm\n");
+  std::string e = test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); });
   EXPECT_NE(e.find(f + ":3:"), std::string::npos) << e;
   EXPECT_NE(e.find("got 3"), std::string::npos) << e;
-  Write(f, ",scene,image1,image2,h1,h2\n");
-  e = ErrorOf([&] { ReadHomographyPairList(f, "."); });
+  test::WriteFile(f, ",scene,image1,image2,h1,h2\n");
+  e = test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); });
   EXPECT_NE(e.find(f + ":1:"), std::string::npos) << e;
   EXPECT_NE(e.find("scene_name"), std::string::npos) << e;
-  Write(f, ",scene_name,image1,image2,h1,h2\n0,a,,a/2.ppm,a/H,a/H\n");
-  e = ErrorOf([&] { ReadHomographyPairList(f, "."); });
+  test::WriteFile(f, ",scene_name,image1,image2,h1,h2\n0,a,,a/2.ppm,a/H,a/H\n");
+  e = test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); });
   EXPECT_NE(e.find(f + ":2:"), std::string::npos) << e;
-  Write(f, "");
-  EXPECT_NE(ErrorOf([&] { ReadHomographyPairList(f, "."); }).find(f), std::string::npos);
+  test::WriteFile(f, "");
+  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); }).find(f), std::string::npos);
   EXPECT_NE(
-      ErrorOf([&] { ReadHomographyPairList((dir / "none.csv").string(), "."); }).find("none.csv"),
+      test::ErrorOf<IoError>([&] { ReadHomographyPairList((dir / "none.csv").string(), "."); }).find("none.csv"),
       std::string::npos);
 }
 
 TEST(HPatchesList, HomographyFiles) {
   const auto dir = test::ScratchDir();
   const std::string f = (dir / "H_1_2").string();
-  Write(f, "1 0 5\n0 1 -2.5e0\n0 0 1\n");
+  test::WriteFile(f, "1 0 5\n0 1 -2.5e0\n0 0 1\n");
   const cv::Matx33d h = ReadHomographyFile(f);
   EXPECT_DOUBLE_EQ(h(0, 2), 5);
   EXPECT_DOUBLE_EQ(h(1, 2), -2.5);
@@ -84,21 +70,21 @@ TEST(HPatchesList, HomographyFiles) {
   WriteHomographyFile(f, g);
   const cv::Matx33d back = ReadHomographyFile(f);
   for (int i = 0; i < 9; ++i) EXPECT_DOUBLE_EQ(back.val[i], g.val[i]);
-  Write(f, "1 0 5\n0 1 x\n0 0 1\n");
-  std::string e = ErrorOf([&] { ReadHomographyFile(f); });
+  test::WriteFile(f, "1 0 5\n0 1 x\n0 0 1\n");
+  std::string e = test::ErrorOf<IoError>([&] { ReadHomographyFile(f); });
   EXPECT_NE(e.find(f + ":2:"), std::string::npos) << e;
-  Write(f, "1 0 5\n0 1\n");
-  EXPECT_NE(ErrorOf([&] { ReadHomographyFile(f); }).find("found 5"), std::string::npos);
-  Write(f, "0 0 0\n0 0 0\n0 0 0\n");
-  EXPECT_NE(ErrorOf([&] { ReadHomographyFile(f); }).find("singular"), std::string::npos);
+  test::WriteFile(f, "1 0 5\n0 1\n");
+  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyFile(f); }).find("found 5"), std::string::npos);
+  test::WriteFile(f, "0 0 0\n0 0 0\n0 0 0\n");
+  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyFile(f); }).find("singular"), std::string::npos);
 }
 
 TEST(HPatchesFolder, ScanAndListRoundTrip) {
   const auto dir = test::ScratchDir();
   for (const char* seq : {"v_two", "i_one"}) {
-    for (int j = 1; j <= 6; ++j) Write(dir / seq / (std::to_string(j) + ".ppm"), "x");
+    for (int j = 1; j <= 6; ++j) test::WriteFile(dir / seq / (std::to_string(j) + ".ppm"), "x");
     for (int j = 2; j <= 6; ++j)
-      Write(dir / seq / ("H_1_" + std::to_string(j)), "1 0 0 0 1 0 0 0 1");
+      test::WriteFile(dir / seq / ("H_1_" + std::to_string(j)), "1 0 0 0 1 0 0 0 1");
   }
   const auto pairs = ScanHPatchesFolder(dir.string());
   ASSERT_EQ(pairs.size(), 10u);
@@ -115,7 +101,7 @@ TEST(HPatchesFolder, ScanAndListRoundTrip) {
   // A pair without its homography (or image) is an error naming the file, not a pair dropped.
   fs::remove(dir / "v_two" / "H_1_4");
   fs::remove(dir / "i_one" / "5.ppm");
-  const std::string e = ErrorOf([&] { ScanHPatchesFolder(dir.string()); });
+  const std::string e = test::ErrorOf<IoError>([&] { ScanHPatchesFolder(dir.string()); });
   EXPECT_NE(e.find("missing: " + (dir / "i_one" / "5.ppm").string() + ", " +
                    (dir / "v_two" / "H_1_4").string()),
             std::string::npos)

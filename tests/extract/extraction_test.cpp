@@ -196,11 +196,6 @@ TEST(ExtractionTest, SavesMapsAndDrawings) {
   EXPECT_EQ(writer.written[0].keypoints[0].y, 4.5f);
 }
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 // The InvalidArgument message of RunExtraction, or "" when it runs.
 std::string RunError(const std::vector<ImageEntry>& images,
                      const ExtractionOptions& options,
@@ -224,7 +219,7 @@ TEST(ExtractionTest, DrawingsNeverReplaceInputs) {
   cv::Mat m(9, 11, CV_8UC3, cv::Scalar(7, 8, 9));
   fs::create_directories(dir / "same");
   ASSERT_TRUE(cv::imwrite((dir / "same" / "a.png").string(), m));
-  const std::string before = ReadAll(dir / "same" / "a.png");
+  const std::string before = test::ReadFile(dir / "same" / "a.png");
   const auto images = EnumerateImages({(dir / "same").string()});
   ExtractionOptions options;
   options.draw_dir = (dir / "same").string();  // the drawing of a.png would be same/a.png
@@ -235,7 +230,7 @@ TEST(ExtractionTest, DrawingsNeverReplaceInputs) {
               HasSubstr("the drawing of 'a.png' (" + (dir / "same" / "a.png").string() +
                         ") would replace the input"));
   EXPECT_EQ(detections, 0);  // refused before any work
-  EXPECT_EQ(ReadAll(dir / "same" / "a.png"), before);
+  EXPECT_EQ(test::ReadFile(dir / "same" / "a.png"), before);
   // Score maps into the input folder: a.png.npy is no input, so that is allowed.
   options.draw_dir.clear();
   options.save_maps_dir = (dir / "same").string();

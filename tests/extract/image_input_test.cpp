@@ -29,16 +29,6 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-void WriteBytes(const fs::path& path, const std::string& bytes) {
-  fs::create_directories(path.parent_path());
-  std::ofstream(path, std::ios::binary) << bytes;
-}
-
-std::string ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 cv::Mat RandomImage(int rows, int cols, int type) {
   cv::Mat m(rows, cols, type);
   cv::RNG rng(ness::test::TestSeed());
@@ -114,7 +104,7 @@ TEST(ImageInputTest, DirectoryIsRecursiveSortedAndFiltered) {
   const fs::path dir = test::ScratchDir();
   for (const char* f :
        {"b.png", "a.JPG", "sub/z.jpg", "sub/deeper/c.webp", "notes.txt", "sub/x.gif", "A.png"}) {
-    WriteBytes(dir / f, "x");
+    test::WriteFile(dir / f, "x");
   }
   const auto entries = EnumerateImages({dir.string()});
   std::vector<std::string> names;
@@ -130,9 +120,9 @@ TEST(ImageInputTest, DirectoryIsRecursiveSortedAndFiltered) {
 
 TEST(ImageInputTest, NamesAreRelativeToRootWhenGiven) {
   const fs::path root = test::ScratchDir();
-  WriteBytes(root / "seq/1.png", "x");
-  WriteBytes(root / "seq/2.png", "x");
-  WriteBytes(root / "single.jpg", "x");
+  test::WriteFile(root / "seq/1.png", "x");
+  test::WriteFile(root / "seq/2.png", "x");
+  test::WriteFile(root / "single.jpg", "x");
   ImageEnumerationOptions options;
   options.root = root.string();
   const auto entries =
@@ -149,9 +139,9 @@ TEST(ImageInputTest, NamesAreRelativeToRootWhenGiven) {
 
 TEST(ImageInputTest, ListFileWithCommentsBlanksCrlfAndMissingEntries) {
   const fs::path root = test::ScratchDir();
-  WriteBytes(root / "i/a.png", "x");
-  WriteBytes(root / "i/b.png", "x");
-  WriteBytes(root / "list.txt",
+  test::WriteFile(root / "i/a.png", "x");
+  test::WriteFile(root / "i/b.png", "x");
+  test::WriteFile(root / "list.txt",
              "# a comment\n\n  i/b.png  \r\ni/a.png # trailing comment\nmissing/c.png\n\t\ni\n");
   ImageEnumerationOptions options;
   options.root = root.string();
@@ -167,8 +157,8 @@ TEST(ImageInputTest, ListFileWithCommentsBlanksCrlfAndMissingEntries) {
 
 TEST(ImageInputTest, MissingInputAndDuplicateNamesAreEntryErrors) {
   const fs::path dir = test::ScratchDir();
-  WriteBytes(dir / "one/a.png", "x");
-  WriteBytes(dir / "two/a.png", "x");
+  test::WriteFile(dir / "one/a.png", "x");
+  test::WriteFile(dir / "two/a.png", "x");
   const auto entries = EnumerateImages(
       {(dir / "nope.jpg").string(), (dir / "one").string(), (dir / "two").string()});
   ASSERT_EQ(entries.size(), 3u);
@@ -211,7 +201,7 @@ TEST(ImageInputTest, LoadsGoodImagesKeepingDepthAndChannels) {
 
 TEST(ImageInputTest, BadFilesGiveOneClearReasonEach) {
   const fs::path dir = test::ScratchDir();
-  const std::string jpg = ReadBytes(test::SourceDir() + "/data/images/building.jpg");
+  const std::string jpg = test::ReadFile(test::SourceDir() + "/data/images/building.jpg");
   ASSERT_GT(jpg.size(), 1000u);
   std::vector<uint8_t> png;
   ASSERT_TRUE(cv::imencode(".png", RandomImage(32, 32, CV_8UC3), png));
@@ -219,13 +209,13 @@ TEST(ImageInputTest, BadFilesGiveOneClearReasonEach) {
   std::string png_zero_width = png_bytes;
   for (int i = 16; i < 20; ++i) png_zero_width[i] = 0;  // IHDR width = 0
 
-  WriteBytes(dir / "empty.jpg", "");
-  WriteBytes(dir / "truncated.jpg", jpg.substr(0, jpg.size() / 2));
-  WriteBytes(dir / "header_only.jpg", jpg.substr(0, 200));
-  WriteBytes(dir / "truncated.png", png_bytes.substr(0, png_bytes.size() - 40));
-  WriteBytes(dir / "text.jpg", "this is not an image, just text\n");
-  WriteBytes(dir / "zero.pgm", "P5\n0 0\n255\n");
-  WriteBytes(dir / "zero.png", png_zero_width);
+  test::WriteFile(dir / "empty.jpg", "");
+  test::WriteFile(dir / "truncated.jpg", jpg.substr(0, jpg.size() / 2));
+  test::WriteFile(dir / "header_only.jpg", jpg.substr(0, 200));
+  test::WriteFile(dir / "truncated.png", png_bytes.substr(0, png_bytes.size() - 40));
+  test::WriteFile(dir / "text.jpg", "this is not an image, just text\n");
+  test::WriteFile(dir / "zero.pgm", "P5\n0 0\n255\n");
+  test::WriteFile(dir / "zero.png", png_zero_width);
   fs::create_directories(dir / "folder.png");
 
   EXPECT_THAT(LoadError(dir / "missing.png"), HasSubstr("missing.png: no such file"));
@@ -300,7 +290,7 @@ TEST(ImageInputTest, DeclaredSizeIsCheckedBeforeDecoding) {
     huge[at + 2] = static_cast<char>(0xEA);
     huge[at + 3] = 0x60;
   }
-  WriteBytes(dir / "huge.png", huge);
+  test::WriteFile(dir / "huge.png", huge);
   EXPECT_THAT(LoadError(dir / "huge.png"),
               HasSubstr("huge.png: the PNG header declares 60000 x 60000 (3600000000 pixels), "
                         "more than the limit of 1073741824 pixels"));
@@ -312,7 +302,7 @@ TEST(ImageInputTest, DeclaredSizeIsCheckedBeforeDecoding) {
   jpeg[sof + 6] = 0x60;
   jpeg[sof + 7] = static_cast<char>(0xEA);  // width 60000
   jpeg[sof + 8] = 0x60;
-  WriteBytes(dir / "huge.jpg", jpeg);
+  test::WriteFile(dir / "huge.jpg", jpeg);
   EXPECT_THAT(LoadError(dir / "huge.jpg"),
               HasSubstr("huge.jpg: the JPEG header declares 60000 x 60000 (3600000000 pixels)"));
   // The caller's limit and its name.
@@ -332,15 +322,15 @@ TEST(ImageInputTest, DeclaredSizeIsCheckedBeforeDecoding) {
 
 TEST(ImageInputTest, CorruptJpegDataIsAnError) {
   const fs::path dir = test::ScratchDir();
-  const std::string jpg = ReadBytes(test::SourceDir() + "/data/images/building.jpg");
+  const std::string jpg = test::ReadFile(test::SourceDir() + "/data/images/building.jpg");
   // Flipped bytes in the entropy-coded data (never into an FF, which would make a marker).
   std::string flipped = jpg;
   for (size_t i = jpg.size() / 3; i < jpg.size() / 3 + 64; ++i) {
     if (flipped[i] != '\xFF' && flipped[i] != 0x00) flipped[i] = static_cast<char>(~flipped[i]);
   }
-  WriteBytes(dir / "flipped.jpg", flipped);
+  test::WriteFile(dir / "flipped.jpg", flipped);
   // A body cut short, with an end-of-image marker after it.
-  WriteBytes(dir / "cut.jpg", jpg.substr(0, jpg.size() / 2) + "\xFF\xD9");
+  test::WriteFile(dir / "cut.jpg", jpg.substr(0, jpg.size() / 2) + "\xFF\xD9");
   for (const char* name : {"flipped.jpg", "cut.jpg"}) {
     const std::string error = LoadError(dir / name);
     EXPECT_THAT(error, HasSubstr(std::string(name) + ": corrupt JPEG data (")) << error;
@@ -356,7 +346,7 @@ TEST(ImageInputTest, JpegDecodingMatchesOpenCv) {
   cv::Mat grey;
   cv::cvtColor(Gradient(37, 53), grey, cv::COLOR_BGR2GRAY);
   std::vector<std::pair<std::string, std::string>> files = {
-      {"building.jpg", ReadBytes(test::SourceDir() + "/data/images/building.jpg")},
+      {"building.jpg", test::ReadFile(test::SourceDir() + "/data/images/building.jpg")},
       {"grey.jpg", EncodeJpeg(grey)},
       {"progressive.jpg", EncodeJpeg(Gradient(45, 61), {cv::IMWRITE_JPEG_PROGRESSIVE, 1})},
       // Different luma and chroma qualities make OpenCV's encoder drop chroma subsampling.
@@ -370,7 +360,7 @@ TEST(ImageInputTest, JpegDecodingMatchesOpenCv) {
                        WithExifOrientation(base, orientation));
   }
   for (const auto& [name, bytes] : files) {
-    WriteBytes(dir / name, bytes);
+    test::WriteFile(dir / name, bytes);
     const std::vector<uint8_t> buffer(bytes.begin(), bytes.end());
     const cv::Mat expected = cv::imdecode(buffer, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
     ASSERT_FALSE(expected.empty()) << name;
@@ -383,11 +373,11 @@ TEST(ImageInputTest, JpegDecodingMatchesOpenCv) {
 
 TEST(ImageInputTest, ListEntriesLeavingTheRootAreRefused) {
   const fs::path root = test::ScratchDir() / "root";
-  WriteBytes(root / "in/a.png", "x");
-  WriteBytes(root.parent_path() / "outside/secret.png", "x");
-  WriteBytes(root / "up.txt", "in/a.png\n../outside/secret.png\n");
-  WriteBytes(root / "abs.txt", "# absolute\n" + (root / "in/a.png").string() + "\n");
-  WriteBytes(root / "inside.txt", "in/../in/a.png\n");
+  test::WriteFile(root / "in/a.png", "x");
+  test::WriteFile(root.parent_path() / "outside/secret.png", "x");
+  test::WriteFile(root / "up.txt", "in/a.png\n../outside/secret.png\n");
+  test::WriteFile(root / "abs.txt", "# absolute\n" + (root / "in/a.png").string() + "\n");
+  test::WriteFile(root / "inside.txt", "in/../in/a.png\n");
   ImageEnumerationOptions options;
   options.root = root.string();
   try {
@@ -415,7 +405,7 @@ TEST(ImageInputTest, ListEntriesLeavingTheRootAreRefused) {
 
 TEST(ImageInputTest, UnusableNamesAreEntryErrors) {
   const fs::path dir = test::ScratchDir();
-  WriteBytes(dir / "back\\slash.png", "x");
+  test::WriteFile(dir / "back\\slash.png", "x");
   const auto entries = EnumerateImages({(dir / "back\\slash.png").string()});
   ASSERT_EQ(entries.size(), 1u);
   EXPECT_THAT(entries[0].error, HasSubstr("invalid image name"));

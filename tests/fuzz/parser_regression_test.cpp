@@ -43,41 +43,21 @@ std::string Npy(const std::string& header, const std::string& data = "") {
   return out + h + data;
 }
 
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-void WriteBytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-  ASSERT_TRUE(out.good()) << path;
-}
-
-std::string ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 // The calibration target's first input: a shape entry that is no number made std::stoi throw
 // std::invalid_argument out of the reader.
 TEST(NpyRegressionTest, ShapeEntryThatIsNoNumberIsAnIoError) {
   const std::string bytes = Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, x), }");
-  EXPECT_NE(ErrorOf([&] { io::ParseNpy(bytes, "f.npy"); }).find("f.npy: .npy shape entry 'x'"),
+  EXPECT_NE(test::ErrorOf([&] { io::ParseNpy(bytes, "f.npy"); }).find("f.npy: .npy shape entry 'x'"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               io::ParseNpy(Npy("{'descr': '<f8', 'shape': (1,), }"), "f.npy");
             }).find("lacks 'fortran_order'"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               io::ParseNpy(Npy("{'descr': '<f8', 'fortran_order': 1, 'shape': (1,), }"), "f.npy");
             }).find("'fortran_order' is not True or False"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               io::ParseNpy(
                   Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999,), }"),
                   "f.npy");
@@ -91,7 +71,7 @@ TEST(NpyRegressionTest, ShapeWhoseProductOverflowsIsRefused) {
   const std::string bytes =
       Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (65536, 65536, 65536, 65536), }",
           std::string(64, '\0'));
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               io::ParseNpy(bytes, "f.npy");
             }).find("f.npy: the array's shape holds more elements than its data"),
             std::string::npos);
@@ -100,7 +80,7 @@ TEST(NpyRegressionTest, ShapeWhoseProductOverflowsIsRefused) {
 // TUPLE1 on an empty stack read before the stack's storage.
 TEST(NpyRegressionTest, PickleTupleOnEmptyStackIsAnIoError) {
   const std::string pickle = "\x80\x02\x85.";
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               io::ParsePickledArrayDict(pickle, "p.pkl");
             }).find("p.pkl: malformed pickle (stack underflow)"),
             std::string::npos);
@@ -129,7 +109,7 @@ TEST(NpyRegressionTest, PickleWithSharedNestedListsIsSearchedOnce) {
     pickle += std::string("q") + static_cast<char>(level);
   }
   pickle += ".";
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               io::ParsePickledArrayDict(pickle, "p.pkl");
             }).find("p.pkl: the pickle holds no dict"),
             std::string::npos);
@@ -162,9 +142,9 @@ TEST(NpyRegressionTest, NpzEntryDeclaringAHugeSizeIsRefusedBeforeAllocating) {
   zip += "PK\x05\x06";
   put16(0), put16(0), put16(1), put16(1), put32(cd_size), put32(cd), put16(0);
   const fs::path path = test::ScratchDir() / "bomb.npz";
-  WriteBytes(path, zip);
+  test::WriteFile(path, zip);
   EXPECT_NE(
-      ErrorOf([&] { io::ReadNpzEntries(path.string()); }).find("entry 'a.npy': corrupt sizes"),
+      test::ErrorOf([&] { io::ReadNpzEntries(path.string()); }).find("entry 'a.npy': corrupt sizes"),
       std::string::npos);
 }
 
@@ -175,8 +155,8 @@ TEST(ImageRegressionTest, HugeDeclaredSizeIsReportedExactly) {
                           std::string("\xff\xff\xff\xff\xff\xff\xff\xff", 8) +
                           std::string("\x08\x02\0\0\0\0\0\0\0", 9);
   const fs::path path = test::ScratchDir() / "huge.png";
-  WriteBytes(path, png);
-  EXPECT_NE(ErrorOf([&] {
+  test::WriteFile(path, png);
+  EXPECT_NE(test::ErrorOf([&] {
               LoadImage(path.string());
             }).find("declares 4294967295 x 4294967295 (18446744065119617025 pixels)"),
             std::string::npos);
@@ -188,7 +168,7 @@ TEST(PosePairsRegressionTest, HugeQuarterTurnIsReducedModuloFour) {
   for (int k = 0; k < 2; ++k) line += "500 0 320 0 500 240 0 0 1 ";
   line += "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n";
   const fs::path path = test::ScratchDir() / "pairs.txt";
-  WriteBytes(path, line);
+  test::WriteFile(path, line);
   const auto pairs = LoadPosePairs(path.string());
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(pairs[0].rot0, 0);  // 1e300 = 2^2 * ..., divisible by 4
@@ -204,7 +184,7 @@ TEST(ImageRegressionTest, JpegFrameHeaderBehindExtraneousBytesIsChecked) {
   ASSERT_TRUE(fs::is_regular_file(source)) << source;
   ImageLoadOptions options;
   options.accept_corrupt = true;
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               LoadImage(source.string(), options);
             }).find("the JPEG header declares 64072 x 65496 (4196459712 pixels), more than"),
             std::string::npos);
@@ -214,10 +194,10 @@ TEST(ImageRegressionTest, JpegFrameHeaderBehindExtraneousBytesIsChecked) {
 // names (5), and the last column's index (7) then read past the row.
 TEST(PosePairsRegressionTest, RepeatedHeaderColumnIsRefused) {
   const fs::path path = test::ScratchDir() / "pairs.csv";
-  WriteBytes(path,
+  test::WriteFile(path,
              "scene_name,image1,image2,calib1,image1,image2,calib1,calib2\n"
              "s,a.jpg,b.jpg,c.npz,c.npz\n");
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               LoadPosePairs(path.string(), "", PoseLayout::kMegaDepth);
             }).find("pairs.csv:1: header repeats column 'image1'"),
             std::string::npos);
@@ -226,7 +206,7 @@ TEST(PosePairsRegressionTest, RepeatedHeaderColumnIsRefused) {
 // A number beyond double: nlohmann::json threw its out_of_range (406), not a parse_error, and
 // the exception left the reader.
 TEST(EvalResultRegressionTest, NumberBeyondDoubleIsAnIoError) {
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               ParseEvalResult("{\"num_pairs\": 22222222222222222222E2222}", "r.json");
             }).find("r.json: not valid JSON"),
             std::string::npos);
@@ -241,7 +221,7 @@ TEST(SafetensorsRegressionTest, TensorNamedTwiceIsAnIoError) {
   file[0] = static_cast<char>(json.size());
   file += json + std::string(4, '\0');
   const std::vector<uint8_t> bytes(file.begin(), file.end());
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               host::nn::ParseSafetensors(bytes, "m.safetensors");
             }).find("header names tensor 'w' twice"),
             std::string::npos);
@@ -252,20 +232,20 @@ TEST(SafetensorsRegressionTest, TensorNamedTwiceIsAnIoError) {
 TEST(Hdf5RegressionTest, ResumingADamagedFileIsRefusedAndLeavesItAsItWas) {
   const fs::path source =
       fs::path(test::SourceDir()) / "fuzz/corpus/hdf5/crash-damaged-object-header";
-  const std::string bytes = ReadBytes(source).substr(1);  // the fuzz target's selector byte
+  const std::string bytes = test::ReadFile(source).substr(1);  // the fuzz target's selector byte
   ASSERT_GT(bytes.size(), 100u) << source;
   const fs::path dir = test::ScratchDir();
   const fs::path out = dir / "features.h5";
-  WriteBytes(out, bytes);
+  test::WriteFile(out, bytes);
   FeatureWriterOptions options;
   options.output = out.string();
   options.resume = true;
   options.attributes = {{"detector", "shi-tomasi"}, {"num_keypoints", "2048"}};
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(test::ErrorOf([&] {
               FeatureWriter::Create(options);
             }).find(out.string() + ": cannot list the images of the HDF5 file (a damaged file?)"),
             std::string::npos);
-  EXPECT_EQ(ReadBytes(out), bytes);
+  EXPECT_EQ(test::ReadFile(out), bytes);
   std::vector<std::string> left;
   for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
   EXPECT_EQ(left, std::vector<std::string>{"features.h5"});

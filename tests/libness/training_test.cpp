@@ -37,15 +37,11 @@ TEST(Train, LogsValidatesKeepsBestAndResumes) {
   for (int i = 0; i < 2; ++i)
     test::WriteSyntheticImage(dir / "val" / ("v" + std::to_string(i) + ".png"), 200, 160, 900 + i);
 
-  TrainingOptions o;
+  TrainingOptions o = test::SmallTrainingOptions(48, 8);
   o.train_list = (dir / "train").string();
   o.val_list = (dir / "val").string();
   o.output_dir = (dir / "run").string();
-  o.crop_size = 96;
-  o.batch_size = 2;
   o.iterations = 4;
-  o.num_keypoints = 48;
-  o.num_homographies = 8;
   o.network_width = 4;
   o.learning_rate = 1e-3;
   o.checkpoint_every = 2;

@@ -56,12 +56,8 @@ TEST(StabilityDetector, CreateValidatesStabilityOptions) {
   o = Options(DetectorKind::kSsSt, 10);
   EXPECT_FLOAT_EQ(o.stability_saliency_threshold, 0.003f);
   EXPECT_TRUE(o.Check(&error)) << error;
-  for (float bad :
-       {-1e-4f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
-    o.stability_saliency_threshold = bad;
-    EXPECT_FALSE(o.Check(&error));
-    EXPECT_NE(error.find("stability_saliency_threshold"), std::string::npos) << error;
-  }
+  test::ExpectRejectsNegativeAndNonFinite(
+      o, &DetectorOptions::stability_saliency_threshold, "stability_saliency_threshold", -1e-4f);
 }
 
 // Every NMS candidate of `img` (Shi-Tomasi, S > 0, integer pixels), S descending, raster ties.

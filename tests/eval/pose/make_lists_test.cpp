@@ -25,31 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void WriteText(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << text;
-}
-
-void WriteBytes(const fs::path& p, const std::string& bytes) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p, std::ios::binary) << bytes;
-}
-
-std::string ReadBytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-void ExpectThrowsWith(const std::function<void()>& fn, const std::vector<std::string>& parts) {
-  try {
-    fn();
-    ADD_FAILURE() << "no IoError thrown";
-  } catch (const IoError& e) {
-    for (const auto& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what() << " lacks " << p;
-  }
-}
-
 // Runs make_list_fixtures.py once per test into a scratch folder.
 fs::path Fixtures() {
   const fs::path dir = test::ScratchDir();
@@ -146,7 +121,7 @@ TEST(MakeListsMegaDepth, SamplesArePinnedBySeed) {
   // The CSV bytes are the same for the same seed (what two users compare).
   WritePairListCsv((fx / "a.csv").string(), a);
   WritePairListCsv((fx / "b.csv").string(), b);
-  EXPECT_EQ(ReadBytes(fx / "a.csv"), ReadBytes(fx / "b.csv"));
+  EXPECT_EQ(test::ReadFile(fx / "a.csv"), test::ReadFile(fx / "b.csv"));
 }
 
 TEST(MakeListsMegaDepth, ErrorsNameTheFile) {
@@ -155,15 +130,15 @@ TEST(MakeListsMegaDepth, ErrorsNameTheFile) {
   o.dataset = "megadepth";
   o.root = (fx / "megadepth").string();
   o.scenes = {"0099"};
-  ExpectThrowsWith([&] { MakePairList(o); }, {"0099.npz"});
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"0099.npz"});
   const fs::path info = fx / "megadepth/scene_info/0015.npz";
-  std::string bytes = ReadBytes(info);
+  std::string bytes = test::ReadFile(info);
   bytes[bytes.size() / 3] ^= 0x5a;  // inside deflated data: zlib or CRC error
-  WriteBytes(info, bytes);
+  test::WriteFile(info, bytes);
   o.scenes = {"0015"};
-  ExpectThrowsWith([&] { MakePairList(o); }, {"0015.npz"});
-  WriteBytes(info, "not a zip");
-  ExpectThrowsWith([&] { MakePairList(o); }, {"0015.npz", "not a .npz"});
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"0015.npz"});
+  test::WriteFile(info, "not a zip");
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"0015.npz", "not a .npz"});
   std::string error;
   o.split = "val";
   EXPECT_FALSE(o.Check(&error));
@@ -185,9 +160,9 @@ fs::path ScanNetFixture(const std::string& scans, const std::string& scene) {
     const std::string text = n == 57 ? "-inf -inf -inf -inf\n-inf -inf -inf -inf\n"
                                        "-inf -inf -inf -inf\n0 0 0 1\n"
                                      : PoseText(0.01 * n);
-    WriteText(root / scans / scene / "pose" / (std::to_string(n) + ".txt"), text);
+    test::WriteFile(root / scans / scene / "pose" / (std::to_string(n) + ".txt"), text);
   }
-  WriteText(root / scans / scene / "intrinsic/intrinsic_color.txt",
+  test::WriteFile(root / scans / scene / "intrinsic/intrinsic_color.txt",
             "1170 0 640 0\n0 1170 480 0\n0 0 1 0\n0 0 0 1\n");
   return root;
 }
@@ -233,7 +208,7 @@ TEST(MakeListsScanNet, IntervalRuleAndDeterminism) {
 
 TEST(MakeListsScanNet, SceneListValSplitAndErrors) {
   const fs::path root = ScanNetFixture("scans", "scene0011_00");
-  WriteText(root / "scannetv2_val.txt", "scene0011_00\n");
+  test::WriteFile(root / "scannetv2_val.txt", "scene0011_00\n");
   MakeListsOptions o;
   o.dataset = "scannet";
   o.root = root.string();
@@ -242,12 +217,12 @@ TEST(MakeListsScanNet, SceneListValSplitAndErrors) {
   EXPECT_LE(l.rows.size(), 27u);  // 9 per interval
   EXPECT_GE(l.rows.size(), 21u);
   EXPECT_EQ(l.rows[0][Col(l, "image1")].rfind("scans/scene0011_00/color/", 0), 0u);
-  WriteText(root / "scannetv2_val.txt", "scene0011_00\nscene0999_00\n");
-  ExpectThrowsWith([&] { MakePairList(o); }, {"scene0999_00", "pose"});
-  WriteText(root / "scannetv2_val.txt", "scene0011_00\n");
-  WriteText(root / "scans/scene0011_00/pose/3.txt", "1 0 0 0\n0 1 x 0\n0 0 1 0\n0 0 0 1\n");
+  test::WriteFile(root / "scannetv2_val.txt", "scene0011_00\nscene0999_00\n");
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"scene0999_00", "pose"});
+  test::WriteFile(root / "scannetv2_val.txt", "scene0011_00\n");
+  test::WriteFile(root / "scans/scene0011_00/pose/3.txt", "1 0 0 0\n0 1 x 0\n0 0 1 0\n0 0 0 1\n");
   o.samples = 1000;  // draws every frame, including 3
-  ExpectThrowsWith([&] { MakePairList(o); }, {"3.txt:2", "'x'"});
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"3.txt:2", "'x'"});
 }
 
 // ---------------------------------------------------------------- IMC-PT
@@ -280,11 +255,11 @@ TEST(MakeListsImcPt, ValPairsFromVisibilityKeys) {
   WritePairListCsv((root / "val_pairs.csv").string(), l);
   EXPECT_EQ(LoadPosePairs((root / "val_pairs.csv").string()).size(), 4u);
   fs::remove(root / "reichstag/set_100/calibration/calibration_004_1004.h5");
-  ExpectThrowsWith([&] { MakePairList(o); }, {"calibration_004_1004.h5", "keys-th-0.1.npy"});
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"calibration_004_1004.h5", "keys-th-0.1.npy"});
   o.root = (fx / "imcpt_bad").string();
-  ExpectThrowsWith([&] { MakePairList(o); }, {"keys-th-0.1.npy", "element 1", "'nodash'"});
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"keys-th-0.1.npy", "element 1", "'nodash'"});
   o.scenes = {"sacre_coeur"};
-  ExpectThrowsWith([&] { MakePairList(o); }, {"sacre_coeur", "keys-th-0.1.npy"});
+  test::ExpectIoErrorWith([&] { MakePairList(o); }, {"sacre_coeur", "keys-th-0.1.npy"});
 }
 
 // COLMAP images.bin / cameras.bin, written per the format (little-endian).
@@ -311,7 +286,7 @@ void WriteColmapModel(const fs::path& dir, const std::vector<ModelImage>& images
   if (model == 1) params = {710, 712, 401, 299};                // PINHOLE
   if (model == 4) params = {710, 712, 401, 299, 0.1, 0, 0, 0};  // OPENCV (distorted)
   for (double p : params) Put(&cams, p);
-  WriteBytes(dir / "cameras.bin", cams);
+  test::WriteFile(dir / "cameras.bin", cams);
   std::string ims;
   Put<uint64_t>(&ims, images.size());
   for (const auto& im : images) {
@@ -328,7 +303,7 @@ void WriteColmapModel(const fs::path& dir, const std::vector<ModelImage>& images
       Put<int64_t>(&ims, -1);
     }
   }
-  WriteBytes(dir / "images.bin", ims);
+  test::WriteFile(dir / "images.bin", ims);
 }
 
 TEST(MakeListsImcPt, TestPairsFromCovisibilityAndColmapModel) {
@@ -351,7 +326,7 @@ TEST(MakeListsImcPt, TestPairsFromCovisibilityAndColmapModel) {
     fs::copy_file(fx / ("imcpt_pickle" + std::to_string(proto)) / "pairs.h5",
                   dense / "stereo/pairs-dilation-0.00-fixed2.h5");
     for (const char* n : {"im1.jpg", "im2.jpg", "im3.jpg"})  // im4 is not a test image
-      WriteText(root / "imw-2020-test/british_museum" / n, "");
+      test::WriteFile(root / "imw-2020-test/british_museum" / n, "");
     MakeListsOptions o;
     o.dataset = "imcpt";
     o.root = root.string();
@@ -390,15 +365,15 @@ TEST(MakeListsImcPt, TestPairsFromCovisibilityAndColmapModel) {
     o.min_visibility = 0.1;
     // Errors name the file: a truncated images.bin, a distorted camera model, no test list.
     WriteColmapModel(dense / "sparse", images, 4);  // OPENCV: 8 params, not undistorted
-    ExpectThrowsWith([&] { MakePairList(o); }, {"cameras.bin", "model 4"});
-    std::string ims = ReadBytes(dense / "sparse/images.bin");
-    WriteBytes(dense / "sparse/images.bin", ims.substr(0, ims.size() - 10));
-    ExpectThrowsWith([&] { MakePairList(o); }, {"images.bin", "truncated"});
+    test::ExpectIoErrorWith([&] { MakePairList(o); }, {"cameras.bin", "model 4"});
+    std::string ims = test::ReadFile(dense / "sparse/images.bin");
+    test::WriteFile(dense / "sparse/images.bin", ims.substr(0, ims.size() - 10));
+    test::ExpectIoErrorWith([&] { MakePairList(o); }, {"images.bin", "truncated"});
     WriteColmapModel(dense / "sparse", images, 1);
     fs::remove_all(root / "imw-2020-test");
-    ExpectThrowsWith([&] { MakePairList(o); }, {"imw-2020-test"});
-    WriteBytes(dense / "stereo/pairs-dilation-0.00-fixed2.h5", "garbage");
-    ExpectThrowsWith([&] { MakePairList(o); }, {"pairs-dilation-0.00-fixed2.h5"});
+    test::ExpectIoErrorWith([&] { MakePairList(o); }, {"imw-2020-test"});
+    test::WriteFile(dense / "stereo/pairs-dilation-0.00-fixed2.h5", "garbage");
+    test::ExpectIoErrorWith([&] { MakePairList(o); }, {"pairs-dilation-0.00-fixed2.h5"});
   }
 }
 
@@ -406,7 +381,7 @@ TEST(MakeListsImcPt, TestPairsFromCovisibilityAndColmapModel) {
 
 TEST(NpzCalibration, NumpyStoredAndDeflatedArchives) {
   const fs::path fx = Fixtures();
-  WriteText(fx / "calib/pairs.csv",
+  test::WriteFile(fx / "calib/pairs.csv",
             ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
             "0,s,a.jpg,b.jpg,a.h5,b.h5,stored.npz,deflated.npz\n");
   const auto pairs = LoadPosePairs((fx / "calib/pairs.csv").string());
@@ -418,16 +393,16 @@ TEST(NpzCalibration, NumpyStoredAndDeflatedArchives) {
     EXPECT_NEAR(pairs[0].T_0to1.t[i], 0.0, 1e-6);
     for (int j = 0; j < 3; ++j) EXPECT_NEAR(pairs[0].T_0to1.R(i, j), i == j ? 1.0 : 0.0, 1e-6);
   }
-  WriteText(fx / "calib/bad.csv",
+  test::WriteFile(fx / "calib/bad.csv",
             ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
             "0,s,a.jpg,b.jpg,a.h5,b.h5,stored.npz,nointr.npz\n");
-  ExpectThrowsWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); },
+  test::ExpectIoErrorWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); },
                    {"bad.csv:2", "nointr.npz", "intrinsics"});
   // A flipped byte in a stored entry fails the CRC check.
-  std::string bytes = ReadBytes(fx / "calib/stored.npz");
+  std::string bytes = test::ReadFile(fx / "calib/stored.npz");
   bytes[200] ^= 1;
-  WriteBytes(fx / "calib/nointr.npz", bytes);
-  ExpectThrowsWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); }, {"nointr.npz", "CRC"});
+  test::WriteFile(fx / "calib/nointr.npz", bytes);
+  test::ExpectIoErrorWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); }, {"nointr.npz", "CRC"});
 }
 
 }  // namespace

@@ -23,17 +23,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void WriteText(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << text;
-}
-
-void WriteHex(const fs::path& p, const char* hex) {
-  fs::create_directories(p.parent_path());
+void WriteHex(const fs::path& p, const std::string& hex) {
   std::string bytes;
-  for (const char* c = hex; c[0] && c[1]; c += 2)
-    bytes += static_cast<char>(std::stoi(std::string(c, 2), nullptr, 16));
-  std::ofstream(p, std::ios::binary) << bytes;
+  for (size_t i = 0; i + 1 < hex.size(); i += 2)
+    bytes += static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16));
+  test::WriteFile(p, bytes);
 }
 
 void WriteH5(const fs::path& p,
@@ -49,23 +43,13 @@ void ExpectNear(const cv::Matx33d& a, const cv::Matx33d& b, double tol) {
   for (int i = 0; i < 9; ++i) EXPECT_NEAR(a.val[i], b.val[i], tol) << "element " << i;
 }
 
-void ExpectThrowsWith(const std::function<void()>& fn, const std::vector<std::string>& parts) {
-  try {
-    fn();
-    ADD_FAILURE() << "no IoError thrown";
-  } catch (const IoError& e) {
-    for (const auto& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what() << " lacks " << p;
-  }
-}
-
 TEST(PosePairsText, ParsesRowMajorMatricesAndSkipsComments) {
   const fs::path dir = test::ScratchDir();
   const std::string text =
       "# comment\n\n"
       "a/0.jpg b/1.jpg 0 1 500 0 320 0 501 240 0 0 1  600 0 330 0 601 250 0 0 1  "
       "0 -1 0 0.1  1 0 0 0.2  0 0 1 0.3  0 0 0 1\n";
-  WriteText(dir / "pairs.txt", text);
+  test::WriteFile(dir / "pairs.txt", text);
   const auto pairs = LoadPosePairs((dir / "pairs.txt").string());
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(DetectPoseLayout((dir / "pairs.txt").string()), PoseLayout::kPairsText);
@@ -106,18 +90,18 @@ TEST(PosePairsText, MalformedLinesNameFileAndLine) {
   const fs::path dir = test::ScratchDir();
   const std::string good =
       "a b 0 0 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n";
-  WriteText(dir / "short.txt", good + "\na b 0 0 1 0 0\n");
-  ExpectThrowsWith([&] { LoadPosePairs((dir / "short.txt").string()); },
+  test::WriteFile(dir / "short.txt", good + "\na b 0 0 1 0 0\n");
+  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "short.txt").string()); },
                    {"short.txt:3", "38 fields"});
   std::string bad = good;
   bad.replace(bad.find(" 0 1 0 0 0 1 1"), 4, " x 1");
-  WriteText(dir / "nan.txt", bad);
-  ExpectThrowsWith([&] { LoadPosePairs((dir / "nan.txt").string()); }, {"nan.txt:1", "'x'"});
-  WriteText(dir / "singular.txt",
+  test::WriteFile(dir / "nan.txt", bad);
+  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "nan.txt").string()); }, {"nan.txt:1", "'x'"});
+  test::WriteFile(dir / "singular.txt",
             "a b 0 0 0 0 0 0 0 0 0 0 0 1 0 0 0 1 0 0 0 1 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
-  ExpectThrowsWith([&] { LoadPosePairs((dir / "singular.txt").string()); },
+  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "singular.txt").string()); },
                    {"singular.txt:1", "singular"});
-  ExpectThrowsWith([&] { LoadPosePairs((dir / "missing.txt").string()); }, {"missing.txt"});
+  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "missing.txt").string()); }, {"missing.txt"});
 }
 
 // World->camera extrinsics of two cameras, and the expected relative pose.
@@ -138,7 +122,7 @@ TEST(PosePairsCsv, ImcPtWithHdf5Calibration) {
           {{"R", Flat(c.R0)}, {"T", {c.t0[0], c.t0[1], c.t0[2]}}, {"K", Flat(K0)}});
   WriteH5(dir / "scene/dense/calibration/b.h5",
           {{"R", Flat(c.R1)}, {"T", {c.t1[0], c.t1[1], c.t1[2]}}, {"K", Flat(K1)}});
-  WriteText(dir / "test_pairs.csv",
+  test::WriteFile(dir / "test_pairs.csv",
             ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
             "0,scene,scene/dense/images/a.jpg,scene/dense/images/b.jpg,d1.h5,d2.h5,"
             "scene/dense/calibration/a.h5,scene/dense/calibration/b.h5\n");
@@ -155,14 +139,14 @@ TEST(PosePairsCsv, ImcPtWithHdf5Calibration) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(pairs[0].T_0to1.t[i], t[i], 1e-12);
   // A calibration file without K: the error names the list line and the h5 file.
   WriteH5(dir / "scene/dense/calibration/b.h5", {{"R", Flat(c.R1)}, {"T", {1, 2, 3}}});
-  ExpectThrowsWith([&] { LoadPosePairs(list); }, {"test_pairs.csv:2", "b.h5", "'K'"});
+  test::ExpectIoErrorWith([&] { LoadPosePairs(list); }, {"test_pairs.csv:2", "b.h5", "'K'"});
   // A row with a missing field.
-  WriteText(dir / "bad.csv",
+  test::WriteFile(dir / "bad.csv",
             ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n0,s,a,b,c,d,e.h5\n");
-  ExpectThrowsWith([&] { LoadPosePairs((dir / "bad.csv").string(), "", PoseLayout::kImcPt); },
+  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "bad.csv").string(), "", PoseLayout::kImcPt); },
                    {"bad.csv:2", "fields"});
-  WriteText(dir / "nohdr.csv", ",scene_name,image1,image2,calib2\n");
-  ExpectThrowsWith([&] { LoadPosePairs((dir / "nohdr.csv").string(), "", PoseLayout::kImcPt); },
+  test::WriteFile(dir / "nohdr.csv", ",scene_name,image1,image2,calib2\n");
+  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "nohdr.csv").string(), "", PoseLayout::kImcPt); },
                    {"nohdr.csv:1", "calib1"});
 }
 
@@ -171,7 +155,7 @@ TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
   WriteHex(root / "Undistorted_SfM/0015/data/a.npy", test::kMegaDepthCalib0Hex);
   WriteHex(root / "Undistorted_SfM/0015/data/b.npy", test::kMegaDepthCalib1Hex);
   WriteHex(root / "Undistorted_SfM/0015/data/c.npy", test::kMegaDepthCalib0Protocol2Hex);
-  WriteText(root / "SceneInfo/test_pairs.csv",
+  test::WriteFile(root / "SceneInfo/test_pairs.csv",
             ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
             "0,0015,Undistorted_SfM/0015/images/a.jpg,Undistorted_SfM/0015/images/b.jpg,x.h5,y.h5,"
             "Undistorted_SfM/0015/data/a.npy,Undistorted_SfM/0015/data/b.npy\n"
@@ -193,8 +177,8 @@ TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
   }
   // A truncated pickle names the calibration file and the list line.
   std::string hex = test::kMegaDepthCalib1Hex;
-  WriteHex(root / "Undistorted_SfM/0015/data/b.npy", hex.substr(0, hex.size() - 200).c_str());
-  ExpectThrowsWith([&] { LoadPosePairs(list, root.string()); }, {"test_pairs.csv:2", "b.npy"});
+  WriteHex(root / "Undistorted_SfM/0015/data/b.npy", hex.substr(0, hex.size() - 200));
+  test::ExpectIoErrorWith([&] { LoadPosePairs(list, root.string()); }, {"test_pairs.csv:2", "b.npy"});
 }
 
 TEST(PosePairsCsv, ScanNetPosesAreCameraToWorld) {
@@ -211,11 +195,11 @@ TEST(PosePairsCsv, ScanNetPosesAreCameraToWorld) {
     s << "0 0 0 1\n";
     return s.str();
   };
-  WriteText(root / "scans_test/scene0707_00/pose/0.txt", pose_text(c.R0, c.t0));
-  WriteText(root / "scans_test/scene0707_00/pose/10.txt", pose_text(c.R1, c.t1));
-  WriteText(root / "scans_test/scene0707_00/intrinsic/intrinsic_color.txt",
+  test::WriteFile(root / "scans_test/scene0707_00/pose/0.txt", pose_text(c.R0, c.t0));
+  test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt", pose_text(c.R1, c.t1));
+  test::WriteFile(root / "scans_test/scene0707_00/intrinsic/intrinsic_color.txt",
             "1170.1 0 647.7 0\n0 1170.2 483.7 0\n0 0 1 0\n0 0 0 1\n");
-  WriteText(
+  test::WriteFile(
       root / "test_pairs.csv",
       ",scene_name,frame_interval,image1,image2,depth1,depth2,calib1,calib2\n"
       "0,scene0707_00,10,scans_test/scene0707_00/color/0.jpg,scans_test/scene0707_00/color/10.jpg,"
@@ -230,11 +214,11 @@ TEST(PosePairsCsv, ScanNetPosesAreCameraToWorld) {
   const cv::Vec3d t = c.t1 - c.R1 * c.R0.t() * c.t0;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(pairs[0].T_0to1.t[i], t[i], 1e-9);
   // A pose file with a bad number names the file and its line.
-  WriteText(root / "scans_test/scene0707_00/pose/10.txt", "1 0 0 0\n0 1 0 0\n0 0 one 0\n0 0 0 1\n");
-  ExpectThrowsWith([&] { LoadPosePairs(list); }, {"test_pairs.csv:2", "10.txt:3", "'one'"});
-  WriteText(root / "scans_test/scene0707_00/pose/10.txt",
+  test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt", "1 0 0 0\n0 1 0 0\n0 0 one 0\n0 0 0 1\n");
+  test::ExpectIoErrorWith([&] { LoadPosePairs(list); }, {"test_pairs.csv:2", "10.txt:3", "'one'"});
+  test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt",
             "-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n0 0 0 1\n");
-  ExpectThrowsWith([&] { LoadPosePairs(list); }, {"10.txt", "not finite"});
+  test::ExpectIoErrorWith([&] { LoadPosePairs(list); }, {"10.txt", "not finite"});
 }
 
 TEST(PoseLayoutNames, RoundTrip) {

@@ -15,10 +15,6 @@
 namespace ness::sfm {
 namespace {
 
-void WriteText(const std::filesystem::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-}
-
 TEST(ColmapText, RoundTripsAModel) {
   auto rng = test::TestRng();
   std::uniform_real_distribution<double> u(-1, 1);
@@ -58,10 +54,10 @@ TEST(ColmapText, RoundTripsAModel) {
 
 TEST(ColmapText, CountsTracksAndObservations) {
   const auto dir = test::ScratchDir();
-  WriteText(dir / "cameras.txt", "# c\n1 SIMPLE_PINHOLE 100 80 90 50 40\n");
-  WriteText(dir / "images.txt",
+  test::WriteFile(dir / "cameras.txt", "# c\n1 SIMPLE_PINHOLE 100 80 90 50 40\n");
+  test::WriteFile(dir / "images.txt",
             "# i\n1 1 0 0 0 0 0 0 1 a.png\n10 20 5 30 40 -1\n2 1 0 0 0 1 0 0 1 b.png\n\n");
-  WriteText(dir / "points3D.txt", "5 0 0 1 255 0 0 0.5 1 0 2 0\n6 0 1 1 0 0 0 1.5 1 1 2 1 1 2\n");
+  test::WriteFile(dir / "points3D.txt", "5 0 0 1 255 0 0 0.5 1 0 2 0\n6 0 1 1 0 0 0 1.5 1 1 2 1 1 2\n");
   const TextModel m = ReadTextModel(dir.string());
   ASSERT_EQ(m.images.size(), 2u);
   EXPECT_EQ(m.images.at(1).num_points2d, 2);
@@ -76,8 +72,8 @@ TEST(ColmapText, MalformedFilesNameFileAndLine) {
   const auto dir = test::ScratchDir();
   auto expect_error =
       [&](const std::string& cameras, const std::string& images, const std::string& needle) {
-        WriteText(dir / "cameras.txt", cameras);
-        WriteText(dir / "images.txt", images);
+        test::WriteFile(dir / "cameras.txt", cameras);
+        test::WriteFile(dir / "images.txt", images);
         try {
           ReadTextModel(dir.string());
           ADD_FAILURE() << "no error for " << needle;

@@ -45,8 +45,7 @@ TEST(SfmBenchmark, OptionsAreValidated) {
   EXPECT_TRUE(SfmBenchmarkOptions{}.Check(&error));
   SfmBenchmarkOptions o;
   o.num_views = 2;
-  EXPECT_FALSE(o.Check(&error));
-  EXPECT_NE(error.find("num_views"), std::string::npos);
+  test::ExpectCheckFails(o, "num_views");
   o = {};
   o.lighting = 0.9;
   EXPECT_FALSE(o.Check(&error));

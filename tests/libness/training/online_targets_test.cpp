@@ -27,16 +27,7 @@ TrainingBatch SyntheticBatch(int n, int size) {
   return s.Next();
 }
 
-TrainingOptions SmallOptions() {
-  TrainingOptions o;
-  o.train_list = "unused";
-  o.output_dir = "unused";
-  o.crop_size = 96;
-  o.batch_size = 2;
-  o.num_keypoints = 40;
-  o.num_homographies = 12;
-  return o;
-}
+TrainingOptions SmallOptions() { return test::SmallTrainingOptions(40, 12); }
 
 TEST(SelectByNess, OrdersByExpMinusNessThenRaster) {
   std::vector<host::Candidate> cands;

@@ -49,16 +49,7 @@ std::vector<double> LoggedLosses(const std::string& dir) {
   return out;
 }
 
-class TrainingLoop : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = test::ScratchDir();
-    std::filesystem::create_directories(dir_ / "img");
-    images_ = test::WriteSyntheticImages(dir_ / "img", 5, 40);
-  }
-  std::filesystem::path dir_;
-  std::vector<std::string> images_;
-};
+using TrainingLoop = test::SyntheticImagesTest<5, 40>;
 
 TEST_F(TrainingLoop, SameSeedSameLossCurveAndItLearns) {
   test::ToyTrainModel a, b;

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Helpers for the training tests: small synthetic photos written to a scratch folder (smooth
-// gradients plus random rectangles, so crops differ), and a corrupt "image".
+// gradients plus random rectangles, so crops differ), a fixture holding such a folder, a
+// corrupt "image" and small TrainingOptions.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
@@ -10,6 +13,10 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include "ness/training.hpp"
+
+#include "tests/test_util.hpp"
 
 namespace ness::test {
 
@@ -50,6 +57,31 @@ inline std::string WriteCorruptImage(const std::filesystem::path& path) {
   std::ofstream out(path, std::ios::binary);
   out << "this is not a JPEG file at all";
   return path.string();
+}
+
+// A fixture with kCount synthetic images (sides >= kMinSide) in dir_ / "img", paths images_.
+template <int kCount, int kMinSide>
+class SyntheticImagesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = ScratchDir();
+    std::filesystem::create_directories(dir_ / "img");
+    images_ = WriteSyntheticImages(dir_ / "img", kCount, kMinSide);
+  }
+  std::filesystem::path dir_;
+  std::vector<std::string> images_;
+};
+
+// Training options for unit tests: no lists or output folder, 96 px crops, batches of 2.
+inline TrainingOptions SmallTrainingOptions(int num_keypoints, int num_homographies) {
+  TrainingOptions o;
+  o.train_list = "unused";
+  o.output_dir = "unused";
+  o.crop_size = 96;
+  o.batch_size = 2;
+  o.num_keypoints = num_keypoints;
+  o.num_homographies = num_homographies;
+  return o;
 }
 
 }  // namespace ness::test

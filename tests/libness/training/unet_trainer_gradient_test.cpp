@@ -28,12 +28,7 @@ TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
   BatchScheduler scheduler(images, so);
   const TrainingBatch batch = scheduler.Next();
 
-  TrainingOptions o;
-  o.train_list = o.output_dir = "unused";
-  o.crop_size = 96;
-  o.batch_size = 2;
-  o.num_keypoints = 40;
-  o.num_homographies = 8;
+  TrainingOptions o = test::SmallTrainingOptions(40, 8);
   o.network_width = 4;
   o.seed = 3;
   UNetTrainer<double> trainer(host::Runtime::Create(DeviceOptions{}, ""), o);

@@ -23,13 +23,7 @@ namespace ness::training {
 namespace {
 
 TrainingOptions SmallOptions() {
-  TrainingOptions o;
-  o.train_list = "unused";
-  o.output_dir = "unused";
-  o.crop_size = 96;
-  o.batch_size = 2;
-  o.num_keypoints = 48;
-  o.num_homographies = 10;
+  TrainingOptions o = test::SmallTrainingOptions(48, 10);
   o.network_width = 4;
   o.learning_rate = 1e-3;
   o.seed = 5;
@@ -41,13 +35,8 @@ std::shared_ptr<host::Runtime> SharedRuntime() {
   return rt;
 }
 
-class UNetTrainerTest : public ::testing::Test {
+class UNetTrainerTest : public test::SyntheticImagesTest<5, 110> {
  protected:
-  void SetUp() override {
-    dir_ = test::ScratchDir();
-    std::filesystem::create_directories(dir_ / "img");
-    images_ = test::WriteSyntheticImages(dir_ / "img", 5, 110);
-  }
   std::vector<TrainingBatch> Batches(int count, uint64_t seed) {
     BatchSchedulerOptions so;
     so.crop_size = 96;
@@ -73,8 +62,6 @@ class UNetTrainerTest : public ::testing::Test {
     o.scheduler.num_workers = 2;
     return o;
   }
-  std::filesystem::path dir_;
-  std::vector<std::string> images_;
 };
 
 std::vector<double> Curve(UNetTrainer<float>& trainer,

@@ -12,7 +12,6 @@
 #include <opengv/sac_problems/relative_pose/CentralRelativePoseSacProblem.hpp>
 #include <opengv/triangulation/methods.hpp>
 
-#include "ness/error.hpp"
 #include "ness/eval/pose.hpp"
 
 #include "libness/src/eval/pose/pose_util.hpp"
@@ -62,15 +61,8 @@ PoseEstimate EstimatePoseEssential(const std::vector<cv::Point2d>& p0,
                                    const cv::Matx33d& K0,
                                    const cv::Matx33d& K1,
                                    const EssentialOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
-  pose_internal::CheckInputs(p0, p1, K0, K1);
-  PoseEstimate est;
-  est.num_matches = static_cast<int>(p0.size());
-  if (est.num_matches < options.min_matches) {
-    est.failure = pose_internal::TooFew("matches", est.num_matches, options.min_matches);
-    return est;
-  }
+  PoseEstimate est = pose_internal::StartEstimate(p0, p1, K0, K1, options);
+  if (!est.failure.empty()) return est;
   try {
     const cv::Matx33d K0_inv = K0.inv(), K1_inv = K1.inv();
     bearingVectors_t b0, b1;

@@ -4,7 +4,6 @@
 // cv::recoverPose on the RANSAC inliers in normalised coordinates (identity K, as the authors).
 #include <opencv2/calib3d.hpp>
 
-#include "ness/error.hpp"
 #include "ness/eval/pose.hpp"
 
 #include "libness/src/eval/pose/pose_util.hpp"
@@ -31,15 +30,8 @@ PoseEstimate EstimatePoseFundamental(const std::vector<cv::Point2d>& p0,
                                      const cv::Matx33d& K0,
                                      const cv::Matx33d& K1,
                                      const FundamentalOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
-  pose_internal::CheckInputs(p0, p1, K0, K1);
-  PoseEstimate est;
-  est.num_matches = static_cast<int>(p0.size());
-  if (est.num_matches < options.min_matches) {
-    est.failure = pose_internal::TooFew("matches", est.num_matches, options.min_matches);
-    return est;
-  }
+  PoseEstimate est = pose_internal::StartEstimate(p0, p1, K0, K1, options);
+  if (!est.failure.empty()) return est;
   try {
     cv::Mat mask;
     const cv::Mat F = cv::findFundamentalMat(p0,

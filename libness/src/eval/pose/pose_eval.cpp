@@ -7,6 +7,8 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/enum_names.hpp"
+
 #include "libness/src/eval/accuracy.hpp"
 
 namespace ness {
@@ -16,16 +18,21 @@ double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+constexpr util::EnumName<PoseEstimator> kEstimatorNames[] = {
+    {PoseEstimator::kFundamental, "fundamental"},
+    {PoseEstimator::kEssential, "essential"},
+};
+
 }  // namespace
 
 std::string ToString(PoseEstimator estimator) {
-  return estimator == PoseEstimator::kFundamental ? "fundamental" : "essential";
+  return util::NameOf(kEstimatorNames, estimator, "essential");
 }
 
 PoseEstimator ParsePoseEstimator(const std::string& name) {
-  if (name == "fundamental") return PoseEstimator::kFundamental;
-  if (name == "essential") return PoseEstimator::kEssential;
-  throw InvalidArgument("unknown pose estimator '" + name + "' (valid: fundamental, essential)");
+  if (const auto estimator = util::ValueNamed(kEstimatorNames, name)) return *estimator;
+  throw InvalidArgument("unknown pose estimator '" + name + "' (valid: " +
+                        util::NameList(kEstimatorNames) + ")");
 }
 
 bool PoseEvalOptions::Check(std::string* error) const {

@@ -6,6 +6,8 @@
 #include "ness/error.hpp"
 #include "ness/eval/pose.hpp"
 
+#include "base/util/enum_names.hpp"
+
 namespace ness {
 namespace {
 
@@ -38,25 +40,20 @@ bool CheckCommon(const Options& o, const char* type, std::string* error) {
   return true;
 }
 
+constexpr util::EnumName<UsacPreset> kPresetNames[] = {
+    {UsacPreset::kDefault, "default"},
+    {UsacPreset::kAccurate, "accurate"},
+    {UsacPreset::kMagsac, "magsac"},
+};
+
 }  // namespace
 
-std::string ToString(UsacPreset preset) {
-  switch (preset) {
-    case UsacPreset::kDefault:
-      return "default";
-    case UsacPreset::kAccurate:
-      return "accurate";
-    case UsacPreset::kMagsac:
-      return "magsac";
-  }
-  return "unknown";
-}
+std::string ToString(UsacPreset preset) { return util::NameOf(kPresetNames, preset, "unknown"); }
 
 UsacPreset ParseUsacPreset(const std::string& name) {
-  for (UsacPreset p : {UsacPreset::kDefault, UsacPreset::kAccurate, UsacPreset::kMagsac}) {
-    if (ToString(p) == name) return p;
-  }
-  throw InvalidArgument("unknown USAC preset '" + name + "' (valid: default, accurate, magsac)");
+  if (const auto preset = util::ValueNamed(kPresetNames, name)) return *preset;
+  throw InvalidArgument("unknown USAC preset '" + name + "' (valid: " +
+                        util::NameList(kPresetNames) + ")");
 }
 
 bool FundamentalOptions::Check(std::string* error) const {

@@ -16,6 +16,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "base/util/csv.hpp"
+#include "base/util/enum_names.hpp"
 #include "libness/src/eval/pose/calibration_io.hpp"
 
 namespace ness {
@@ -203,34 +204,22 @@ std::vector<PosePair> LoadCsv(const std::string& path, const std::string& root, 
   return pairs;
 }
 
+constexpr util::EnumName<PoseLayout> kLayoutNames[] = {
+    {PoseLayout::kAuto, "auto"},
+    {PoseLayout::kPairsText, "pairs"},
+    {PoseLayout::kImcPt, "imcpt"},
+    {PoseLayout::kMegaDepth, "megadepth"},
+    {PoseLayout::kScanNet, "scannet"},
+};
+
 }  // namespace
 
-std::string ToString(PoseLayout layout) {
-  switch (layout) {
-    case PoseLayout::kAuto:
-      return "auto";
-    case PoseLayout::kPairsText:
-      return "pairs";
-    case PoseLayout::kImcPt:
-      return "imcpt";
-    case PoseLayout::kMegaDepth:
-      return "megadepth";
-    case PoseLayout::kScanNet:
-      return "scannet";
-  }
-  return "unknown";
-}
+std::string ToString(PoseLayout layout) { return util::NameOf(kLayoutNames, layout, "unknown"); }
 
 PoseLayout ParsePoseLayout(const std::string& name) {
-  for (PoseLayout l : {PoseLayout::kAuto,
-                       PoseLayout::kPairsText,
-                       PoseLayout::kImcPt,
-                       PoseLayout::kMegaDepth,
-                       PoseLayout::kScanNet}) {
-    if (ToString(l) == name) return l;
-  }
-  throw InvalidArgument("unknown pose list layout '" + name +
-                        "' (valid: auto, pairs, imcpt, megadepth, scannet)");
+  if (const auto layout = util::ValueNamed(kLayoutNames, name)) return *layout;
+  throw InvalidArgument("unknown pose list layout '" + name + "' (valid: " +
+                        util::NameList(kLayoutNames) + ")");
 }
 
 PoseLayout DetectPoseLayout(const std::string& list_path) {
