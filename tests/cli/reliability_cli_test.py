@@ -4,7 +4,8 @@
 # incomplete benchmark folders, broken models, result files with absurd numbers, names with
 # Markdown specials, tuned-parameter files with trailing garbage, an interrupted training.
 # Every case ends in a clear `ness: error: ...` (or the documented exit status), never a crash.
-# Usage: reliability_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR [TEST_NAME...]
+# Usage: reliability_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR [TEST_NAME...] (the harness:
+# cli_harness.py).
 import json
 import os
 import shutil
@@ -15,50 +16,12 @@ import time
 
 import numpy as np
 
-NESS, SRC, SCRATCH = sys.argv[1], sys.argv[2], sys.argv[3]
-ONLY = sys.argv[4:]
-BUILDING = os.path.join(SRC, "data", "images", "building.jpg")
-FAILURES = []
-shutil.rmtree(SCRATCH, ignore_errors=True)
-os.makedirs(SCRATCH)
-ENV = dict(os.environ, NESS_CL_CACHE_DIR="off")
-
-
-def check(cond, what):
-    if not cond:
-        FAILURES.append(what)
-        print("FAIL:", what, flush=True)
+from cli_harness import BUILDING, ENV, NESS, SCRATCH, SRC, check, error_of, fresh, run_ness, \
+    run_tests, write_ppm
 
 
 def run(*args, expect=0, preexec=None, timeout=300):
-    try:
-        p = subprocess.run([NESS, *args], capture_output=True, text=True, env=ENV,
-                           preexec_fn=preexec, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        check(False, f"timed out after {timeout} s: {args}")
-        return subprocess.CompletedProcess(args, -1, "", "")
-    if expect is not None and p.returncode != expect:
-        check(False, f"exit {p.returncode} != {expect} for {args}\n{p.stdout}\n{p.stderr}")
-    return p
-
-
-def error_of(p):
-    lines = [l for l in p.stderr.splitlines() if l.startswith("ness: error:")]
-    return lines[-1] if lines else p.stderr
-
-
-def fresh(name):
-    d = os.path.join(SCRATCH, name)
-    shutil.rmtree(d, ignore_errors=True)
-    os.makedirs(d)
-    return d
-
-
-def write_ppm(path, img):
-    h, w = img.shape[:2]
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    with open(path, "wb") as f:
-        f.write(b"P6\n%d %d\n255\n" % (w, h) + img.astype(np.uint8).tobytes())
+    return run_ness(args, expect, preexec, timeout)
 
 
 _BENCHMARK = []
@@ -209,12 +172,4 @@ def test_interrupted_training_exits_non_zero():
 TESTS = [test_eval_patch_size, test_train_sizes, test_missing_homography,
          test_params_trailing_garbage, test_broken_models, test_report_of_hostile_results,
          test_interrupted_training_exits_non_zero]
-for test in TESTS:
-    if ONLY and test.__name__ not in ONLY:
-        continue
-    print("==", test.__name__, flush=True)
-    start = time.time()
-    test()
-    print(f"   {time.time() - start:.1f} s", flush=True)
-print(f"reliability_cli_test: {len(FAILURES)} failed checks")
-sys.exit(1 if FAILURES else 0)
+run_tests("reliability_cli_test", TESTS)

@@ -3,7 +3,8 @@
 # it): every output format read back with h5py/numpy, formats agreeing with each other, score
 # maps against base scores, bad inputs, resume, determinism, interruption (SIGINT and SIGKILL)
 # never leaving a half-written output, and clear errors for unavailable options.
-# Usage: extract_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR
+# Usage: extract_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR (the harness:
+# tests/cli/cli_harness.py).
 import os
 import shutil
 import signal
@@ -16,38 +17,13 @@ import struct
 import h5py
 import numpy as np
 
-NESS, SRC, SCRATCH = sys.argv[1], sys.argv[2], sys.argv[3]
-BUILDING = os.path.join(SRC, "data", "images", "building.jpg")
-FAILURES = []
-shutil.rmtree(SCRATCH, ignore_errors=True)  # no files of an earlier run
-os.makedirs(SCRATCH)
-
-
-def check(cond, what):
-    if not cond:
-        FAILURES.append(what)
-        print("FAIL:", what, flush=True)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
+from cli_harness import BUILDING, NESS, SCRATCH, SRC, check, fresh, run_ness, run_tests, \
+    write_ppm  # noqa: E402
 
 
 def run(*args, expect=0):
-    p = subprocess.run([NESS, "extract", "--progress", "lines", *args], capture_output=True,
-                       text=True, env=dict(os.environ, NESS_CL_CACHE_DIR="off"))
-    if expect is not None and p.returncode != expect:
-        check(False, f"exit {p.returncode} != {expect} for {args}\n{p.stdout}\n{p.stderr}")
-    return p
-
-
-def fresh(name):
-    d = os.path.join(SCRATCH, name)
-    shutil.rmtree(d, ignore_errors=True)
-    os.makedirs(d)
-    return d
-
-
-def write_ppm(path, img):
-    h, w = img.shape[:2]
-    with open(path, "wb") as f:
-        f.write(b"P6\n%d %d\n255\n" % (w, h) + img.astype(np.uint8).tobytes())
+    return run_ness(["extract", "--progress", "lines", *args], expect, timeout=None)
 
 
 def h5_groups(path):
@@ -372,12 +348,6 @@ def test_ness_st():
     check(os.path.exists(os.path.join(maps, "building.jpg.npy")), "score map written too")
 
 
-for test in (test_formats_agree, test_ness_st, test_determinism, test_bad_inputs,
-             test_errors_for_unavailable_options, test_with_stability, test_resume,
-             test_interruption):
-    print("==", test.__name__, flush=True)
-    start = time.time()
-    test()
-    print(f"   {time.time() - start:.1f} s", flush=True)
-print(f"extract_cli_test: {len(FAILURES)} failed checks")
-sys.exit(1 if FAILURES else 0)
+run_tests("extract_cli_test", (test_formats_agree, test_ness_st, test_determinism, test_bad_inputs,
+                               test_errors_for_unavailable_options, test_with_stability, test_resume,
+                               test_interruption))

@@ -4,7 +4,8 @@
 # would write outside the output folders or over the inputs, name collisions, concurrent
 # writers, resume with other settings, and hard kills. Every case must end in a clear
 # `ness: error: ...` naming the file and the problem (rc 1), never a crash, a hang or data loss.
-# Usage: extract_reliability_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR [TEST_NAME...]
+# Usage: extract_reliability_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR [TEST_NAME...] (the
+# harness: tests/cli/cli_harness.py).
 import hashlib
 import math
 import os
@@ -19,46 +20,14 @@ import time
 import h5py
 import numpy as np
 
-NESS, SRC, SCRATCH = sys.argv[1], sys.argv[2], sys.argv[3]
-ONLY = sys.argv[4:]
-BUILDING = os.path.join(SRC, "data", "images", "building.jpg")
-FAILURES = []
-shutil.rmtree(SCRATCH, ignore_errors=True)
-os.makedirs(SCRATCH)
-ENV = dict(os.environ, NESS_CL_CACHE_DIR="off")
-
-
-def check(cond, what):
-    if not cond:
-        FAILURES.append(what)
-        print("FAIL:", what, flush=True)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
+from cli_harness import BUILDING, ENV, NESS, SCRATCH, SRC, check, error_of, fresh, run_ness, \
+    run_tests, write_ppm  # noqa: E402
 
 
 def run(*args, expect=0, preexec=None, timeout=300, command="extract"):
-    try:
-        p = subprocess.run([NESS, command, *(["--progress", "none"] if command == "extract"
-                                             else []), *args],
-                           capture_output=True, text=True, env=ENV, preexec_fn=preexec,
-                           timeout=timeout)
-    except subprocess.TimeoutExpired:
-        check(False, f"timed out after {timeout} s: {args}")
-        return subprocess.CompletedProcess(args, -1, "", "")
-    if expect is not None and p.returncode != expect:
-        check(False, f"exit {p.returncode} != {expect} for {args}\n{p.stdout}\n{p.stderr}")
-    return p
-
-
-def error_of(p):
-    """The `ness: error:` line of a failed run."""
-    lines = [l for l in p.stderr.splitlines() if l.startswith("ness: error:")]
-    return lines[-1] if lines else p.stderr
-
-
-def fresh(name):
-    d = os.path.join(SCRATCH, name)
-    shutil.rmtree(d, ignore_errors=True)
-    os.makedirs(d)
-    return d
+    return run_ness([command, *(["--progress", "none"] if command == "extract" else []), *args],
+                    expect, preexec, timeout)
 
 
 def digest(path):
@@ -74,13 +43,6 @@ def tree(d):
             p = os.path.join(base, f)
             out[os.path.relpath(p, d)] = digest(p)
     return out
-
-
-def write_ppm(path, img):
-    h, w = img.shape[:2]
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    with open(path, "wb") as f:
-        f.write(b"P6\n%d %d\n255\n" % (w, h) + img.astype(np.uint8).tobytes())
 
 
 def small_image(path, seed=1, w=96, h=80):
@@ -483,12 +445,4 @@ def test_full_disk_and_read_only():
 TESTS = [test_full_disk_and_read_only, test_second_writer_is_refused, test_resume_refuses_other_settings,
          test_hard_stop_keeps_checkpointed_images, test_outputs_never_replace_inputs, test_nested_names, test_numeric_ranges, test_threads_under_memory_limit, test_not_regular_files,
          test_header_size_before_decoding, test_ness_st_memory_model, test_corrupt_jpeg, test_list_entries_outside_the_outputs]
-for test in TESTS:
-    if ONLY and test.__name__ not in ONLY:
-        continue
-    print("==", test.__name__, flush=True)
-    start = time.time()
-    test()
-    print(f"   {time.time() - start:.1f} s", flush=True)
-print(f"extract_reliability_cli_test: {len(FAILURES)} failed checks")
-sys.exit(1 if FAILURES else 0)
+run_tests("extract_reliability_cli_test", TESTS)
