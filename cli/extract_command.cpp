@@ -23,6 +23,7 @@
 #include "ness/stability.hpp"
 #include "ness/version.hpp"
 
+#include "base/util/check_options.hpp"
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
 
@@ -190,12 +191,11 @@ void RunExtract(const ExtractArgs& args) {
   std::string model = args.model;
   DefaultModelFor(args.detector, &model);
   detector_options.model_path = model;
-  std::string error;
-  if (!detector_options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(detector_options);
   DescriptorOptions descriptor_options;
   descriptor_options.kind = descriptor_kind;
   descriptor_options.keypoint_size = args.descriptor_size;
-  if (!descriptor_options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(descriptor_options);
   ExtractionOptions options;
   options.threads = args.threads;
   options.queue_size = args.queue > 0 ? args.queue : 2 * args.threads;
@@ -204,7 +204,7 @@ void RunExtract(const ExtractArgs& args) {
   options.draw_dir = args.draw;
   options.checkpoint_images = args.checkpoint_every;
   options.checkpoint_seconds = args.checkpoint_seconds;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
 
   ImageEnumerationOptions enumeration;
   enumeration.root = args.root;

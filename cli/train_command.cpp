@@ -11,6 +11,7 @@
 #include "ness/eval/training_validation.hpp"
 #include "ness/training.hpp"
 
+#include "base/util/check_options.hpp"
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
 
@@ -95,8 +96,7 @@ void RegisterTrainCommand(CLI::App& app) {
     args->options.base_detector = ParseDetectorKind(args->base_detector);
     args->options.target = ParseTrainingTarget(args->target);
     args->options.progress = StderrProgress(false);
-    std::string error;
-    if (!args->options.Check(&error)) throw InvalidArgument(error);
+    util::ThrowIfInvalid(args->options);
     struct sigaction sa {};
     sa.sa_handler = OnStopSignal;
     sigaction(SIGINT, &sa, nullptr);

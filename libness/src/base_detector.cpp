@@ -18,19 +18,12 @@
 namespace ness::internal {
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
-
 class BaseDetector : public Detector {
  public:
   explicit BaseDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
-    config_.kind = BaseScoreOf(options.kind);
-    config_.nms_size = options.nms_size;
+    config_ = PipelineConfig(options, BaseScoreOf(options.kind));
     config_.harris_k = options.harris_k;
-    config_.subpixel_min_det = options.subpixel_min_det;
-    config_.subpixel_min_rel_det = options.subpixel_min_rel_det;
     config_.memory_limit_bytes = options.device_memory_limit_bytes;
     pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config_);
   }
@@ -184,6 +177,19 @@ class BaseDetector : public Detector {
 };
 
 }  // namespace
+
+host::ShiTomasiConfig PipelineConfig(const DetectorOptions& options, host::BaseScore kind) {
+  host::ShiTomasiConfig config;
+  config.kind = kind;
+  config.nms_size = options.nms_size;
+  config.subpixel_min_det = options.subpixel_min_det;
+  config.subpixel_min_rel_det = options.subpixel_min_rel_det;
+  return config;
+}
+
+double MsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
 
 host::BaseScore BaseScoreOf(DetectorKind kind) {
   switch (kind) {

@@ -9,6 +9,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/enum_names.hpp"
 
 namespace ness {
@@ -137,8 +138,7 @@ PointDescriptors DescribeAtPoints(const cv::Mat& image,
 cv::Mat ComputeDescriptors(const cv::Mat& image,
                            const std::vector<Keypoint>& keypoints,
                            const DescriptorOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   if (options.kind == DescriptorKind::kNone) return cv::Mat();
   std::vector<cv::Point2f> points;
   points.reserve(keypoints.size());

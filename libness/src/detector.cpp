@@ -6,6 +6,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/enum_names.hpp"
 #include "libness/src/base_detector.hpp"
 #include "libness/src/ness_st_detector.hpp"
@@ -92,8 +93,7 @@ bool DetectorOptions::Check(std::string* error) const {
 }
 
 std::unique_ptr<Detector> Detector::Create(const DetectorOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   switch (options.kind) {
     case DetectorKind::kShiTomasi:
     case DetectorKind::kHarris:

@@ -17,6 +17,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 
 namespace ness {
 
@@ -146,8 +147,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,
                                 const ExtractionCallbacks& callbacks) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   if (!callbacks.detect) throw InvalidArgument("RunExtraction: callbacks.detect is required");
   CheckExtractionOutputs(images, writer, options);
   const auto start = std::chrono::steady_clock::now();

@@ -10,6 +10,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 #include "base/util/enum_names.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/io/writers.hpp"
@@ -43,8 +44,7 @@ bool FeatureWriterOptions::Check(std::string* error) const {
 }
 
 std::unique_ptr<FeatureWriter> FeatureWriter::Create(const FeatureWriterOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   switch (options.format) {
     case FeatureFormat::kHdf5:
       return io::CreateHdf5Writer(options);

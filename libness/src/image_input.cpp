@@ -17,6 +17,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "libness/src/io/bounded_read.hpp"
 #include "libness/src/io/feature_arrays.hpp"
 #include "libness/src/io/image_header.hpp"
@@ -219,22 +220,8 @@ std::string CheckContainer(const std::vector<uint8_t>& b) {
     return "";
   }
   if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') {
-    // PNM header: magic, width, height (comments start with '#').
-    size_t i = 2;
-    long dims[2] = {-1, -1};
-    for (long& d : dims) {
-      while (i < b.size() && (std::isspace(b[i]) || b[i] == '#')) {
-        if (b[i] == '#') {
-          while (i < b.size() && b[i] != '\n') ++i;
-        } else {
-          ++i;
-        }
-      }
-      if (i >= b.size() || !std::isdigit(b[i])) return "";
-      d = 0;
-      while (i < b.size() && std::isdigit(b[i]) && d < 1000000000) d = d * 10 + (b[i++] - '0');
-    }
-    if (dims[0] == 0 || dims[1] == 0) return "image is 0 x 0";
+    const io::ImageHeader h = io::ReadImageHeader(b);  // PNM: magic, width, height
+    if (h.has_size && (h.width == 0 || h.height == 0)) return "image is 0 x 0";
   }
   return "";
 }
@@ -266,8 +253,7 @@ bool ImageEnumerationOptions::Check(std::string* error) const {
 
 std::vector<ImageEntry> EnumerateImages(const std::vector<std::string>& inputs,
                                         const ImageEnumerationOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   Enumerator e(options);
   for (const auto& input : inputs) e.AddInput(input);
   return e.Take();
@@ -288,8 +274,7 @@ bool ImageLoadOptions::Check(std::string* error) const {
 }
 
 cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   const std::vector<uint8_t> bytes =
       io::ReadRegularFile(path, static_cast<uint64_t>(options.max_file_bytes), "");
   if (bytes.empty()) throw IoError(path + ": empty file (0 bytes)");

@@ -14,6 +14,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/parallel_for.hpp"
 
 namespace ness {
@@ -136,8 +137,7 @@ NeighborPairs FindTwoNearest(const cv::Mat& query, const cv::Mat& reference, int
 std::vector<Match> MatchFromNeighbors(const NeighborPairs& nn12,
                                       const NeighborPairs& nn21,
                                       const MatchOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   const int n1 = static_cast<int>(nn12.first.size());
   const int n2 = static_cast<int>(nn21.first.size());
   // Strict d1 < r * d2, compared on the (sqrt'ed) distances; d2 = +inf always passes.
@@ -164,8 +164,7 @@ std::vector<Match> MatchFromNeighbors(const NeighborPairs& nn12,
 std::vector<Match> MatchDescriptors(const cv::Mat& descriptors1,
                                     const cv::Mat& descriptors2,
                                     const MatchOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   CheckDescriptors(descriptors1, "descriptors1");
   CheckDescriptors(descriptors2, "descriptors2");
   if (descriptors1.empty() || descriptors2.empty()) return {};

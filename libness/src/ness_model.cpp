@@ -14,6 +14,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "host/nn/safetensors.hpp"
 #include "host/nn/unet.hpp"
 #include "host/runtime.hpp"
@@ -220,8 +221,7 @@ std::string ModelFileSha256(const std::string& path) {
 }
 
 std::unique_ptr<NessModel> NessModel::Load(const std::string& path, const DeviceOptions& device) {
-  std::string error;
-  if (!device.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(device);
   return internal::LoadNessModel(path, host::Runtime::Create(device));
 }
 

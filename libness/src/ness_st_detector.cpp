@@ -20,12 +20,8 @@ class NessStDetector : public Detector {
  public:
   explicit NessStDetector(const DetectorOptions& options)
       : options_(options), runtime_(host::Runtime::Create(options.device)) {
-    host::ShiTomasiConfig config;
-    config.kind = host::BaseScore::kShiTomasi;
-    config.nms_size = options.nms_size;
-    config.subpixel_min_det = options.subpixel_min_det;
-    config.subpixel_min_rel_det = options.subpixel_min_rel_det;
-    pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
+    pipeline_ = std::make_unique<host::ShiTomasiPipeline>(
+        runtime_, PipelineConfig(options, host::BaseScore::kShiTomasi));
     model_ = LoadNessModel(options.model_path, runtime_);
   }
 

@@ -9,6 +9,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "host/runtime.hpp"
 #include "libness/src/training/image_list.hpp"
 #include "libness/src/training/training_loop.hpp"
@@ -20,8 +21,7 @@ namespace ness {
 TrainingSummary Train(const TrainingOptions& options,
                       const std::function<bool()>& stop_requested,
                       const HomographyValidation& validation) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   const bool validates = !options.val_list.empty() && options.validate_every > 0;
   if (validates && !(validation.make_benchmark && validation.score))
     throw InvalidArgument(

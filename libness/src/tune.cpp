@@ -6,6 +6,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "host/launch/nn/nn_tuning.hpp"
 #include "host/program_cache.hpp"
 #include "host/runtime.hpp"
@@ -38,8 +39,7 @@ std::string TuneReport::Summary() const {
 }
 
 TuneReport RunTune(const TuneOptions& options, const ProgressCallback& progress) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   const std::string cache_dir =
       options.cache_dir.empty() ? host::ProgramCache::DefaultDiskDir() : options.cache_dir;
   if (options.save && cache_dir.empty()) {

@@ -18,6 +18,7 @@
 #include "ness/eval/hpatches.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 
 namespace ness {
 namespace {
@@ -114,8 +115,7 @@ bool HomographyBenchmarkOptions::Check(std::string* error) const {
 BenchmarkSummary MakeHomographyBenchmark(const std::string& photo_dir,
                                          const std::string& out_dir,
                                          const HomographyBenchmarkOptions& opt) {
-  std::string error;
-  if (!opt.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(opt);
   std::error_code ec;
   if (!fs::is_directory(photo_dir, ec)) throw IoError(photo_dir + ": not a directory");
   std::vector<fs::path> photos;

@@ -19,6 +19,8 @@
 #include "ness/detector.hpp"
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
+
 namespace ness {
 namespace {
 
@@ -349,8 +351,7 @@ bool EvalDetectorAvailable(const std::string& name) {
 }
 
 std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(const FeatureOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   return std::make_unique<ExtractorImpl>(options);
 }
 

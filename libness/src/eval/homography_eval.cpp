@@ -20,6 +20,7 @@
 #include "ness/error.hpp"
 #include "ness/version.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/format.hpp"
 #include "base/util/parallel_for.hpp"
 #include "feature_cache.hpp"
@@ -198,8 +199,7 @@ const Features& FeatureSet::Get(const std::string& key) const {
 
 FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
                            const HomographyEvalOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   FeatureSet fs;
   std::map<std::string, int> seen;
   for (const auto& p : pairs) {
@@ -269,8 +269,7 @@ FeatureSet ExtractFeatures(const std::vector<HomographyPair>& pairs,
 
 EvalResult EvaluateHomography(const std::vector<HomographyPair>& pairs,
                               const HomographyEvalOptions& opt) {
-  std::string error;
-  if (!opt.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(opt);
   if (pairs.empty()) throw InvalidArgument("EvaluateHomography: no pairs");
   const auto t0 = Clock::now();
   const auto hs = ReadHomographies(pairs);
@@ -393,8 +392,7 @@ HomographyEvalOptions TuneHomography(const std::vector<HomographyPair>& pairs,
                                      const std::vector<double>& ratio_grid,
                                      const std::vector<double>& threshold_grid,
                                      TuningTrace* trace) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   if (pairs.empty()) throw InvalidArgument("TuneHomography: no pairs");
   if (ratio_grid.empty() || threshold_grid.empty())
     throw InvalidArgument("TuneHomography: empty grid");

@@ -39,6 +39,19 @@ std::vector<double> NearestDistances(const std::vector<cv::Point2f>& points1,
   return nearest;
 }
 
+// For each threshold, the fraction of `values` at or below it (all 0 when there are none).
+std::vector<double> FractionsWithin(const std::vector<double>& values,
+                                    const std::vector<double>& thresholds) {
+  std::vector<double> out(thresholds.size(), 0.0);
+  if (values.empty()) return out;
+  for (size_t t = 0; t < thresholds.size(); ++t) {
+    size_t n = 0;
+    for (double v : values) n += v <= thresholds[t] ? 1 : 0;
+    out[t] = static_cast<double>(n) / values.size();
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<double> ClassicalThresholds() { return Range(10); }
@@ -60,15 +73,7 @@ std::vector<double> Repeatability(const std::vector<cv::Point2f>& points1,
                                   int width2,
                                   int height2,
                                   const std::vector<double>& thresholds) {
-  std::vector<double> rep(thresholds.size(), 0.0);
-  const std::vector<double> nearest = NearestDistances(points1, points2, h, width2, height2);
-  if (nearest.empty()) return rep;
-  for (size_t t = 0; t < thresholds.size(); ++t) {
-    size_t n = 0;
-    for (double d : nearest) n += d <= thresholds[t] ? 1 : 0;
-    rep[t] = static_cast<double>(n) / nearest.size();
-  }
-  return rep;
+  return FractionsWithin(NearestDistances(points1, points2, h, width2, height2), thresholds);
 }
 
 LocalizationError MeasureLocalizationError(const std::vector<cv::Point2f>& points1,
@@ -97,7 +102,6 @@ std::vector<double> MatchingAccuracy(const std::vector<cv::Point2f>& points1,
                                      int width2,
                                      int height2,
                                      const std::vector<double>& thresholds) {
-  std::vector<double> mma(thresholds.size(), 0.0);
   std::vector<double> err;
   for (const auto& m : matches) {
     const cv::Point2d w = WarpPoint(h, points1.at(m.index1));
@@ -105,13 +109,7 @@ std::vector<double> MatchingAccuracy(const std::vector<cv::Point2f>& points1,
     const cv::Point2f& q = points2.at(m.index2);
     err.push_back(std::hypot(w.x - q.x, w.y - q.y));
   }
-  if (err.empty()) return mma;
-  for (size_t t = 0; t < thresholds.size(); ++t) {
-    size_t n = 0;
-    for (double e : err) n += e <= thresholds[t] ? 1 : 0;
-    mma[t] = static_cast<double>(n) / err.size();
-  }
-  return mma;
+  return FractionsWithin(err, thresholds);
 }
 
 bool HomographyRansacOptions::Check(std::string* error) const {

@@ -16,6 +16,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "base/util/csv.hpp"
+#include "libness/src/eval/numbers_text.hpp"
 
 namespace ness {
 namespace {
@@ -142,21 +143,7 @@ void WriteHomographyPairList(const std::string& csv_path,
 cv::Matx33d ReadHomographyFile(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw IoError(path + ": cannot open homography file");
-  std::vector<double> v;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    std::istringstream ls(line);
-    std::string tok;
-    while (ls >> tok) {
-      char* end = nullptr;
-      const double x = std::strtod(tok.c_str(), &end);
-      if (end == tok.c_str() || *end != '\0' || !std::isfinite(x))
-        throw IoError(path + ":" + std::to_string(line_no) + ": '" + tok + "' is not a number");
-      v.push_back(x);
-    }
-  }
+  const std::vector<double> v = eval_internal::ReadNumbersText(in, path, true);
   if (v.size() != 9)
     throw IoError(path + ": expected 9 numbers (a 3x3 homography), found " +
                   std::to_string(v.size()));

@@ -13,6 +13,8 @@
 #include "ness/image_input.hpp"
 #include "ness/ness_model.hpp"
 
+#include "base/util/check_options.hpp"
+
 namespace ness {
 namespace {
 
@@ -89,8 +91,7 @@ bool ModelAnalysisOptions::Check(std::string* error) const {
 }
 
 ModelAnalysis AnalyseModel(const std::vector<std::string>& images, const ModelAnalysisOptions& o) {
-  std::string error;
-  if (!o.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(o);
   if (images.empty()) throw InvalidArgument("AnalyseModel: no images");
   DetectorOptions all;
   all.num_keypoints = 1 << 24;  // every candidate

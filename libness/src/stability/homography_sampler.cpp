@@ -9,6 +9,8 @@
 #include "ness/error.hpp"
 #include "ness/stability.hpp"
 
+#include "base/util/check_options.hpp"
+
 namespace ness {
 
 Homography HomographyFromCorners(const std::vector<cv::Point2d>& src,
@@ -34,8 +36,7 @@ Homography HomographyFromCorners(const std::vector<cv::Point2d>& src,
 
 HomographySampler::HomographySampler(const StabilityOptions& options)
     : options_(options), rng_(options.seed) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
 }
 
 // 53 random bits in [0, 1): the same sequence on every standard library (mt19937_64 is fully

@@ -21,10 +21,6 @@
 namespace ness::internal {
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
-
 class StabilityDetector : public Detector {
  public:
   explicit StabilityDetector(const DetectorOptions& options)
@@ -34,12 +30,8 @@ class StabilityDetector : public Detector {
                   options.stability.border,
                   options.stability.scaled_patch_size()},
         launcher_(*runtime_, geometry_) {
-    host::ShiTomasiConfig config;
-    config.kind = host::BaseScore::kShiTomasi;
-    config.nms_size = options.nms_size;
-    config.subpixel_min_det = options.subpixel_min_det;
-    config.subpixel_min_rel_det = options.subpixel_min_rel_det;
-    pipeline_ = std::make_unique<host::ShiTomasiPipeline>(runtime_, config);
+    pipeline_ = std::make_unique<host::ShiTomasiPipeline>(
+        runtime_, PipelineConfig(options, host::BaseScore::kShiTomasi));
     homographies_ = HomographySampler(options.stability).Sample();
     tables_ =
         host::BuildStabilityTables(homographies_, geometry_, options.stability.repeat_epsilon);

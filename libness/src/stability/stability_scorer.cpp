@@ -9,6 +9,7 @@
 #include "ness/error.hpp"
 #include "ness/stability.hpp"
 
+#include "base/util/check_options.hpp"
 #include "host/launch/stability.hpp"
 
 namespace ness {
@@ -87,9 +88,8 @@ class StabilityScorerImpl : public StabilityScorer {
 
 std::unique_ptr<StabilityScorer> StabilityScorer::Create(const StabilityOptions& options,
                                                          const DeviceOptions& device) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
-  if (!device.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
+  util::ThrowIfInvalid(device);
   return std::make_unique<StabilityScorerImpl>(options, device);
 }
 

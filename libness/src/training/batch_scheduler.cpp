@@ -13,6 +13,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "libness/src/training/counter_rng.hpp"
 
 namespace ness::training {
@@ -56,8 +57,7 @@ BatchScheduler::BatchScheduler(std::vector<std::string> images,
       next_claim_(options.first_iteration),
       next_push_(options.first_iteration),
       next_pop_(options.first_iteration) {
-  std::string error;
-  if (!options_.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options_);
   if (images_.empty()) throw InvalidArgument("BatchScheduler: the image list is empty");
   for (int w = 0; w < options_.num_workers; ++w) workers_.emplace_back([this] { WorkerLoop(); });
 }

@@ -8,6 +8,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "libness/src/base_detector.hpp"
 
 namespace ness::training {
@@ -52,8 +53,7 @@ std::vector<host::Candidate> SelectByNess(const std::vector<host::Candidate>& ca
 
 OnlineTargets::OnlineTargets(std::shared_ptr<host::Runtime> runtime, const TrainingOptions& options)
     : options_(options), pipeline_(runtime, PipelineConfig(options)) {
-  std::string error;
-  if (!options_.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options_);
   stability_.nms_size = options.nms_size;
   stability_.border = options.stability_border;
   stability_.scale_factor = options.scale_factor;

@@ -13,6 +13,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 #include "base/util/format.hpp"
 #include "libness/src/training/counter_rng.hpp"
 
@@ -86,8 +87,7 @@ LoopSummary RunTrainingLoop(TrainModel& model,
                             const LoopOptions& options,
                             const Validator& validator,
                             const std::function<bool()>& stop_requested) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   fs::create_directories(options.output_dir);
   const std::string ckpt_path = CheckpointPath(options.output_dir);
   const std::string log_path = LogPath(options.output_dir);

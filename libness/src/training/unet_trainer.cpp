@@ -7,6 +7,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "host/cl/opencl.hpp"
 #include "host/nn/safetensors.hpp"
 #include "libness/src/training/counter_rng.hpp"
@@ -34,8 +35,7 @@ host::nn::UNetArch TrainingArch(const TrainingOptions& options) {
 template <typename T>
 UNetTrainer<T>::UNetTrainer(std::shared_ptr<host::Runtime> runtime, const TrainingOptions& options)
     : options_(options), runtime_(std::move(runtime)) {
-  std::string error;
-  if (!options_.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options_);
   engine_ = std::make_unique<host::nn::UNetEngine<T>>(
       *runtime_, TrainingArch(options_), DeriveSeed(options_.seed, RngStream::kInit, 0));
   if (!options_.init_model.empty()) {
@@ -43,7 +43,7 @@ UNetTrainer<T>::UNetTrainer(std::shared_ptr<host::Runtime> runtime, const Traini
   }
   targets_ = std::make_unique<OnlineTargets>(runtime_, options_);
   adam_.lr = options_.learning_rate;
-  if (!adam_.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(adam_);
 }
 
 template <typename T>

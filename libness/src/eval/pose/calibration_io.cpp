@@ -13,6 +13,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "libness/src/eval/numbers_text.hpp"
 #include "libness/src/io/hdf5_handle.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/io/npz.hpp"
@@ -104,22 +105,7 @@ Calibration ReadMegaDepthCalibration(const std::string& path) {
 std::vector<double> ReadMatrixText(const std::string& path, int rows, int cols) {
   std::ifstream in(path);
   if (!in) throw IoError("cannot open '" + path + "'");
-  std::vector<double> out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    std::istringstream s(line);
-    std::string tok;
-    while (s >> tok) {
-      char* end = nullptr;
-      const double v = std::strtod(tok.c_str(), &end);
-      if (end == tok.c_str() || *end != '\0') {
-        throw IoError(path + ":" + std::to_string(line_no) + ": '" + tok + "' is not a number");
-      }
-      out.push_back(v);
-    }
-  }
+  std::vector<double> out = eval_internal::ReadNumbersText(in, path, false);
   if (out.size() != static_cast<size_t>(rows * cols)) {
     throw IoError("'" + path + "': expected a " + std::to_string(rows) + "x" +
                   std::to_string(cols) + " matrix, found " + std::to_string(out.size()) +

@@ -10,6 +10,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 #include "libness/src/eval/pose/make_lists_internal.hpp"
 
 namespace ness {
@@ -93,8 +94,7 @@ std::vector<std::string> DefaultListScenes(const MakeListsOptions& o) {
 }
 
 PairList MakePairList(const MakeListsOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   PairList list;
   list.header = {"", "scene_name", "image1", "image2", "depth1", "depth2", "calib1", "calib2"};
   if (options.dataset == "scannet") list.header.insert(list.header.begin() + 2, "frame_interval");

@@ -16,6 +16,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 
 namespace ness {
 namespace {
@@ -102,8 +103,7 @@ bool PoseBenchmarkOptions::Check(std::string* error) const {
 RenderedPair RenderPosePair(const std::vector<cv::Mat>& photos,
                             const PoseBenchmarkOptions& o,
                             int index) {
-  std::string error;
-  if (!o.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(o);
   if (photos.size() < 3) throw InvalidArgument("RenderPosePair needs at least 3 photos");
   std::seed_seq seq{o.seed, static_cast<unsigned>(index), 0x9e3779b9u};
   std::mt19937 rng(seq);
@@ -181,8 +181,7 @@ RenderedPair RenderPosePair(const std::vector<cv::Mat>& photos,
 int MakePoseBenchmark(const std::string& photos_dir,
                       const std::string& output_dir,
                       const PoseBenchmarkOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   if (!fs::is_directory(photos_dir))
     throw IoError("photo folder '" + photos_dir + "' does not exist");
   std::map<std::string, std::string> per_group;  // top-level entry -> first image in name order

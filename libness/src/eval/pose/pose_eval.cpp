@@ -7,6 +7,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/enum_names.hpp"
 
 #include "libness/src/eval/accuracy.hpp"
@@ -48,8 +49,7 @@ PosePairResult EvaluatePosePair(const Features& f0,
                                 const Features& f1,
                                 const PosePair& pair,
                                 const PoseEvalOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   std::vector<Match> matches;
   double match_seconds = 0;
   try {
@@ -73,8 +73,7 @@ PosePairResult EvaluatePoseFromMatches(const Features& f0,
                                        const std::vector<Match>& matches,
                                        const PosePair& pair,
                                        const PoseEvalOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   PosePairResult r;
   try {
     r.num_matches = static_cast<int>(matches.size());

@@ -14,6 +14,7 @@
 #include "ness/error.hpp"
 #include "ness/eval/pose_eval.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/format.hpp"
 #include "libness/src/eval/feature_cache.hpp"
 
@@ -42,8 +43,7 @@ bool PoseFeatureOptions::Check(std::string* error) const {
 
 PoseFeatureSet ExtractPoseFeatures(const std::vector<PoseImage>& images,
                                    const PoseFeatureOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   const double start = Now();
   PoseFeatureSet out;
   out.features.resize(images.size());

@@ -14,6 +14,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/format.hpp"
 #include "base/util/parallel_for.hpp"
 
@@ -54,8 +55,7 @@ Prepared Prepare(const PoseProtocolOptions& o) {
   p.opt.pixel_offset =
       o.pixel_offset >= 0 ? o.pixel_offset : (p.layout == PoseLayout::kPairsText ? 0.0 : 0.5);
   p.opt.match.num_threads = 1;  // pairs are parallel already
-  std::string error;
-  if (!p.opt.Check(&error) || !o.features.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(p.opt.Check(&error) || !o.features);
 
   p.pairs = LoadPosePairs(o.pairs, o.root, p.layout);
   if (o.limit > 0 && static_cast<int>(p.pairs.size()) > o.limit) p.pairs.resize(o.limit);

@@ -7,6 +7,7 @@
 
 #include "ness/error.hpp"
 
+#include "base/util/check_options.hpp"
 #include "base/util/format.hpp"
 #include "base/util/parallel_for.hpp"
 
@@ -45,8 +46,7 @@ PoseEvalOptions TunePose(const std::vector<PosePair>& pairs,
                          const PoseEvalOptions& options,
                          const PoseTuningOptions& tuning,
                          PoseTuningTrace* trace) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   if (pairs.empty()) throw InvalidArgument("TunePose: no pairs");
   if (features0.size() != pairs.size() || features1.size() != pairs.size())
     throw InvalidArgument("TunePose: features0 / features1 must hold one entry per pair");

@@ -10,6 +10,8 @@
 #include "ness/error.hpp"
 #include "ness/eval/pose.hpp"
 
+#include "base/util/check_options.hpp"
+
 namespace ness::pose_internal {
 
 // Throws InvalidArgument when the lists differ in length or a K is not invertible / finite.
@@ -37,8 +39,7 @@ PoseEstimate StartEstimate(const std::vector<cv::Point2d>& p0,
                            const cv::Matx33d& K0,
                            const cv::Matx33d& K1,
                            const Options& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   CheckInputs(p0, p1, K0, K1);
   PoseEstimate est;
   est.num_matches = static_cast<int>(p0.size());

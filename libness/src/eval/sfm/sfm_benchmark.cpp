@@ -13,6 +13,7 @@
 #include "ness/feature_io.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "base/util/check_options.hpp"
 #include "libness/src/eval/sfm/colmap_text.hpp"
 
 namespace ness {
@@ -31,8 +32,7 @@ bool IsPhoto(const fs::path& p) {
 std::vector<std::string> MakeSfmBenchmark(const std::string& photos_dir,
                                           const std::string& output_dir,
                                           const SfmBenchmarkOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   std::error_code ec;
   if (!fs::is_directory(photos_dir, ec)) throw IoError(photos_dir + ": not a directory");
   std::vector<fs::path> files;

@@ -19,6 +19,7 @@
 #include "ness/error.hpp"
 #include "ness/feature_io.hpp"
 
+#include "base/util/check_options.hpp"
 #include "libness/src/eval/sfm/colmap_database.hpp"
 #include "libness/src/eval/sfm/colmap_text.hpp"
 #include "libness/src/eval/sfm/pose_alignment.hpp"
@@ -354,8 +355,7 @@ std::vector<std::string> FindSfmScenes(const std::string& root) {
 }
 
 EvalResult EvaluateSfm(const std::string& root, const SfmEvalOptions& options) {
-  std::string error;
-  if (!options.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(options);
   const std::vector<std::string> scenes = FindSfmScenes(root);
   const bool colmap_sift = options.features.detector == kColmapSift;
   std::unique_ptr<FeatureExtractor> extractor;

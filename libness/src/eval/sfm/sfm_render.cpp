@@ -14,6 +14,8 @@
 #include "ness/error.hpp"
 #include "ness/eval/sfm_benchmark.hpp"
 
+#include "base/util/check_options.hpp"
+
 namespace ness {
 namespace {
 
@@ -177,8 +179,7 @@ bool SfmBenchmarkOptions::Check(std::string* error) const {
 SfmScene RenderSfmScene(const std::vector<cv::Mat>& photos,
                         const SfmBenchmarkOptions& o,
                         int index) {
-  std::string error;
-  if (!o.Check(&error)) throw InvalidArgument(error);
+  util::ThrowIfInvalid(o);
   if (photos.size() < 3) throw InvalidArgument("RenderSfmScene needs at least 3 photos");
   for (const auto& p : photos) {
     if (p.type() != CV_8UC3 || p.cols < 64 || p.rows < 64)
