@@ -11,6 +11,7 @@
 
 #include "ness/error.hpp"
 
+#include "benchmarks/benchmark_util.hpp"
 #include "libness/src/training/batch_scheduler.hpp"
 #include "libness/src/training/image_list.hpp"
 
@@ -51,13 +52,12 @@ void BM_BatchScheduler(benchmark::State& state) {
 }
 BENCHMARK(BM_BatchScheduler)
     ->ArgNames({"crop", "batch", "workers"})
-    ->Args({256, 1, 1})
-    ->Args({256, 7, 1})
-    ->Args({256, 7, 2})
-    ->Args({560, 7, 1})
-    ->Args({560, 7, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      b->Args({256, 1, 1});
+      for (int crop : {256, 560})
+        for (int workers : {1, 2}) b->Args({crop, 7, workers});
+      ness::bench::WallTimeMs(b);
+    });
 
 }  // namespace
 

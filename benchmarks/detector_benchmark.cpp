@@ -6,29 +6,19 @@
 // Per-stage device times of ness are reported as counters.
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "ness/detector.hpp"
 #include "ness/error.hpp"
 
+#include "benchmarks/benchmark_util.hpp"
 #include "libness/src/subpixel_tensor.hpp"
 
 namespace {
 
-cv::Mat Image(int width, int height) {
-  const char* dir = std::getenv("NESS_SOURCE_DIR");
-  const std::string path =
-      std::string(dir ? dir : NESS_SOURCE_DIR_DEFAULT) + "/data/images/building.jpg";
-  cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
-  if (m.empty()) throw ness::IoError("cannot read " + path);
-  cv::Mat out;
-  cv::resize(m, out, cv::Size(width, height), 0, 0, cv::INTER_AREA);
-  return out;
-}
+cv::Mat Image(int width, int height) { return ness::bench::BuildingPhoto(width, height); }
 
 // method 0: SubpixelMethod::kNewton (docs/algorithm.md section 4), 1: kTensor (the default).
 // device_select: DetectorOptions::select_on_device.
@@ -55,15 +45,7 @@ void BM_NessShiTomasi(benchmark::State& state) {
     auto d = det.Detect(image);
     benchmark::DoNotOptimize(d.keypoints.data());
     n = d.keypoints.size();
-    const auto t = det.last_timings();
-    sum.upload_ms += t.upload_ms;
-    sum.grey_ms += t.grey_ms;
-    sum.score_ms += t.score_ms;
-    sum.nms_ms += t.nms_ms;
-    sum.select_ms += t.select_ms;
-    sum.subpixel_ms += t.subpixel_ms;
-    sum.sort_ms += t.sort_ms;
-    sum.num_candidates = t.num_candidates;
+    ness::bench::AddTimings(det.last_timings(), &sum);
   }
   const double it = static_cast<double>(state.iterations());
   state.counters["keypoints"] = static_cast<double>(n);
@@ -139,29 +121,17 @@ void BM_TensorOffsets2048(benchmark::State& state) {
 }
 BENCHMARK(BM_TensorOffsets2048)->Unit(benchmark::kMillisecond);
 
-BENCHMARK(BM_NessBatch)
-    ->ArgNames({"w", "h", "batch"})
-    ->Args({640, 480, 0})
-    ->Args({640, 480, 1})
-    ->Args({1920, 1080, 0})
-    ->Args({1920, 1080, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_NessBatch)->ArgNames({"w", "h", "batch"})->Apply([](benchmark::internal::Benchmark* b) {
+  ness::bench::AtImageSizes(b, {{0}, {1}});
+});
 BENCHMARK(BM_NessShiTomasi)
     ->ArgNames({"w", "h", "tensor", "device_select"})
-    ->Args({640, 480, 0, 0})
-    ->Args({640, 480, 0, 1})
-    ->Args({640, 480, 1, 0})
-    ->Args({1920, 1080, 0, 0})
-    ->Args({1920, 1080, 0, 1})
-    ->Args({1920, 1080, 1, 0})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK(BM_OpenCvGoodFeaturesToTrack)
-    ->Args({640, 480})
-    ->Args({1920, 1080})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      ness::bench::AtImageSizes(b, {{0, 0}, {0, 1}, {1, 0}});
+    });
+BENCHMARK(BM_OpenCvGoodFeaturesToTrack)->Apply([](benchmark::internal::Benchmark* b) {
+  ness::bench::AtImageSizes(b);
+});
 
 }  // namespace
 

@@ -2,16 +2,14 @@
 // Host runtime overheads: kernel launch + finish round trip, and a program-cache memory hit.
 #include <benchmark/benchmark.h>
 
+#include "benchmarks/benchmark_util.hpp"
 #include "host/buffer.hpp"
 #include "host/launch/launch_util.hpp"
 #include "host/runtime.hpp"
 
 namespace {
 
-ness::host::Runtime& Rt() {
-  static auto rt = ness::host::Runtime::Create(ness::DeviceOptions{});
-  return *rt;
-}
+ness::host::Runtime& Rt() { return ness::bench::BenchRuntime(); }
 
 void BM_LaunchAndFinish(benchmark::State& state) {
   auto& rt = Rt();

@@ -4,7 +4,6 @@
 // device time per kernel (KernelTimer) and the arithmetic rate of the displacement kernel.
 #include <benchmark/benchmark.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
@@ -12,21 +11,13 @@
 #include "ness/detector.hpp"
 #include "ness/stability.hpp"
 
+#include "benchmarks/benchmark_util.hpp"
 #include "host/launch/stability.hpp"
 #include "host/runtime.hpp"
 
-// The directory of this source file (benchmarks/), for the repository's test photo.
-static std::string BenchDir(const std::string& file) {
-  const auto slash = file.find_last_of('/');
-  return slash == std::string::npos ? std::string(".") : file.substr(0, slash);
-}
-
 namespace {
 
-ness::host::Runtime& Rt() {
-  static auto rt = ness::host::Runtime::Create(ness::DeviceOptions{});
-  return *rt;
-}
+ness::host::Runtime& Rt() { return ness::bench::BenchRuntime(); }
 
 cv::Mat RandomImage(int rows, int cols, uint32_t seed) {
   std::mt19937 rng(seed);
@@ -78,13 +69,10 @@ void BM_StabilityLambda(benchmark::State& state) {
   if (disp_ms > 0)
     state.counters["GFLOP/s"] = kFlopsPerPair * n * m * iters / (disp_ms * 1e-3) / 1e9;
 }
-BENCHMARK(BM_StabilityLambda)
-    ->Args({1024, 100, 16})
-    ->Args({1024, 100, 8})
-    ->Args({1024, 100, 4})
-    ->Args({1024, 100, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_StabilityLambda)->Apply([](benchmark::internal::Benchmark* b) {
+  for (int lanes : {16, 8, 4, 1}) b->Args({1024, 100, lanes});
+  ness::bench::WallTimeMs(b);
+});
 
 // The public API path (sampling the homographies included).
 void BM_StabilityScorer(benchmark::State& state) {
@@ -98,20 +86,19 @@ void BM_StabilityScorer(benchmark::State& state) {
   scorer->Compute(image, pts);
   for (auto _ : state) benchmark::DoNotOptimize(scorer->Compute(image, pts));
 }
-BENCHMARK(BM_StabilityScorer)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StabilityScorer)->Apply(ness::bench::WallTimeMs);
 
 // SS-ST end to end at 640 x 480 (goal <= 1 s; paper: 403.9 ms on a 2080 Ti) on the
 // repository's photo data/images/building.jpg, resized: Detect() wall time, k = 2048, with
 // the stage times of DetectTimings and the candidate counts.
 void BM_SsStEndToEnd(benchmark::State& state) {
-  const std::string path = BenchDir(__FILE__) + "/../data/images/building.jpg";
-  cv::Mat photo = cv::imread(path, cv::IMREAD_COLOR);
-  if (photo.empty()) {
-    state.SkipWithError(("cannot read " + path).c_str());
+  cv::Mat image;
+  try {
+    image = ness::bench::BuildingPhoto(640, 480);
+  } catch (const ness::IoError& e) {
+    state.SkipWithError(e.what());
     return;
   }
-  cv::Mat image;
-  cv::resize(photo, image, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
   ness::DetectorOptions options;
   options.kind = state.range(0) ? ness::DetectorKind::kRsSt : ness::DetectorKind::kSsSt;
   options.num_keypoints = 2048;
@@ -120,16 +107,7 @@ void BM_SsStEndToEnd(benchmark::State& state) {
   ness::DetectTimings sum;
   for (auto _ : state) {
     benchmark::DoNotOptimize(detector->Detect(image));
-    const auto t = detector->last_timings();
-    sum.upload_ms += t.upload_ms;
-    sum.grey_ms += t.grey_ms;
-    sum.score_ms += t.score_ms;
-    sum.nms_ms += t.nms_ms;
-    sum.stability_ms += t.stability_ms;
-    sum.select_ms += t.select_ms;
-    sum.num_candidates = t.num_candidates;
-    sum.num_salient = t.num_salient;
-    sum.num_scored = t.num_scored;
+    ness::bench::AddTimings(detector->last_timings(), &sum);
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["maps_upload_ms"] = sum.upload_ms / n;
@@ -142,7 +120,7 @@ void BM_SsStEndToEnd(benchmark::State& state) {
   state.counters["salient"] = sum.num_salient;  // S above the saliency threshold
   state.counters["scored"] = sum.num_scored;    // all candidates when fewer than k are salient
 }
-BENCHMARK(BM_SsStEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SsStEndToEnd)->Arg(0)->Arg(1)->Apply(ness::bench::WallTimeMs);
 
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <random>
 
+#include "benchmarks/benchmark_util.hpp"
 #include "host/nn/unet.hpp"
 #include "host/runtime.hpp"
 
@@ -18,10 +19,7 @@ namespace {
 using ness::host::nn::UNetArch;
 using ness::host::nn::UNetEngine;
 
-ness::host::Runtime& Rt() {
-  static auto rt = ness::host::Runtime::Create(ness::DeviceOptions{});
-  return *rt;
-}
+ness::host::Runtime& Rt() { return ness::bench::BenchRuntime(); }
 
 // Multiply-adds per forward pass of the convolutions (3x3 and transposed 2x2) at h x w.
 double ForwardMacs(const UNetArch& a, int h, int w) {
@@ -105,18 +103,14 @@ void BM_UNetTrainStep(benchmark::State& state) {
   state.counters["peak_MiB"] = double(engine.memory().peak) / (1 << 20);
 }
 
-BENCHMARK(BM_UNetForward)
-    ->Args({640, 480})
-    ->Args({1920, 1080})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK(BM_UNetTrainStep)
-    ->Args({256, 1})
-    ->Args({560, 1})
-    ->Args({256, 7})
-    ->Args({560, 7})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_UNetForward)->Apply([](benchmark::internal::Benchmark* b) {
+  ness::bench::AtImageSizes(b);
+});
+BENCHMARK(BM_UNetTrainStep)->Apply([](benchmark::internal::Benchmark* b) {
+  for (int batch : {1, 7})
+    for (int crop : {256, 560}) b->Args({crop, batch});
+  ness::bench::WallTimeMs(b);
+});
 
 }  // namespace
 

@@ -246,6 +246,18 @@ TEST(Detector, RefusesImagesTooLargeForTheDevice) {
 namespace ness {
 namespace {
 
+// Expects the same keypoints, bit for bit, in the same order; `what` names the case.
+void ExpectSameKeypoints(const std::vector<Keypoint>& a,
+                         const std::vector<Keypoint>& b,
+                         const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].x, b[i].x) << what << " " << i;
+    ASSERT_EQ(a[i].y, b[i].y) << what << " " << i;
+    ASSERT_EQ(a[i].score, b[i].score) << what << " " << i;
+  }
+}
+
 // Device top-k (bitonic network) gives exactly the host's result: random images, building.jpg,
 // k below, at and above the candidate count, and an image full of equal scores (ties by raster
 // order).
@@ -266,15 +278,11 @@ TEST(Detector, DeviceSelectionEqualsHostSelection) {
     o.select_on_device = true;
     auto device_det = Detector::Create(o);
     for (const auto& image : images) {
-      const auto a = host_det->Detect(image).keypoints;
-      const auto b = device_det->Detect(image).keypoints;
-      ASSERT_EQ(a.size(), b.size()) << k << " " << image.cols << "x" << image.rows;
+      ExpectSameKeypoints(host_det->Detect(image).keypoints,
+                          device_det->Detect(image).keypoints,
+                          std::to_string(k) + " " + std::to_string(image.cols) + "x" +
+                              std::to_string(image.rows));
       EXPECT_EQ(host_det->last_timings().num_candidates, device_det->last_timings().num_candidates);
-      for (size_t i = 0; i < a.size(); ++i) {
-        ASSERT_EQ(a[i].x, b[i].x) << i;
-        ASSERT_EQ(a[i].y, b[i].y) << i;
-        ASSERT_EQ(a[i].score, b[i].score) << i;
-      }
     }
   }
 }
@@ -308,12 +316,7 @@ TEST(Detector, BatchEqualsSingle) {
       const auto single = det->Detect(images[i], keep);
       EXPECT_EQ(batch[i].width, single.width);
       EXPECT_EQ(batch[i].height, single.height);
-      ASSERT_EQ(batch[i].keypoints.size(), single.keypoints.size()) << i;
-      for (size_t j = 0; j < single.keypoints.size(); ++j) {
-        ASSERT_EQ(batch[i].keypoints[j].x, single.keypoints[j].x) << i << " " << j;
-        ASSERT_EQ(batch[i].keypoints[j].y, single.keypoints[j].y) << i << " " << j;
-        ASSERT_EQ(batch[i].keypoints[j].score, single.keypoints[j].score) << i << " " << j;
-      }
+      ExpectSameKeypoints(batch[i].keypoints, single.keypoints, std::to_string(i));
       EXPECT_EQ(cv::norm(batch[i].score_map, single.score_map, cv::NORM_INF), 0.0) << i;
     }
   }

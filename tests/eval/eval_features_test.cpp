@@ -26,6 +26,16 @@
 namespace ness {
 namespace {
 
+// 8-bit noise of the test's seed, blurred (sigma 1.2) into blob-like corners.
+cv::Mat BlurredNoise(int rows, int cols) {
+  auto rng = test::TestRng();
+  std::uniform_int_distribution<int> u(0, 255);
+  cv::Mat img(rows, cols, CV_8U);
+  for (int k = 0; k < img.rows * img.cols; ++k) img.data[k] = static_cast<uchar>(u(rng));
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  return img;
+}
+
 TEST(FeatureOptions, ScoreThresholdMustBeFiniteAndNonNegative) {
   FeatureOptions o;
   std::string error;
@@ -41,11 +51,7 @@ TEST(FeatureOptions, ScoreThresholdIsInTheCacheSignature) {
 }
 
 TEST(FeatureExtractor, ScoreThresholdKeepsTheCandidatesAboveIt) {
-  auto rng = test::TestRng();
-  std::uniform_int_distribution<int> u(0, 255);
-  cv::Mat img(96, 128, CV_8U);
-  for (int k = 0; k < img.rows * img.cols; ++k) img.data[k] = static_cast<uchar>(u(rng));
-  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  const cv::Mat img = BlurredNoise(96, 128);
   FeatureOptions o;
   o.detector = "shi-tomasi";
   o.descriptor = "sift";
@@ -177,11 +183,7 @@ TEST(FeatureOptions, StabilitySaliencyThresholdIsValidatedReportedAndInTheSignat
 // FeatureExtractor hands the saliency threshold to SS-ST and keeps the detector's order (the
 // salient group first): the same points as ness::Detector with that threshold.
 TEST(FeatureExtractor, SsStUsesTheSaliencyThresholdAndKeepsTheDetectorsOrder) {
-  auto rng = test::TestRng();
-  std::uniform_int_distribution<int> u(0, 255);
-  cv::Mat img(72, 96, CV_8U);
-  for (int k = 0; k < img.rows * img.cols; ++k) img.data[k] = static_cast<uchar>(u(rng));
-  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  const cv::Mat img = BlurredNoise(72, 96);
   FeatureOptions st;
   st.descriptor = "sift";
   st.num_keypoints = 100000;
