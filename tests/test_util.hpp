@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Shared test helpers: a per-test seed derived from the test's full name (so every test is
 // reproducible and independent of order), random fills, a scratch directory, file and error
-// helpers, and the shared Runtime for device tests.
+// helpers, blurred noise images, and the shared Runtime for device tests.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -15,6 +15,8 @@
 #include <iterator>
 #include <limits>
 #include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -60,6 +62,17 @@ inline std::filesystem::path ScratchDir() {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// rows x cols uniform noise in [0, hi) (CV_32FC1, drawn row by row from `rng`), blurred with a
+// Gaussian of `sigma` px.
+inline cv::Mat BlurredUniformNoise(int rows, int cols, float hi, double sigma, std::mt19937& rng) {
+  cv::Mat noise(rows, cols, CV_32FC1), out;
+  std::uniform_real_distribution<float> u(0.f, hi);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) noise.at<float>(r, c) = u(rng);
+  cv::GaussianBlur(noise, out, cv::Size(0, 0), sigma);
+  return out;
 }
 
 // Writes `bytes` to `path` (binary), creating its parent folders.

@@ -24,12 +24,7 @@ using host::StabilityKeypoint;
 
 // Smooth random texture in [0, 1] (blurred uniform noise, stretched), plus a few sharp squares.
 cv::Mat TestImage(int rows, int cols, std::mt19937& rng) {
-  cv::Mat noise(rows, cols, CV_32FC1);
-  std::uniform_real_distribution<float> u(0.f, 1.f);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) noise.at<float>(r, c) = u(rng);
-  cv::Mat smooth;
-  cv::GaussianBlur(noise, smooth, cv::Size(0, 0), 1.2);
+  cv::Mat smooth = test::BlurredUniformNoise(rows, cols, 1.f, 1.2, rng);
   cv::normalize(smooth, smooth, 0.05, 0.95, cv::NORM_MINMAX);
   for (int i = 0; i < 3; ++i) {
     const int x = std::uniform_int_distribution<int>(0, cols - 1)(rng);

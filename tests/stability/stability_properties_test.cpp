@@ -110,12 +110,7 @@ TEST(StabilityProperties, CornerMoreStableThanEdgeAndNoise) {
 TEST(StabilityProperties, IdentityHomographiesGiveZeroAtMaxima) {
   auto rng = test::TestRng();
   const int rows = 48, cols = 52;
-  cv::Mat noise(rows, cols, CV_32FC1);
-  std::uniform_real_distribution<float> u(0.f, 1.f);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) noise.at<float>(r, c) = u(rng);
-  cv::Mat img;
-  cv::GaussianBlur(noise, img, cv::Size(0, 0), 1.0);
+  const cv::Mat img = test::BlurredUniformNoise(rows, cols, 1.f, 1.0, rng);
   const auto s = reference::ShiTomasiReference(ToDouble(img), rows, cols);
   // Interior (the patch's zero padding never reaches the central window's scores), and maxima
   // clear of float rounding (1.001 x every neighbour).
@@ -150,12 +145,7 @@ TEST(StabilityProperties, IdentityHomographiesGiveZeroAtMaxima) {
 TEST(StabilityProperties, InvariantToAddingAConstant) {
   auto rng = test::TestRng();
   const int rows = 70, cols = 70;
-  cv::Mat noise(rows, cols, CV_32FC1);
-  std::uniform_real_distribution<float> u(0.f, 0.5f);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) noise.at<float>(r, c) = u(rng);
-  cv::Mat img;
-  cv::GaussianBlur(noise, img, cv::Size(0, 0), 1.3);
+  const cv::Mat img = test::BlurredUniformNoise(rows, cols, 0.5f, 1.3, rng);
   const cv::Mat brighter = img + 0.25f;
   std::vector<cv::Point> pts;
   pts.reserve(40);

@@ -24,12 +24,7 @@ cv::Mat Checker(int rows, int cols) {
 // Blurred uniform noise: no flat areas, so no exact or float ties between Shi-Tomasi scores.
 cv::Mat Texture(int rows, int cols) {
   std::mt19937 rng(test::TestSeed());
-  std::uniform_real_distribution<float> u(0.f, 1.f);
-  cv::Mat noise(rows, cols, CV_32FC1), out;
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) noise.at<float>(r, c) = u(rng);
-  cv::GaussianBlur(noise, out, cv::Size(0, 0), 1.3);
-  return out;
+  return test::BlurredUniformNoise(rows, cols, 1.f, 1.3, rng);
 }
 
 TEST(StabilityScorer, RejectsInvalidOptions) {

@@ -38,24 +38,22 @@ class Hdf5Handle {
   herr_t Close() {
     if (id_ < 0) return 0;
     const hid_t id = std::exchange(id_, -1);
-    switch (H5Iget_type(id)) {
-      case H5I_FILE:
-        return H5Fclose(id);
-      case H5I_GROUP:
-        return H5Gclose(id);
-      case H5I_DATASET:
-        return H5Dclose(id);
-      case H5I_DATASPACE:
-        return H5Sclose(id);
-      case H5I_DATATYPE:
-        return H5Tclose(id);
-      case H5I_ATTR:
-        return H5Aclose(id);
-      case H5I_GENPROP_LST:
-        return H5Pclose(id);
-      default:
-        return H5Idec_ref(id) < 0 ? -1 : 0;
+    struct Closer {
+      H5I_type_t type;
+      herr_t (*close)(hid_t);
+    };
+    static const Closer kClosers[] = {{H5I_FILE, H5Fclose},
+                                      {H5I_GROUP, H5Gclose},
+                                      {H5I_DATASET, H5Dclose},
+                                      {H5I_DATASPACE, H5Sclose},
+                                      {H5I_DATATYPE, H5Tclose},
+                                      {H5I_ATTR, H5Aclose},
+                                      {H5I_GENPROP_LST, H5Pclose}};
+    const H5I_type_t type = H5Iget_type(id);
+    for (const Closer& c : kClosers) {
+      if (c.type == type) return c.close(id);
     }
+    return H5Idec_ref(id) < 0 ? -1 : 0;
   }
 
  private:

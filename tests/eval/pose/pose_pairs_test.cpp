@@ -14,7 +14,6 @@
 #include "ness/eval/pose_eval.hpp"
 
 #include "libness/src/eval/pose/calibration_io.hpp"
-#include "tests/eval/pose/npy_fixtures.hpp"
 #include "tests/eval/pose/synthetic_scene.hpp"
 #include "tests/test_util.hpp"
 
@@ -23,11 +22,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void WriteHex(const fs::path& p, const std::string& hex) {
-  std::string bytes;
-  for (size_t i = 0; i + 1 < hex.size(); i += 2)
-    bytes += static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16));
-  test::WriteFile(p, bytes);
+// A MegaDepth calibration file as written by real NumPy (np.save of {'extrinsics': 4x4,
+// 'intrinsics': 3x3}, allow_pickle) from tests/eval/pose/data/ (see its README.md).
+std::string NumpyCalibration(const std::string& name) {
+  const std::string bytes =
+      test::ReadFile(fs::path(test::SourceDir()) / "tests/eval/pose/data" / (name + ".npy"));
+  EXPECT_FALSE(bytes.empty()) << name;
+  return bytes;
 }
 
 void WriteH5(const fs::path& p,
@@ -152,9 +153,10 @@ TEST(PosePairsCsv, ImcPtWithHdf5Calibration) {
 
 TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
   const fs::path root = test::ScratchDir();
-  WriteHex(root / "Undistorted_SfM/0015/data/a.npy", test::kMegaDepthCalib0Hex);
-  WriteHex(root / "Undistorted_SfM/0015/data/b.npy", test::kMegaDepthCalib1Hex);
-  WriteHex(root / "Undistorted_SfM/0015/data/c.npy", test::kMegaDepthCalib0Protocol2Hex);
+  test::WriteFile(root / "Undistorted_SfM/0015/data/a.npy", NumpyCalibration("megadepth_calib0"));
+  test::WriteFile(root / "Undistorted_SfM/0015/data/b.npy", NumpyCalibration("megadepth_calib1"));
+  test::WriteFile(root / "Undistorted_SfM/0015/data/c.npy",
+                  NumpyCalibration("megadepth_calib0_protocol2"));
   test::WriteFile(root / "SceneInfo/test_pairs.csv",
             ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
             "0,0015,Undistorted_SfM/0015/images/a.jpg,Undistorted_SfM/0015/images/b.jpg,x.h5,y.h5,"
@@ -176,8 +178,8 @@ TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(p.T_0to1.t[i], t[i], 1e-12);
   }
   // A truncated pickle names the calibration file and the list line.
-  std::string hex = test::kMegaDepthCalib1Hex;
-  WriteHex(root / "Undistorted_SfM/0015/data/b.npy", hex.substr(0, hex.size() - 200));
+  const std::string calib1 = NumpyCalibration("megadepth_calib1");
+  test::WriteFile(root / "Undistorted_SfM/0015/data/b.npy", calib1.substr(0, calib1.size() - 100));
   test::ExpectIoErrorWith([&] { LoadPosePairs(list, root.string()); }, {"test_pairs.csv:2", "b.npy"});
 }
 
