@@ -121,9 +121,11 @@ void BM_TensorOffsets2048(benchmark::State& state) {
 }
 BENCHMARK(BM_TensorOffsets2048)->Unit(benchmark::kMillisecond);
 
-BENCHMARK(BM_NessBatch)->ArgNames({"w", "h", "batch"})->Apply([](benchmark::internal::Benchmark* b) {
-  ness::bench::AtImageSizes(b, {{0}, {1}});
-});
+BENCHMARK(BM_NessBatch)
+    ->ArgNames({"w", "h", "batch"})
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      ness::bench::AtImageSizes(b, {{0}, {1}});
+    });
 BENCHMARK(BM_NessShiTomasi)
     ->ArgNames({"w", "h", "tensor", "device_select"})
     ->Apply([](benchmark::internal::Benchmark* b) {

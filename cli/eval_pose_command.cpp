@@ -119,8 +119,12 @@ void RegisterEvalPoseCommand(CLI::App& app) {
   c->add_option("--root", a->root, "dataset root for relative paths (default: the list's folder)");
   c->add_option("--layout", a->layout, "auto, pairs, imcpt, megadepth, scannet (default: auto)");
   c->add_option("--estimator", a->estimator, "fundamental (OpenCV USAC) or essential (OpenGV)");
-  AddFeatureOptions(
-      c, &a->features, &a->score_threshold, "detector name", "descriptor (default rootsift)", false);
+  AddFeatureOptions(c,
+                    &a->features,
+                    &a->score_threshold,
+                    "detector name",
+                    "descriptor (default rootsift)",
+                    false);
   c->add_option("--ratio", a->ratio, "Lowe ratio (default 0.99 fundamental, 0.90 essential)");
   c->add_option("--threshold", a->threshold, "inlier threshold px (default 0.6 F, 2.2 E)");
   c->add_option("--usac", a->usac, "USAC preset for F: default, accurate, magsac (default magsac)");

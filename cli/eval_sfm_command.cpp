@@ -56,7 +56,9 @@ void Run(Args& a) {
 void RegisterEvalSfmCommand(CLI::App& app) {
   auto a = std::make_shared<Args>();
   CLI::App* c = AddEvalSubcommand(
-      app, "sfm", "COLMAP reconstruction (import, exhaustive matching, mapping) scored against poses");
+      app,
+      "sfm",
+      "COLMAP reconstruction (import, exhaustive matching, mapping) scored against poses");
   c->add_option(
        "--root", a->root, "a scene (images/ + COLMAP text model in sparse/) or a folder of scenes")
       ->required();

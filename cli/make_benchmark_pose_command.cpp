@@ -16,7 +16,6 @@ struct Args {
   PoseBenchmarkOptions options;
 };
 
-
 }  // namespace
 
 void RegisterMakeBenchmarkPoseCommand(CLI::App& app) {

@@ -9,9 +9,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data), size);
-  ness::fuzz::Parses(
-      [&] { (void)ness::io::ParsePickledArrayDict(bytes, "fuzz.pickle"); });
-  ness::fuzz::Parses(
-      [&] { (void)ness::io::ParsePickledPairDict(bytes, "fuzz.pickle"); });
+  ness::fuzz::Parses([&] { (void)ness::io::ParsePickledArrayDict(bytes, "fuzz.pickle"); });
+  ness::fuzz::Parses([&] { (void)ness::io::ParsePickledPairDict(bytes, "fuzz.pickle"); });
   return 0;
 }

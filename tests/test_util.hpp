@@ -127,8 +127,9 @@ void ExpectRejectsNegativeAndNonFinite(Options options,
                                        float Options::*member,
                                        const std::string& field,
                                        float negative) {
-  for (float bad :
-       {negative, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+  for (float bad : {negative,
+                    std::numeric_limits<float>::quiet_NaN(),
+                    std::numeric_limits<float>::infinity()}) {
     options.*member = bad;
     ExpectCheckFails(options, field);
   }

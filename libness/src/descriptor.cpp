@@ -49,7 +49,9 @@ constexpr util::EnumName<DescriptorKind> kDescriptorNames[] = {
 
 }  // namespace
 
-std::string ToString(DescriptorKind kind) { return util::NameOf(kDescriptorNames, kind, "unknown"); }
+std::string ToString(DescriptorKind kind) {
+  return util::NameOf(kDescriptorNames, kind, "unknown");
+}
 
 DescriptorKind ParseDescriptorKind(const std::string& name) {
   if (const auto kind = util::ValueNamed(kDescriptorNames, name)) return *kind;

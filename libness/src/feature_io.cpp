@@ -31,8 +31,8 @@ std::string ToString(FeatureFormat format) { return util::NameOf(kFormatNames, f
 
 FeatureFormat ParseFeatureFormat(const std::string& name) {
   if (const auto format = util::ValueNamed(kFormatNames, name)) return *format;
-  throw InvalidArgument("unknown feature format '" + name + "' (valid: " +
-                        util::NameList(kFormatNames) + ")");
+  throw InvalidArgument("unknown feature format '" + name +
+                        "' (valid: " + util::NameList(kFormatNames) + ")");
 }
 
 bool FeatureWriterOptions::Check(std::string* error) const {

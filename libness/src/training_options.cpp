@@ -27,8 +27,8 @@ std::string ToString(TrainingTarget target) {
 
 TrainingTarget ParseTrainingTarget(const std::string& name) {
   if (const auto target = util::ValueNamed(kTargetNames, name)) return *target;
-  throw InvalidArgument("unknown training target '" + name + "' (valid: " +
-                        util::NameList(kTargetNames) + ")");
+  throw InvalidArgument("unknown training target '" + name +
+                        "' (valid: " + util::NameList(kTargetNames) + ")");
 }
 
 int TrainingOptions::EffectiveBorder() const {

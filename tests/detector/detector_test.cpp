@@ -278,10 +278,10 @@ TEST(Detector, DeviceSelectionEqualsHostSelection) {
     o.select_on_device = true;
     auto device_det = Detector::Create(o);
     for (const auto& image : images) {
-      ExpectSameKeypoints(host_det->Detect(image).keypoints,
-                          device_det->Detect(image).keypoints,
-                          std::to_string(k) + " " + std::to_string(image.cols) + "x" +
-                              std::to_string(image.rows));
+      ExpectSameKeypoints(
+          host_det->Detect(image).keypoints,
+          device_det->Detect(image).keypoints,
+          std::to_string(k) + " " + std::to_string(image.cols) + "x" + std::to_string(image.rows));
       EXPECT_EQ(host_det->last_timings().num_candidates, device_det->last_timings().num_candidates);
     }
   }

@@ -122,12 +122,18 @@ TEST(MakeHomographyBenchmark, BadInputs) {
   EXPECT_FALSE(o.Check(&e));
 }
 
-TEST(EvaluateHomography, EndToEndOnASyntheticBenchmarkWithCacheResume) {
+// The pairs of a synthetic benchmark made in dir / "hp" from `num_photos` photos written to
+// dir / "photos" (the test's seed), with Small(seed).
+std::vector<HomographyPair> SyntheticPairs(const fs::path& dir, int num_photos, uint32_t seed) {
   auto rng = test::TestRng();
+  WritePhotos(dir / "photos", num_photos, rng);
+  MakeHomographyBenchmark((dir / "photos").string(), (dir / "hp").string(), Small(seed));
+  return ScanHPatchesFolder((dir / "hp").string());
+}
+
+TEST(EvaluateHomography, EndToEndOnASyntheticBenchmarkWithCacheResume) {
   const auto dir = test::ScratchDir();
-  WritePhotos(dir / "photos", 2, rng);
-  MakeHomographyBenchmark((dir / "photos").string(), (dir / "hp").string(), Small(11));
-  const auto pairs = ScanHPatchesFolder((dir / "hp").string());
+  const auto pairs = SyntheticPairs(dir, 2, 11);
   ASSERT_EQ(pairs.size(), 10u);
   HomographyEvalOptions o;
   o.features.detector = "sift";
@@ -172,11 +178,8 @@ TEST(EvaluateHomography, EndToEndOnASyntheticBenchmarkWithCacheResume) {
 }
 
 TEST(EvaluateHomography, UnreadablePairCountsAsFailureNotDropped) {
-  auto rng = test::TestRng();
   const auto dir = test::ScratchDir();
-  WritePhotos(dir / "photos", 1, rng);
-  MakeHomographyBenchmark((dir / "photos").string(), (dir / "hp").string(), Small(5));
-  auto pairs = ScanHPatchesFolder((dir / "hp").string());
+  auto pairs = SyntheticPairs(dir, 1, 5);
   // A flat image 2: no keypoints, no matches: the estimate fails; the pair still counts.
   cv::imwrite(pairs[4].image2, cv::Mat(240, 320, CV_8UC3, cv::Scalar(128, 128, 128)));
   HomographyEvalOptions o;
@@ -200,11 +203,8 @@ TEST(EvaluateHomography, UnreadablePairCountsAsFailureNotDropped) {
 }
 
 TEST(TuneHomography, PicksArgmaxOfTheGrids) {
-  auto rng = test::TestRng();
   const auto dir = test::ScratchDir();
-  WritePhotos(dir / "photos", 1, rng);
-  MakeHomographyBenchmark((dir / "photos").string(), (dir / "hp").string(), Small(2));
-  const auto pairs = ScanHPatchesFolder((dir / "hp").string());
+  const auto pairs = SyntheticPairs(dir, 1, 2);
   HomographyEvalOptions o;
   o.features.detector = "sift";
   o.features.num_keypoints = 300;

@@ -20,10 +20,10 @@ namespace fs = std::filesystem;
 TEST(HPatchesList, ParsesTheAuthorsColumns) {
   const auto dir = test::ScratchDir();
   test::WriteFile(dir / "pairs.csv",
-        ",scene_name,image1,image2,h1,h2\n"
-        "0,i_a,i_a/1.ppm,i_a/2.ppm,i_a/H_1_2,i_a/H_1_2\n"
-        "\n"
-        "1,v_b,v_b/1.ppm,v_b/6.ppm,v_b/H_1_6,v_b/H_1_6\r\n");
+                  ",scene_name,image1,image2,h1,h2\n"
+                  "0,i_a,i_a/1.ppm,i_a/2.ppm,i_a/H_1_2,i_a/H_1_2\n"
+                  "\n"
+                  "1,v_b,v_b/1.ppm,v_b/6.ppm,v_b/H_1_6,v_b/H_1_6\r\n");
   const auto pairs = ReadHomographyPairList((dir / "pairs.csv").string(), "/data/hp");
   ASSERT_EQ(pairs.size(), 2u);
   EXPECT_EQ(pairs[0].scene, "i_a");
@@ -41,7 +41,8 @@ TEST(HPatchesList, ParsesTheAuthorsColumns) {
 TEST(HPatchesList, MalformedListsNameFileAndLine) {
   const auto dir = test::ScratchDir();
   const std::string f = (dir / "bad.csv").string();
-  test::WriteFile(f, ",scene_name,image1,image2,h1,h2\n0,a,a/1.ppm,a/2.ppm,a/H_1_2,a/H_1_2\n1,a,a/1.ppm\n");
+  test::WriteFile(
+      f, ",scene_name,image1,image2,h1,h2\n0,a,a/1.ppm,a/2.ppm,a/H_1_2,a/H_1_2\n1,a,a/1.ppm\n");
   std::string e = test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); });
   EXPECT_NE(e.find(f + ":3:"), std::string::npos) << e;
   EXPECT_NE(e.find("got 3"), std::string::npos) << e;
@@ -53,10 +54,12 @@ TEST(HPatchesList, MalformedListsNameFileAndLine) {
   e = test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); });
   EXPECT_NE(e.find(f + ":2:"), std::string::npos) << e;
   test::WriteFile(f, "");
-  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); }).find(f), std::string::npos);
-  EXPECT_NE(
-      test::ErrorOf<IoError>([&] { ReadHomographyPairList((dir / "none.csv").string(), "."); }).find("none.csv"),
-      std::string::npos);
+  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyPairList(f, "."); }).find(f),
+            std::string::npos);
+  EXPECT_NE(test::ErrorOf<IoError>([&] {
+              ReadHomographyPairList((dir / "none.csv").string(), ".");
+            }).find("none.csv"),
+            std::string::npos);
 }
 
 TEST(HPatchesList, HomographyFiles) {
@@ -74,9 +77,11 @@ TEST(HPatchesList, HomographyFiles) {
   std::string e = test::ErrorOf<IoError>([&] { ReadHomographyFile(f); });
   EXPECT_NE(e.find(f + ":2:"), std::string::npos) << e;
   test::WriteFile(f, "1 0 5\n0 1\n");
-  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyFile(f); }).find("found 5"), std::string::npos);
+  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyFile(f); }).find("found 5"),
+            std::string::npos);
   test::WriteFile(f, "0 0 0\n0 0 0\n0 0 0\n");
-  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyFile(f); }).find("singular"), std::string::npos);
+  EXPECT_NE(test::ErrorOf<IoError>([&] { ReadHomographyFile(f); }).find("singular"),
+            std::string::npos);
 }
 
 TEST(HPatchesFolder, ScanAndListRoundTrip) {

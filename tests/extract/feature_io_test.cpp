@@ -153,21 +153,21 @@ TEST(FeatureIoTest, Hdf5HlocLayoutReadBackWithCApiAndH5py) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), {}), 1) << "temporary file left";
 
   {
-  const io::Hdf5Handle h5(H5Fopen(options.output.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-  ASSERT_TRUE(h5.valid());
-  const hid_t file = h5.get();
-  std::vector<hsize_t> dims;
-  const auto kp = ReadHdf5Floats(file, "/a.jpg/keypoints", &dims);
-  EXPECT_EQ(dims, (std::vector<hsize_t>{37, 2}));
-  EXPECT_EQ(kp[2 * 36 + 1], a.keypoints[36].y - 0.5f);
-  const auto desc = ReadHdf5Floats(file, "/a.jpg/descriptors", &dims);
-  EXPECT_EQ(dims, (std::vector<hsize_t>{128, 37}));
-  EXPECT_EQ(desc[5 * 37 + 3], a.descriptors.at<float>(3, 5));
-  ReadHdf5Floats(file, "/seq/night/b.png/keypoints", &dims);
-  EXPECT_EQ(dims, (std::vector<hsize_t>{0, 2}));
-  H5O_info_t info;
-  ASSERT_GE(H5Oget_info_by_name(file, "/seq/night", &info, H5P_DEFAULT), 0);
-  EXPECT_EQ(info.type, H5O_TYPE_GROUP);  // '/' nests groups, as h5py/hloc do
+    const io::Hdf5Handle h5(H5Fopen(options.output.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+    ASSERT_TRUE(h5.valid());
+    const hid_t file = h5.get();
+    std::vector<hsize_t> dims;
+    const auto kp = ReadHdf5Floats(file, "/a.jpg/keypoints", &dims);
+    EXPECT_EQ(dims, (std::vector<hsize_t>{37, 2}));
+    EXPECT_EQ(kp[2 * 36 + 1], a.keypoints[36].y - 0.5f);
+    const auto desc = ReadHdf5Floats(file, "/a.jpg/descriptors", &dims);
+    EXPECT_EQ(dims, (std::vector<hsize_t>{128, 37}));
+    EXPECT_EQ(desc[5 * 37 + 3], a.descriptors.at<float>(3, 5));
+    ReadHdf5Floats(file, "/seq/night/b.png/keypoints", &dims);
+    EXPECT_EQ(dims, (std::vector<hsize_t>{0, 2}));
+    H5O_info_t info;
+    ASSERT_GE(H5Oget_info_by_name(file, "/seq/night", &info, H5P_DEFAULT), 0);
+    EXPECT_EQ(info.type, H5O_TYPE_GROUP);  // '/' nests groups, as h5py/hloc do
   }
 
   const auto dump = PythonDump("h5", options.output);

@@ -141,8 +141,9 @@ TEST(ImageInputTest, ListFileWithCommentsBlanksCrlfAndMissingEntries) {
   const fs::path root = test::ScratchDir();
   test::WriteFile(root / "i/a.png", "x");
   test::WriteFile(root / "i/b.png", "x");
-  test::WriteFile(root / "list.txt",
-             "# a comment\n\n  i/b.png  \r\ni/a.png # trailing comment\nmissing/c.png\n\t\ni\n");
+  test::WriteFile(
+      root / "list.txt",
+      "# a comment\n\n  i/b.png  \r\ni/a.png # trailing comment\nmissing/c.png\n\t\ni\n");
   ImageEnumerationOptions options;
   options.root = root.string();
   const auto entries = EnumerateImages({(root / "list.txt").string()}, options);

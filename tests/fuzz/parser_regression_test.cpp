@@ -47,8 +47,9 @@ std::string Npy(const std::string& header, const std::string& data = "") {
 // std::invalid_argument out of the reader.
 TEST(NpyRegressionTest, ShapeEntryThatIsNoNumberIsAnIoError) {
   const std::string bytes = Npy("{'descr': '<f8', 'fortran_order': False, 'shape': (2, x), }");
-  EXPECT_NE(test::ErrorOf([&] { io::ParseNpy(bytes, "f.npy"); }).find("f.npy: .npy shape entry 'x'"),
-            std::string::npos);
+  EXPECT_NE(
+      test::ErrorOf([&] { io::ParseNpy(bytes, "f.npy"); }).find("f.npy: .npy shape entry 'x'"),
+      std::string::npos);
   EXPECT_NE(test::ErrorOf([&] {
               io::ParseNpy(Npy("{'descr': '<f8', 'shape': (1,), }"), "f.npy");
             }).find("lacks 'fortran_order'"),
@@ -143,9 +144,10 @@ TEST(NpyRegressionTest, NpzEntryDeclaringAHugeSizeIsRefusedBeforeAllocating) {
   put16(0), put16(0), put16(1), put16(1), put32(cd_size), put32(cd), put16(0);
   const fs::path path = test::ScratchDir() / "bomb.npz";
   test::WriteFile(path, zip);
-  EXPECT_NE(
-      test::ErrorOf([&] { io::ReadNpzEntries(path.string()); }).find("entry 'a.npy': corrupt sizes"),
-      std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] {
+              io::ReadNpzEntries(path.string());
+            }).find("entry 'a.npy': corrupt sizes"),
+            std::string::npos);
 }
 
 // A PNG declaring 4294967295 x 4294967295: the pixel count (over 2^63) was converted to long
@@ -195,8 +197,8 @@ TEST(ImageRegressionTest, JpegFrameHeaderBehindExtraneousBytesIsChecked) {
 TEST(PosePairsRegressionTest, RepeatedHeaderColumnIsRefused) {
   const fs::path path = test::ScratchDir() / "pairs.csv";
   test::WriteFile(path,
-             "scene_name,image1,image2,calib1,image1,image2,calib1,calib2\n"
-             "s,a.jpg,b.jpg,c.npz,c.npz\n");
+                  "scene_name,image1,image2,calib1,image1,image2,calib1,calib2\n"
+                  "s,a.jpg,b.jpg,c.npz,c.npz\n");
   EXPECT_NE(test::ErrorOf([&] {
               LoadPosePairs(path.string(), "", PoseLayout::kMegaDepth);
             }).find("pairs.csv:1: header repeats column 'image1'"),

@@ -172,8 +172,7 @@ class Hdf5Writer : public FeatureWriter {
     }
     for (const auto& a : arrays) {
       std::vector<hsize_t> dims(a.shape.begin(), a.shape.end());
-      const Hdf5Handle space(
-          H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+      const Hdf5Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
       const Hdf5Handle set(H5Dcreate2(group.get(),
                                       a.name.c_str(),
                                       Hdf5FileType(a.descr),
@@ -181,12 +180,11 @@ class Hdf5Writer : public FeatureWriter {
                                       H5P_DEFAULT,
                                       H5P_DEFAULT,
                                       H5P_DEFAULT));
-      if (!set.valid() || (!a.data.empty() && H5Dwrite(set.get(),
-                                                        Hdf5NativeType(a.descr),
-                                                        H5S_ALL,
-                                                        H5S_ALL,
-                                                        H5P_DEFAULT,
-                                                        a.data.data()) < 0)) {
+      if (!set.valid() ||
+          (!a.data.empty() &&
+           H5Dwrite(
+               set.get(), Hdf5NativeType(a.descr), H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) <
+               0)) {
         return Hdf5Reason();
       }
     }
@@ -247,7 +245,8 @@ class Hdf5Writer : public FeatureWriter {
     for (const auto& [key, value] : options_.attributes) {
       WriteStringAttribute(file_.get(), key, value, options_.output);
     }
-    WriteStringAttribute(file_.get(), kSettingsKeys, JoinKeys(options_.attributes), options_.output);
+    WriteStringAttribute(
+        file_.get(), kSettingsKeys, JoinKeys(options_.attributes), options_.output);
     WriteStringAttribute(file_.get(),
                          "keypoint_convention",
                          "hloc: pixel centres at integer coordinates (x, y); COLMAP = +0.5",

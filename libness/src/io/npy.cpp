@@ -7,8 +7,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "libness/src/io/pickle.hpp"
 #include "ness/error.hpp"
+
+#include "libness/src/io/pickle.hpp"
 
 namespace ness::io {
 
@@ -178,7 +179,6 @@ std::vector<uint8_t> EncodeNpy(const NpyArray& array) {
   out.insert(out.end(), array.data.begin(), array.data.end());
   return out;
 }
-
 
 std::string ReadFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

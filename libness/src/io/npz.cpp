@@ -51,7 +51,6 @@ std::string Inflate(const std::string& in, size_t out_size, const std::string& w
   return out;
 }
 
-
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;

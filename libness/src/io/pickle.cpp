@@ -477,7 +477,7 @@ NpyContent ParsePickledObjectArray(const std::string& bytes, const std::string& 
 }
 
 std::map<std::string, DecodedNpyArray> ParsePickledArrayDict(const std::string& bytes,
-                                                      const std::string& what) {
+                                                             const std::string& what) {
   Unpickler u(bytes, what);
   const Ref root = u.Run();
   const Ref dict = FindDict(root);
@@ -490,7 +490,6 @@ std::map<std::string, DecodedNpyArray> ParsePickledArrayDict(const std::string& 
   }
   return out;
 }
-
 
 std::vector<PickledPairEntry> ParsePickledPairDict(const std::string& bytes,
                                                    const std::string& what) {

@@ -55,12 +55,18 @@ size_t Col(const PairList& l, const std::string& name) {
 
 // ---------------------------------------------------------------- MegaDepth
 
-TEST(MakeListsMegaDepth, OverlapRuleObjectArraysAndCalibration) {
-  const fs::path fx = Fixtures();
+// `ness make-lists megadepth` on the fixture copy in fx / "megadepth", one scene.
+MakeListsOptions MegaDepthOptions(const fs::path& fx, const std::string& scene) {
   MakeListsOptions o;
   o.dataset = "megadepth";
   o.root = (fx / "megadepth").string();
-  o.scenes = {"0015"};
+  o.scenes = {scene};
+  return o;
+}
+
+TEST(MakeListsMegaDepth, OverlapRuleObjectArraysAndCalibration) {
+  const fs::path fx = Fixtures();
+  MakeListsOptions o = MegaDepthOptions(fx, "0015");
   o.samples = 1000;  // more than the candidates: all of them
   const PairList l = MakePairList(o);
   std::set<std::pair<std::string, std::string>> got;
@@ -100,10 +106,8 @@ TEST(MakeListsMegaDepth, OverlapRuleObjectArraysAndCalibration) {
 
 TEST(MakeListsMegaDepth, SamplesArePinnedBySeed) {
   const fs::path fx = Fixtures();
-  MakeListsOptions o;
-  o.dataset = "megadepth";
-  o.root = (fx / "megadepth").string();
-  o.scenes = {"0022"};  // numeric (n, 3, 3) arrays and '<U' paths, np.savez (stored)
+  // Numeric (n, 3, 3) arrays and '<U' paths, np.savez (stored).
+  MakeListsOptions o = MegaDepthOptions(fx, "0022");
   const PairList a = MakePairList(o), b = MakePairList(o);
   ASSERT_EQ(a.rows.size(), 200u);  // 425 candidates, 200 a scene
   EXPECT_EQ(a.rows, b.rows);
@@ -126,10 +130,7 @@ TEST(MakeListsMegaDepth, SamplesArePinnedBySeed) {
 
 TEST(MakeListsMegaDepth, ErrorsNameTheFile) {
   const fs::path fx = Fixtures();
-  MakeListsOptions o;
-  o.dataset = "megadepth";
-  o.root = (fx / "megadepth").string();
-  o.scenes = {"0099"};
+  MakeListsOptions o = MegaDepthOptions(fx, "0099");
   test::ExpectIoErrorWith([&] { MakePairList(o); }, {"0099.npz"});
   const fs::path info = fx / "megadepth/scene_info/0015.npz";
   std::string bytes = test::ReadFile(info);
@@ -163,7 +164,7 @@ fs::path ScanNetFixture(const std::string& scans, const std::string& scene) {
     test::WriteFile(root / scans / scene / "pose" / (std::to_string(n) + ".txt"), text);
   }
   test::WriteFile(root / scans / scene / "intrinsic/intrinsic_color.txt",
-            "1170 0 640 0\n0 1170 480 0\n0 0 1 0\n0 0 0 1\n");
+                  "1170 0 640 0\n0 1170 480 0\n0 0 1 0\n0 0 0 1\n");
   return root;
 }
 
@@ -382,8 +383,8 @@ TEST(MakeListsImcPt, TestPairsFromCovisibilityAndColmapModel) {
 TEST(NpzCalibration, NumpyStoredAndDeflatedArchives) {
   const fs::path fx = Fixtures();
   test::WriteFile(fx / "calib/pairs.csv",
-            ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
-            "0,s,a.jpg,b.jpg,a.h5,b.h5,stored.npz,deflated.npz\n");
+                  ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
+                  "0,s,a.jpg,b.jpg,a.h5,b.h5,stored.npz,deflated.npz\n");
   const auto pairs = LoadPosePairs((fx / "calib/pairs.csv").string());
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_DOUBLE_EQ(pairs[0].K0(1, 1), 503.0);
@@ -394,15 +395,16 @@ TEST(NpzCalibration, NumpyStoredAndDeflatedArchives) {
     for (int j = 0; j < 3; ++j) EXPECT_NEAR(pairs[0].T_0to1.R(i, j), i == j ? 1.0 : 0.0, 1e-6);
   }
   test::WriteFile(fx / "calib/bad.csv",
-            ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
-            "0,s,a.jpg,b.jpg,a.h5,b.h5,stored.npz,nointr.npz\n");
+                  ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
+                  "0,s,a.jpg,b.jpg,a.h5,b.h5,stored.npz,nointr.npz\n");
   test::ExpectIoErrorWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); },
-                   {"bad.csv:2", "nointr.npz", "intrinsics"});
+                          {"bad.csv:2", "nointr.npz", "intrinsics"});
   // A flipped byte in a stored entry fails the CRC check.
   std::string bytes = test::ReadFile(fx / "calib/stored.npz");
   bytes[200] ^= 1;
   test::WriteFile(fx / "calib/nointr.npz", bytes);
-  test::ExpectIoErrorWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); }, {"nointr.npz", "CRC"});
+  test::ExpectIoErrorWith([&] { LoadPosePairs((fx / "calib/bad.csv").string()); },
+                          {"nointr.npz", "CRC"});
 }
 
 }  // namespace

@@ -110,15 +110,15 @@ TEST(PoseFeatureCache, IncompleteEntryIsRecomputedAndSignatureChecked) {
   const PoseFeatureSet full = ExtractPoseFeatures(images, o);
   // Cut an entry down to its points, as a write interrupted midway would leave it.
   {
-  const io::Hdf5Handle file(H5Fopen(o.cache_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
-  ASSERT_TRUE(file.valid());
-  const hid_t f = file.get();
-  const std::string group = "img:" + (dir / "im1.png").string();
-  std::string name;
-  for (char c : group) name += c == '/' ? '|' : c;
-  ASSERT_GT(H5Lexists(f, name.c_str(), H5P_DEFAULT), 0) << name;
-  const io::Hdf5Handle g(H5Gopen2(f, name.c_str(), H5P_DEFAULT));
-  ASSERT_GE(H5Ldelete(g.get(), "descriptors", H5P_DEFAULT), 0);
+    const io::Hdf5Handle file(H5Fopen(o.cache_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+    ASSERT_TRUE(file.valid());
+    const hid_t f = file.get();
+    const std::string group = "img:" + (dir / "im1.png").string();
+    std::string name;
+    for (char c : group) name += c == '/' ? '|' : c;
+    ASSERT_GT(H5Lexists(f, name.c_str(), H5P_DEFAULT), 0) << name;
+    const io::Hdf5Handle g(H5Gopen2(f, name.c_str(), H5P_DEFAULT));
+    ASSERT_GE(H5Ldelete(g.get(), "descriptors", H5P_DEFAULT), 0);
   }
   const PoseFeatureSet rerun = ExtractPoseFeatures(images, o);
   EXPECT_EQ(rerun.cache_hits, 2);

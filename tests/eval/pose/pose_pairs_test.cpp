@@ -35,7 +35,8 @@ void WriteH5(const fs::path& p,
              const std::vector<std::pair<std::string, std::vector<double>>>& sets) {
   std::vector<pose_internal::H5Dataset> datasets;
   for (const auto& [name, v] : sets) {
-    datasets.push_back({name, v.size() == 3 ? std::vector<size_t>{3} : std::vector<size_t>{3, 3}, v});
+    datasets.push_back(
+        {name, v.size() == 3 ? std::vector<size_t>{3} : std::vector<size_t>{3, 3}, v});
   }
   pose_internal::WriteH5Doubles(p.string(), datasets);
 }
@@ -93,15 +94,15 @@ TEST(PosePairsText, MalformedLinesNameFileAndLine) {
       "a b 0 0 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n";
   test::WriteFile(dir / "short.txt", good + "\na b 0 0 1 0 0\n");
   test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "short.txt").string()); },
-                   {"short.txt:3", "38 fields"});
+                          {"short.txt:3", "38 fields"});
   std::string bad = good;
   bad.replace(bad.find(" 0 1 0 0 0 1 1"), 4, " x 1");
   test::WriteFile(dir / "nan.txt", bad);
   test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "nan.txt").string()); }, {"nan.txt:1", "'x'"});
   test::WriteFile(dir / "singular.txt",
-            "a b 0 0 0 0 0 0 0 0 0 0 0 1 0 0 0 1 0 0 0 1 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
+                  "a b 0 0 0 0 0 0 0 0 0 0 0 1 0 0 0 1 0 0 0 1 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
   test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "singular.txt").string()); },
-                   {"singular.txt:1", "singular"});
+                          {"singular.txt:1", "singular"});
   test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "missing.txt").string()); }, {"missing.txt"});
 }
 
@@ -115,6 +116,13 @@ struct TwoCameras {
 
 std::vector<double> Flat(const cv::Matx33d& m) { return std::vector<double>(m.val, m.val + 9); }
 
+// The pair's relative pose is camera 1 relative to camera 0 of `c`, to `tol`.
+void ExpectRelativePose(const PosePair& pair, const TwoCameras& c, double tol) {
+  ExpectNear(pair.T_0to1.R, c.R1 * c.R0.t(), tol);
+  const cv::Vec3d t = c.t1 - c.R1 * c.R0.t() * c.t0;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(pair.T_0to1.t[i], t[i], tol);
+}
+
 TEST(PosePairsCsv, ImcPtWithHdf5Calibration) {
   const fs::path dir = test::ScratchDir();
   TwoCameras c;
@@ -124,9 +132,9 @@ TEST(PosePairsCsv, ImcPtWithHdf5Calibration) {
   WriteH5(dir / "scene/dense/calibration/b.h5",
           {{"R", Flat(c.R1)}, {"T", {c.t1[0], c.t1[1], c.t1[2]}}, {"K", Flat(K1)}});
   test::WriteFile(dir / "test_pairs.csv",
-            ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
-            "0,scene,scene/dense/images/a.jpg,scene/dense/images/b.jpg,d1.h5,d2.h5,"
-            "scene/dense/calibration/a.h5,scene/dense/calibration/b.h5\n");
+                  ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
+                  "0,scene,scene/dense/images/a.jpg,scene/dense/images/b.jpg,d1.h5,d2.h5,"
+                  "scene/dense/calibration/a.h5,scene/dense/calibration/b.h5\n");
   const std::string list = (dir / "test_pairs.csv").string();
   EXPECT_EQ(DetectPoseLayout(list), PoseLayout::kImcPt);
   const auto pairs = LoadPosePairs(list);
@@ -135,20 +143,20 @@ TEST(PosePairsCsv, ImcPtWithHdf5Calibration) {
   EXPECT_EQ(pairs[0].image0, "scene/dense/images/a.jpg");
   ExpectNear(pairs[0].K0, K0, 1e-12);
   ExpectNear(pairs[0].K1, K1, 1e-12);
-  ExpectNear(pairs[0].T_0to1.R, c.R1 * c.R0.t(), 1e-12);
-  const cv::Vec3d t = c.t1 - c.R1 * c.R0.t() * c.t0;
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(pairs[0].T_0to1.t[i], t[i], 1e-12);
+  ExpectRelativePose(pairs[0], c, 1e-12);
   // A calibration file without K: the error names the list line and the h5 file.
   WriteH5(dir / "scene/dense/calibration/b.h5", {{"R", Flat(c.R1)}, {"T", {1, 2, 3}}});
   test::ExpectIoErrorWith([&] { LoadPosePairs(list); }, {"test_pairs.csv:2", "b.h5", "'K'"});
   // A row with a missing field.
   test::WriteFile(dir / "bad.csv",
-            ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n0,s,a,b,c,d,e.h5\n");
-  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "bad.csv").string(), "", PoseLayout::kImcPt); },
-                   {"bad.csv:2", "fields"});
+                  ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n0,s,a,b,c,d,e.h5\n");
+  test::ExpectIoErrorWith(
+      [&] { LoadPosePairs((dir / "bad.csv").string(), "", PoseLayout::kImcPt); },
+      {"bad.csv:2", "fields"});
   test::WriteFile(dir / "nohdr.csv", ",scene_name,image1,image2,calib2\n");
-  test::ExpectIoErrorWith([&] { LoadPosePairs((dir / "nohdr.csv").string(), "", PoseLayout::kImcPt); },
-                   {"nohdr.csv:1", "calib1"});
+  test::ExpectIoErrorWith(
+      [&] { LoadPosePairs((dir / "nohdr.csv").string(), "", PoseLayout::kImcPt); },
+      {"nohdr.csv:1", "calib1"});
 }
 
 TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
@@ -157,12 +165,13 @@ TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
   test::WriteFile(root / "Undistorted_SfM/0015/data/b.npy", NumpyCalibration("megadepth_calib1"));
   test::WriteFile(root / "Undistorted_SfM/0015/data/c.npy",
                   NumpyCalibration("megadepth_calib0_protocol2"));
-  test::WriteFile(root / "SceneInfo/test_pairs.csv",
-            ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
-            "0,0015,Undistorted_SfM/0015/images/a.jpg,Undistorted_SfM/0015/images/b.jpg,x.h5,y.h5,"
-            "Undistorted_SfM/0015/data/a.npy,Undistorted_SfM/0015/data/b.npy\n"
-            "1,0015,c.jpg,b.jpg,x.h5,y.h5,Undistorted_SfM/0015/data/c.npy,Undistorted_SfM/0015/"
-            "data/b.npy\n");
+  test::WriteFile(
+      root / "SceneInfo/test_pairs.csv",
+      ",scene_name,image1,image2,depth1,depth2,calib1,calib2\n"
+      "0,0015,Undistorted_SfM/0015/images/a.jpg,Undistorted_SfM/0015/images/b.jpg,x.h5,y.h5,"
+      "Undistorted_SfM/0015/data/a.npy,Undistorted_SfM/0015/data/b.npy\n"
+      "1,0015,c.jpg,b.jpg,x.h5,y.h5,Undistorted_SfM/0015/data/c.npy,Undistorted_SfM/0015/"
+      "data/b.npy\n");
   const std::string list = (root / "SceneInfo/test_pairs.csv").string();
   EXPECT_EQ(DetectPoseLayout(list), PoseLayout::kMegaDepth);
   const auto pairs = LoadPosePairs(list, root.string());
@@ -180,7 +189,8 @@ TEST(PosePairsCsv, MegaDepthWithNumpyPickledCalibration) {
   // A truncated pickle names the calibration file and the list line.
   const std::string calib1 = NumpyCalibration("megadepth_calib1");
   test::WriteFile(root / "Undistorted_SfM/0015/data/b.npy", calib1.substr(0, calib1.size() - 100));
-  test::ExpectIoErrorWith([&] { LoadPosePairs(list, root.string()); }, {"test_pairs.csv:2", "b.npy"});
+  test::ExpectIoErrorWith([&] { LoadPosePairs(list, root.string()); },
+                          {"test_pairs.csv:2", "b.npy"});
 }
 
 TEST(PosePairsCsv, ScanNetPosesAreCameraToWorld) {
@@ -200,7 +210,7 @@ TEST(PosePairsCsv, ScanNetPosesAreCameraToWorld) {
   test::WriteFile(root / "scans_test/scene0707_00/pose/0.txt", pose_text(c.R0, c.t0));
   test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt", pose_text(c.R1, c.t1));
   test::WriteFile(root / "scans_test/scene0707_00/intrinsic/intrinsic_color.txt",
-            "1170.1 0 647.7 0\n0 1170.2 483.7 0\n0 0 1 0\n0 0 0 1\n");
+                  "1170.1 0 647.7 0\n0 1170.2 483.7 0\n0 0 1 0\n0 0 0 1\n");
   test::WriteFile(
       root / "test_pairs.csv",
       ",scene_name,frame_interval,image1,image2,depth1,depth2,calib1,calib2\n"
@@ -212,14 +222,13 @@ TEST(PosePairsCsv, ScanNetPosesAreCameraToWorld) {
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(pairs[0].category, "10");
   ExpectNear(pairs[0].K0, cv::Matx33d(1170.1, 0, 647.7, 0, 1170.2, 483.7, 0, 0, 1), 1e-12);
-  ExpectNear(pairs[0].T_0to1.R, c.R1 * c.R0.t(), 1e-9);
-  const cv::Vec3d t = c.t1 - c.R1 * c.R0.t() * c.t0;
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(pairs[0].T_0to1.t[i], t[i], 1e-9);
+  ExpectRelativePose(pairs[0], c, 1e-9);
   // A pose file with a bad number names the file and its line.
-  test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt", "1 0 0 0\n0 1 0 0\n0 0 one 0\n0 0 0 1\n");
+  test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt",
+                  "1 0 0 0\n0 1 0 0\n0 0 one 0\n0 0 0 1\n");
   test::ExpectIoErrorWith([&] { LoadPosePairs(list); }, {"test_pairs.csv:2", "10.txt:3", "'one'"});
   test::WriteFile(root / "scans_test/scene0707_00/pose/10.txt",
-            "-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n0 0 0 1\n");
+                  "-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n0 0 0 1\n");
   test::ExpectIoErrorWith([&] { LoadPosePairs(list); }, {"10.txt", "not finite"});
 }
 

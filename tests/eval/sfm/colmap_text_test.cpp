@@ -56,8 +56,9 @@ TEST(ColmapText, CountsTracksAndObservations) {
   const auto dir = test::ScratchDir();
   test::WriteFile(dir / "cameras.txt", "# c\n1 SIMPLE_PINHOLE 100 80 90 50 40\n");
   test::WriteFile(dir / "images.txt",
-            "# i\n1 1 0 0 0 0 0 0 1 a.png\n10 20 5 30 40 -1\n2 1 0 0 0 1 0 0 1 b.png\n\n");
-  test::WriteFile(dir / "points3D.txt", "5 0 0 1 255 0 0 0.5 1 0 2 0\n6 0 1 1 0 0 0 1.5 1 1 2 1 1 2\n");
+                  "# i\n1 1 0 0 0 0 0 0 1 a.png\n10 20 5 30 40 -1\n2 1 0 0 0 1 0 0 1 b.png\n\n");
+  test::WriteFile(dir / "points3D.txt",
+                  "5 0 0 1 255 0 0 0.5 1 0 2 0\n6 0 1 1 0 0 0 1.5 1 1 2 1 1 2\n");
   const TextModel m = ReadTextModel(dir.string());
   ASSERT_EQ(m.images.size(), 2u);
   EXPECT_EQ(m.images.at(1).num_points2d, 2);

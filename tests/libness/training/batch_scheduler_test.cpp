@@ -55,8 +55,7 @@ void ExpectSameBatch(const TrainingBatch& a, const TrainingBatch& b) {
 }
 
 TEST(BatchScheduler, CropMatchesImageAndGreyFormula) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 5, 60);
+  auto images = test::ScratchSyntheticImages(5, 60);
   auto batches = Collect(images, SmallOptions(2), 2);
   for (const auto& b : batches) {
     ASSERT_EQ(b.batch_size, 3);
@@ -85,8 +84,7 @@ TEST(BatchScheduler, CropMatchesImageAndGreyFormula) {
 }
 
 TEST(BatchScheduler, DeterministicAcrossWorkerCounts) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 7, 56);
+  auto images = test::ScratchSyntheticImages(7, 56);
   auto ref = Collect(images, SmallOptions(1), 8);
   for (int workers : {2, 4}) {
     auto got = Collect(images, SmallOptions(workers), 8);
@@ -106,8 +104,7 @@ TEST(BatchScheduler, DeterministicAcrossWorkerCounts) {
 // (plus noise of the drawn sigma), clamped to [0, 1]; grey follows the changed RGB; the same
 // seed gives the same batches for any worker count; strength 0 leaves the crops unchanged.
 TEST(BatchScheduler, PhotometricJitterIsSeededAndMatchesItsFormula) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 5, 60);
+  auto images = test::ScratchSyntheticImages(5, 60);
   const auto clean = Collect(images, SmallOptions(1), 3);
   auto o = SmallOptions(1);
   o.photometric = 0.8f;
@@ -159,8 +156,7 @@ TEST(BatchScheduler, PhotometricJitterIsSeededAndMatchesItsFormula) {
 }
 
 TEST(BatchScheduler, ResumeAtIterationGivesTheSameBatches) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 5, 56);
+  auto images = test::ScratchSyntheticImages(5, 56);
   auto ref = Collect(images, SmallOptions(2), 7);
   auto o = SmallOptions(3);
   o.first_iteration = 4;
@@ -169,8 +165,7 @@ TEST(BatchScheduler, ResumeAtIterationGivesTheSameBatches) {
 }
 
 TEST(BatchScheduler, EveryEpochVisitsEveryImageOnce) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 6, 50);
+  auto images = test::ScratchSyntheticImages(6, 50);
   auto o = SmallOptions(2);  // batch 3: two batches per epoch of 6
   auto batches = Collect(images, o, 6);
   std::vector<std::vector<int>> epoch_orders;
@@ -191,8 +186,7 @@ TEST(BatchScheduler, EveryEpochVisitsEveryImageOnce) {
 }
 
 TEST(BatchScheduler, MemoryIsBoundedBySlowConsumer) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 4, 50);
+  auto images = test::ScratchSyntheticImages(4, 50);
   auto o = SmallOptions(3);
   o.queue_capacity = 2;
   BatchScheduler s(images, o);
@@ -208,8 +202,7 @@ TEST(BatchScheduler, MemoryIsBoundedBySlowConsumer) {
 }
 
 TEST(BatchScheduler, StopAndDestroyWithBlockedWorkersDoNotDeadlock) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 4, 50);
+  auto images = test::ScratchSyntheticImages(4, 50);
   auto done = std::async(std::launch::async, [&] {
     for (int round = 0; round < 5; ++round) {
       auto o = SmallOptions(4);
@@ -228,8 +221,7 @@ TEST(BatchScheduler, StopAndDestroyWithBlockedWorkersDoNotDeadlock) {
 }
 
 TEST(BatchScheduler, EndIterationStopsPrefetching) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 3, 50);
+  auto images = test::ScratchSyntheticImages(3, 50);
   auto o = SmallOptions(2);
   o.end_iteration = 2;
   BatchScheduler s(images, o);
@@ -287,8 +279,7 @@ TEST(BatchScheduler, BadImageIsReportedWithItsPath) {
 }
 
 TEST(BatchScheduler, MeasuresConsumerWait) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 3, 50);
+  auto images = test::ScratchSyntheticImages(3, 50);
   auto o = SmallOptions(2);
   BatchScheduler s(images, o);
   s.Next();  // right after start: waits for the first decode

@@ -16,8 +16,7 @@ namespace ness::training {
 namespace {
 
 TrainingBatch SyntheticBatch(int n, int size) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, n, size);
+  auto images = test::ScratchSyntheticImages(n, size);
   BatchSchedulerOptions o;
   o.crop_size = size;
   o.batch_size = n;

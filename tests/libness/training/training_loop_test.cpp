@@ -51,6 +51,14 @@ std::vector<double> LoggedLosses(const std::string& dir) {
 
 using TrainingLoop = test::SyntheticImagesTest<5, 40>;
 
+// The uninterrupted run of `iterations` steps into dir / "ref", that the others must equal.
+LoopSummary RunReference(const std::vector<std::string>& images,
+                         const std::filesystem::path& dir,
+                         long long iterations) {
+  test::ToyTrainModel ref;
+  return RunTrainingLoop(ref, images, Options(dir / "ref", iterations));
+}
+
 TEST_F(TrainingLoop, SameSeedSameLossCurveAndItLearns) {
   test::ToyTrainModel a, b;
   auto sa = RunTrainingLoop(a, images_, Options(dir_ / "a", 20));
@@ -69,8 +77,7 @@ TEST_F(TrainingLoop, SameSeedSameLossCurveAndItLearns) {
 }
 
 TEST_F(TrainingLoop, StopRequestThenResumeEqualsUninterrupted) {
-  test::ToyTrainModel ref;
-  auto full = RunTrainingLoop(ref, images_, Options(dir_ / "ref", 17));
+  const LoopSummary full = RunReference(images_, dir_, 17);
 
   const auto run = (dir_ / "run").string();
   test::ToyTrainModel first;
@@ -95,8 +102,7 @@ TEST_F(TrainingLoop, StopRequestThenResumeEqualsUninterrupted) {
 }
 
 TEST_F(TrainingLoop, CrashBetweenCheckpointsResumesFromTheLastOne) {
-  test::ToyTrainModel ref;
-  auto full = RunTrainingLoop(ref, images_, Options(dir_ / "ref", 16));
+  const LoopSummary full = RunReference(images_, dir_, 16);
   const auto run = (dir_ / "run").string();
   test::ToyTrainModel first;
   int steps = 0;

@@ -53,6 +53,11 @@ inline std::vector<std::string> WriteSyntheticImages(const std::filesystem::path
   return paths;
 }
 
+// `count` synthetic images (sides >= min_side) in the test's scratch folder.
+inline std::vector<std::string> ScratchSyntheticImages(int count, int min_side) {
+  return WriteSyntheticImages(ScratchDir(), count, min_side);
+}
+
 inline std::string WriteCorruptImage(const std::filesystem::path& path) {
   std::ofstream out(path, std::ios::binary);
   out << "this is not a JPEG file at all";

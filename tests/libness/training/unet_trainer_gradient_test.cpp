@@ -17,8 +17,7 @@ namespace ness::training {
 namespace {
 
 TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
-  auto dir = test::ScratchDir();
-  auto images = test::WriteSyntheticImages(dir, 3, 110);
+  auto images = test::ScratchSyntheticImages(3, 110);
   BatchSchedulerOptions so;
   so.crop_size = 96;
   so.batch_size = 2;

@@ -97,8 +97,9 @@ std::string ReadPickledH5(const std::string& path) {
   }
   const io::Hdf5Handle ds(name.empty() ? -1 : H5Dopen2(file.get(), name.c_str(), H5P_DEFAULT));
   if (!ds.valid()) {
-    throw IoError("'" + path +
-                  "': no dataset 'data' (a deepdish-pickled pair dict) and not exactly one dataset");
+    throw IoError(
+        "'" + path +
+        "': no dataset 'data' (a deepdish-pickled pair dict) and not exactly one dataset");
   }
   const io::Hdf5Handle type(H5Dget_type(ds.get()));
   const io::Hdf5Handle space(H5Dget_space(ds.get()));

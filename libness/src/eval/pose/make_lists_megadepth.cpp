@@ -28,8 +28,8 @@ struct SceneInfo {
 };
 
 io::NpyContent Entry(const std::map<std::string, std::string>& entries,
-                 const std::string& file,
-                 const std::string& name) {
+                     const std::string& file,
+                     const std::string& name) {
   const auto it = entries.find(name);
   if (it == entries.end()) throw IoError("'" + file + "': scene_info lacks '" + name + "'");
   return io::ParseNpy(it->second, "'" + file + "' entry '" + name + "'");

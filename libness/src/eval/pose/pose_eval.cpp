@@ -9,7 +9,6 @@
 
 #include "base/util/check_options.hpp"
 #include "base/util/enum_names.hpp"
-
 #include "libness/src/eval/accuracy.hpp"
 
 namespace ness {
@@ -32,8 +31,8 @@ std::string ToString(PoseEstimator estimator) {
 
 PoseEstimator ParsePoseEstimator(const std::string& name) {
   if (const auto estimator = util::ValueNamed(kEstimatorNames, name)) return *estimator;
-  throw InvalidArgument("unknown pose estimator '" + name + "' (valid: " +
-                        util::NameList(kEstimatorNames) + ")");
+  throw InvalidArgument("unknown pose estimator '" + name +
+                        "' (valid: " + util::NameList(kEstimatorNames) + ")");
 }
 
 bool PoseEvalOptions::Check(std::string* error) const {

@@ -52,8 +52,8 @@ std::string ToString(UsacPreset preset) { return util::NameOf(kPresetNames, pres
 
 UsacPreset ParseUsacPreset(const std::string& name) {
   if (const auto preset = util::ValueNamed(kPresetNames, name)) return *preset;
-  throw InvalidArgument("unknown USAC preset '" + name + "' (valid: " +
-                        util::NameList(kPresetNames) + ")");
+  throw InvalidArgument("unknown USAC preset '" + name +
+                        "' (valid: " + util::NameList(kPresetNames) + ")");
 }
 
 bool FundamentalOptions::Check(std::string* error) const {

@@ -218,8 +218,8 @@ std::string ToString(PoseLayout layout) { return util::NameOf(kLayoutNames, layo
 
 PoseLayout ParsePoseLayout(const std::string& name) {
   if (const auto layout = util::ValueNamed(kLayoutNames, name)) return *layout;
-  throw InvalidArgument("unknown pose list layout '" + name + "' (valid: " +
-                        util::NameList(kLayoutNames) + ")");
+  throw InvalidArgument("unknown pose list layout '" + name +
+                        "' (valid: " + util::NameList(kLayoutNames) + ")");
 }
 
 PoseLayout DetectPoseLayout(const std::string& list_path) {
