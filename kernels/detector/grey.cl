@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
 // Grey conversion on the device (docs/algorithm.md section 1): grey = 0.299 R + 0.587 G + 0.114 B
 // in [0, 1] from 8-bit (v / 255), 16-bit (v / 65535) or float (v as is) pixels with CHANNELS = 1
-// (grey), 3 (B, G, R, as cv::imread returns) or 4 (B, G, R, A; alpha ignored). in:  [y * in_step +
-// x * CHANNELS + c] elements of type PIXEL_T (in_step in elements). out: [(y + 2) * out_pitch + (x
-// + 2)], for every element of the (height + 4) x out_pitch padded
-//      buffer: the grey value inside the image, 0 elsewhere. A work-item writes 16 columns x
-//      GREY_ROWS rows of the padded buffer.
+// (grey), 3 (B, G, R, as cv::imread returns) or 4 (B, G, R, A; alpha ignored).
+// in:  [y * in_step + x * CHANNELS + c], elements of type PIXEL_T (in_step in elements).
+// out: [(y + 2) * out_pitch + (x + 2)] for every element of the (height + 4) x out_pitch padded
+//      buffer: the grey value inside the image, 0 elsewhere.
+// A work-item writes 16 columns x GREY_ROWS rows of the padded buffer.
 #include "detector/detector_layout.clh"
 
 #ifndef DEPTH

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: MIT
 // Non-maximum suppression, thresholding, border masking and the sub-pixel Newton step
-// (docs/algorithm.md sections 3 and 4). Pixel p = (x, y) is a candidate when border <= x < width -
-// border, border <= y < height - border, S(p) > threshold and p is the first maximum in raster
-// order of its (2 NMS_RADIUS + 1)^2 window (max-pooling with indices): S(p) > S(q) for every
-// earlier q of the window and S(p) >= S(q) for every later q. Outside the image S = -INFINITY (the
-// padding). score: [(y + NMS_RADIUS) * score_pitch + (x + NMS_RADIUS)] (detector/score.cl). out:
-// cand_gm[i] = (as_uint(S), y * width + x, as_uint(dx), as_uint(dy)) for i < *count_gm, in
+// (docs/algorithm.md sections 3 and 4). Pixel p = (x, y) is a candidate when
+// border <= x < width - border, border <= y < height - border, S(p) > threshold and p is the first
+// maximum in raster order of its (2 NMS_RADIUS + 1)^2 window (max-pooling with indices):
+// S(p) > S(q) for every earlier q of the window and S(p) >= S(q) for every later q. Outside the
+// image S = -INFINITY (the padding).
+// score: [(y + NMS_RADIUS) * score_pitch + (x + NMS_RADIUS)] (detector/score.cl).
+// out:   cand_gm[i] = (as_uint(S), y * width + x, as_uint(dx), as_uint(dy)) for i < *count_gm, in
 //        an order that depends on scheduling (the host sorts). dx, dy: the unbounded Newton offset
 //        -H^-1 g on S (S = 0 outside the image), taken only at a maximum of the quadratic model
 //        (dxx < 0, det H > 0) with det H > min_det (absolute; the authors use 1e-3) and

@@ -4,10 +4,11 @@
 //   1 Harris:     (A C - B^2) - harris_k (A + C)^2.
 //   2 DoH:        Ixx Iyy - Ixy^2 (determinant of the Hessian; blobs are positive maxima).
 //   3 LoG:        |Ixx + Iyy| (magnitude of the Laplacian; dark and bright blobs).
-// Ix = Dx * grey, Iy = Dy * grey (cross-correlation, zero padding), Dx = [[-.5,0,.5],[-1,0,1],
-// [-.5,0,.5]], Dy = Dx^T. A, B, C = 3x3 Gaussian window (covariance 2, normalised) of Ix^2, IxIy,
-// Iy^2, with the products taken as 0 outside the image. Ixx = Dx * Ix, Iyy = Dy * Iy,
-// Ixy = Dy * Ix, with Ix, Iy taken as 0 outside the image (zero padding of the intermediate).
+// Ix = Dx * grey, Iy = Dy * grey (cross-correlation, zero padding),
+// Dx = [[-.5, 0, .5], [-1, 0, 1], [-.5, 0, .5]], Dy = Dx^T. A, B, C = 3x3 Gaussian window
+// (covariance 2, normalised) of Ix^2, IxIy, Iy^2, with the products taken as 0 outside the image.
+// Ixx = Dx * Ix, Iyy = Dy * Iy, Ixy = Dy * Ix, with Ix, Iy taken as 0 outside the image (zero
+// padding of the intermediate).
 // grey:  [(y + 2) * grey_pitch + (x + 2)], zero outside the image (detector/grey.cl).
 // score: [(y + score_pad) * score_pitch + (x + score_pad)]; this kernel writes rows [0, height),
 //        columns [0, RoundUp(width, 16)), -INFINITY at x >= width. A work-item: 16 columns x ROWS.

@@ -5,16 +5,12 @@
 //   p -= step_size * m / (sqrt(v) / bc2_sqrt + eps), step_size = lr / (1 - b1^t),
 //   bc2_sqrt = sqrt(1 - b2^t); these and 1 - b1, 1 - b2 are computed on the host in double
 //   (as PyTorch does with Python floats: 1 - 0.999f in fp32 would be off by 1.3e-5).
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
-__kernel void nn_adam(__global REAL* p_gm,
-                      const int p_off,
-                      __global const REAL* g_gm,
-                      const int g_off,
-                      __global REAL* m_gm,
-                      const int m_off,
-                      __global REAL* v_gm,
-                      const int v_off,
+__kernel void nn_adam(NN_ARRAY_OUT(p),
+                      NN_ARRAY_IN(g),
+                      NN_ARRAY_OUT(m),
+                      NN_ARRAY_OUT(v),
                       const int count,
                       const REAL b1,
                       const REAL b2,

@@ -10,7 +10,7 @@
 // staged in __local memory with barriers (docs/engine.md section 4), tile sizes as -D parameters
 // below. The OC == 1 kernels have one (register-tiled) body for both profiles. Layers with many
 // channels use conv3x3_winograd.cl instead in the CPU profile (same layouts and partials).
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
 #ifndef USE_LOCAL
 #define USE_LOCAL 0
@@ -85,22 +85,8 @@
 // out(n, ocb, y, x0..x0+OWB) (+)= bias + sum_c sum_ky,kx in(n, c, y+ky-1, x+kx-1) * w.
 // CPU profile global: (ceil(W/OWB), H, N*ocbs), local NULL. GPU profile (USE_LOCAL):
 // global (ceil(W/GTW)*GTW/WPX, ceil(H/GTH)*GTH, N*ocbs*16/WOC), local (GTW/WPX, GTH, 16/WOC).
-__kernel void conv3x3_fwd(__global const REAL* in_gm,
-                          const int in_off,
-                          const int in_img,
-                          const int C,
-                          __global const REAL* w_gm,
-                          const int w_off,
-                          __global const REAL* bias_gm,
-                          const int bias_off,
-                          const int bias_count,
-                          __global REAL* out_gm,
-                          const int out_off,
-                          const int out_img,
-                          const int ocbs,
-                          const int accumulate,
-                          const int H,
-                          const int W) {
+__kernel void conv3x3_fwd(
+    NN_CONV_FWD_PARAMS(w), const int ocbs, const int accumulate, const int H, const int W) {
 #if USE_LOCAL
   __local REAL in_l[KC * (GTH + 2) * (GTW + 2)];
   __local REAL w_l[KC * 9 * CB];
@@ -116,7 +102,7 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
   const int x0 = tile_x + tx * WPX;
   const int y = tile_y + ty;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
+  const int plane = nn_plane(H, W);
 
   REAL bias_pm[WOC];
   for (int l = 0; l < WOC; ++l) {
@@ -128,7 +114,7 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
 #pragma unroll
   for (int i = 0; i < WPX; ++i) acc_pm[i] = b;
 
-  __global const REAL* ib = in_gm + in_off + n * in_img;
+  __global const REAL* ib = NN_IMAGE(in, n);
   __global const REAL* wb = w_gm + w_off + ocb * C * 9 * CB;
   // Every work-item of the group runs the same number of chunks (C is uniform), so the
   // barriers are reached by all, also by work-items outside the image.
@@ -168,8 +154,7 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
     }
   }
   if (y >= H) return;
-  __global REAL* op =
-      out_gm + out_off + n * out_img + ocb * plane + ((y + 1) * pitch + x0 + 1) * CB + q * WOC;
+  __global REAL* op = NN_IMAGE(out, n) + ocb * plane + nn_pixel(pitch, y, x0) + q * WOC;
 #pragma unroll
   for (int i = 0; i < WPX; ++i) {
     if (x0 + i < W) {
@@ -179,26 +164,22 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
     }
   }
 #else
-  const int x0 = get_global_id(0) * OWB;
-  const int y = get_global_id(1);
-  const int n = get_global_id(2) / ocbs;
-  const int ocb = get_global_id(2) % ocbs;
+  const NnRowItem it = nn_row_item(OWB, ocbs);
+  const int x0 = it.x0;
+  const int y = it.y;
+  const int n = it.n;
+  const int ocb = it.block;
   if (x0 >= W || y >= H) return;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
+  const int plane = nn_plane(H, W);
 
-  REAL bias_pm[CB];
-  for (int l = 0; l < CB; ++l) {
-    const int oc = ocb * CB + l;
-    bias_pm[l] = oc < bias_count ? bias_gm[bias_off + oc] : (REAL)0;
-  }
   REAL16 acc_pm[OWB];
-  const REAL16 b = vload16(0, bias_pm);
+  const REAL16 b = nn_block_bias(bias_gm + bias_off, bias_count, ocb);
 #pragma unroll
   for (int i = 0; i < OWB; ++i) acc_pm[i] = b;
 
   __global const REAL* wp = w_gm + w_off + ocb * C * 9 * CB;
-  __global const REAL* ip = in_gm + in_off + n * in_img + (y * pitch + x0) * CB;
+  __global const REAL* ip = NN_IMAGE(in, n) + (y * pitch + x0) * CB;
   for (int c = 0; c < C; ++c) {
     __global const REAL* p = ip + (c >> 4) * plane + (c & 15);
     __global const REAL* wc = wp + c * 9 * CB;
@@ -216,16 +197,8 @@ __kernel void conv3x3_fwd(__global const REAL* in_gm,
     }
   }
 
-  __global REAL* op =
-      out_gm + out_off + n * out_img + ocb * plane + ((y + 1) * pitch + x0 + 1) * CB;
-#pragma unroll
-  for (int i = 0; i < OWB; ++i) {
-    if (x0 + i < W) {
-      REAL16 v = acc_pm[i];
-      if (accumulate) v += vload16(i, op);
-      vstore16(v, i, op);
-    }
-  }
+  __global REAL* op = NN_IMAGE(out, n) + ocb * plane + nn_pixel(pitch, y, x0);
+  NN_STORE_PIXELS(acc_pm, OWB, W - x0, accumulate, op);
 #endif  // USE_LOCAL
 }
 
@@ -244,17 +217,11 @@ inline REAL nn_hsum16(REAL16 v) {
 // channels of one tap and each output is a fixed-order horizontal sum. Weights packed
 // [cb][ky][kx][16] = w[0][16*cb + l][ky][kx]. A work-item: OWB1 pixels of a row.
 // global: (ceil(W/OWB1), H, N).
-__kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
-                              const int in_off,
-                              const int in_img,
+__kernel void conv3x3_fwd_oc1(NN_TENSOR_IN(in),
                               const int C,
-                              __global const REAL* w_gm,
-                              const int w_off,
-                              __global const REAL* bias_gm,
-                              const int bias_off,
-                              __global REAL* out_gm,
-                              const int out_off,
-                              const int out_img,
+                              NN_ARRAY_IN(w),
+                              NN_ARRAY_IN(bias),
+                              NN_TENSOR_OUT(out),
                               const int accumulate,
                               const int H,
                               const int W) {
@@ -263,13 +230,13 @@ __kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
   const int n = get_global_id(2);
   if (x0 >= W || y >= H) return;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
+  const int plane = nn_plane(H, W);
   REAL16 acc_pm[OWB1];
 #pragma unroll
   for (int i = 0; i < OWB1; ++i) acc_pm[i] = (REAL16)(0);
-  const int cbs = (C + CB - 1) / CB;
+  const int cbs = nn_blocks(C);
   for (int cb = 0; cb < cbs; ++cb) {
-    __global const REAL* p = in_gm + in_off + n * in_img + cb * plane + (y * pitch + x0) * CB;
+    __global const REAL* p = NN_IMAGE(in, n) + cb * plane + (y * pitch + x0) * CB;
     __global const REAL* wc = w_gm + w_off + cb * 9 * CB;
 #pragma unroll
     for (int ky = 0; ky < 3; ++ky) {
@@ -285,7 +252,7 @@ __kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
     }
   }
   const REAL b = bias_gm[bias_off];
-  __global REAL* op = out_gm + out_off + n * out_img + ((y + 1) * pitch + x0 + 1) * CB;
+  __global REAL* op = NN_IMAGE(out, n) + nn_pixel(pitch, y, x0);
 #pragma unroll
   for (int i = 0; i < OWB1; ++i) {
     if (x0 + i < W) {
@@ -303,21 +270,7 @@ __kernel void conv3x3_fwd_oc1(__global const REAL* in_gm,
 // Rows r = n*H + y in [chunk*rows_per_chunk, ...). CPU profile global: (ceil(C/ICB)*ocbs,
 // chunks). GPU profile (USE_LOCAL): ICB := KCW; global (PXG*ceil(C/KCW), ocbs*16/WOC,
 // KCW*chunks), local (PXG, 16/WOC, KCW).
-__kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
-                                          const int x_off,
-                                          const int x_img,
-                                          const int C,
-                                          __global const REAL* dy_gm,
-                                          const int dy_off,
-                                          const int dy_img,
-                                          const int ocbs,
-                                          const int N,
-                                          const int H,
-                                          const int W,
-                                          const int rows_per_chunk,
-                                          __global REAL* part_gm,
-                                          const int part_off,
-                                          const int bpart_off) {
+__kernel void conv3x3_bwd_weights_partial(NN_WEIGHT_PARTIAL_PARAMS) {
 #if USE_LOCAL
   __local REAL dy_l[PXG * SPX * CB];
   __local REAL x_l[KCW * 3 * (PXG * SPX + 2)];
@@ -333,21 +286,19 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
   const int groups = (C + KCW - 1) / KCW;
   const int seg = PXG * SPX;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int r0 = chunk * rows_per_chunk;
-  const int r1 = min(r0 + rows_per_chunk, N * H);
+  const int plane = nn_plane(H, W);
+  const int2 rows = nn_chunk_rows(chunk, rows_per_chunk, N * H);
 
   REALV acc_pm[9];
 #pragma unroll
   for (int t = 0; t < 9; ++t) acc_pm[t] = (REALV)(0);
   REALV bacc = (REALV)(0);
   // Trip counts depend on group-uniform values only: every barrier is reached by all.
-  for (int r = r0; r < r1; ++r) {
+  for (int r = rows.x; r < rows.y; ++r) {
     const int n = r / H;
     const int y = r % H;
-    __global const REAL* dp =
-        dy_gm + dy_off + n * dy_img + ocb * plane + ((y + 1) * pitch + 1) * CB;
-    __global const REAL* xp = x_gm + x_off + n * x_img + (y * pitch) * CB;
+    __global const REAL* dp = NN_IMAGE(dy, n) + ocb * plane + nn_pixel(pitch, y, 0);
+    __global const REAL* xp = NN_IMAGE(x, n) + (y * pitch) * CB;
     for (int s0 = 0; s0 < W; s0 += seg) {
       barrier(CLK_LOCAL_MEM_FENCE);
       // dy pixels s0 .. s0+seg-1 of row y (0 beyond W): contiguous in global memory.
@@ -400,29 +351,22 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
     }
   }
 #else
-  const int groups = (C + ICB - 1) / ICB;
-  const int g = get_global_id(0) % groups;
-  const int ocb = get_global_id(0) / groups;
-  const int chunk = get_global_id(1);
+  const NnPartialItem w = nn_partial_item(C, ICB, rows_per_chunk, N * H);
+  const int g = w.g;
+  const int ocb = w.ocb;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int r0 = chunk * rows_per_chunk;
-  const int r1 = min(r0 + rows_per_chunk, N * H);
+  const int plane = nn_plane(H, W);
 
   REAL16 acc_pm[ICB][9];
-#pragma unroll
-  for (int i = 0; i < ICB; ++i)
-#pragma unroll
-    for (int t = 0; t < 9; ++t) acc_pm[i][t] = (REAL16)(0);
+  NN_ZERO_2D(acc_pm, ICB, 9);
   REAL16 bacc = (REAL16)(0);
 
-  for (int r = r0; r < r1; ++r) {
+  for (int r = w.rows.x; r < w.rows.y; ++r) {
     const int n = r / H;
     const int y = r % H;
-    __global const REAL* dp =
-        dy_gm + dy_off + n * dy_img + ocb * plane + ((y + 1) * pitch + 1) * CB;
+    __global const REAL* dp = NN_IMAGE(dy, n) + ocb * plane + nn_pixel(pitch, y, 0);
     // Window top-left (padded row y, padded column x) for output pixel (y, x).
-    __global const REAL* xp = x_gm + x_off + n * x_img + (y * pitch) * CB;
+    __global const REAL* xp = NN_IMAGE(x, n) + (y * pitch) * CB;
     for (int x = 0; x < W; ++x) {
       const REAL16 d = vload16(x, dp);
       bacc += d;
@@ -442,15 +386,7 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
     }
   }
 
-  const int cp = groups * ICB;
-#pragma unroll
-  for (int i = 0; i < ICB; ++i) {
-    const int c = g * ICB + i;
-    __global REAL* out = part_gm + part_off + (((chunk * ocbs + ocb) * cp + c) * 9) * CB;
-#pragma unroll
-    for (int t = 0; t < 9; ++t) vstore16(acc_pm[i][t], t, out);
-  }
-  if (g == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
+  NN_STORE_WEIGHT_PARTIALS(acc_pm, bacc, ICB, 9, g, w.groups * ICB, w.chunk, ocbs, ocb);
 #endif  // USE_LOCAL
 }
 
@@ -458,36 +394,29 @@ __kernel void conv3x3_bwd_weights_partial(__global const REAL* x_gm,
 // block x 9 taps over a chunk of rows: part[((chunk*cbs + cb)*9 + t)*16 + l] =
 // sum x[16*cb + l][y+ky-1][x+kx-1] * dy[0][y][x]; bias partial bpart[chunk] (from cb == 0).
 // global: (cbs, chunks).
-__kernel void conv3x3_bwd_weights_oc1_partial(__global const REAL* x_gm,
-                                              const int x_off,
-                                              const int x_img,
+__kernel void conv3x3_bwd_weights_oc1_partial(NN_TENSOR_IN(x),
                                               const int C,
-                                              __global const REAL* dy_gm,
-                                              const int dy_off,
-                                              const int dy_img,
+                                              NN_TENSOR_IN(dy),
                                               const int N,
                                               const int H,
                                               const int W,
                                               const int rows_per_chunk,
-                                              __global REAL* part_gm,
-                                              const int part_off,
+                                              NN_ARRAY_OUT(part),
                                               const int bpart_off) {
-  const int cb = get_global_id(0);
-  const int chunk = get_global_id(1);
-  const int cbs = (C + CB - 1) / CB;
+  // One output block: channel group g = block cb of the input, groups = cbs.
+  const NnPartialItem w = nn_partial_item(C, CB, rows_per_chunk, N * H);
+  const int cb = w.g;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int r0 = chunk * rows_per_chunk;
-  const int r1 = min(r0 + rows_per_chunk, N * H);
+  const int plane = nn_plane(H, W);
   REAL16 acc_pm[9];
 #pragma unroll
   for (int t = 0; t < 9; ++t) acc_pm[t] = (REAL16)(0);
   REAL bacc = (REAL)0;
-  for (int r = r0; r < r1; ++r) {
+  for (int r = w.rows.x; r < w.rows.y; ++r) {
     const int n = r / H;
     const int y = r % H;
-    __global const REAL* dp = dy_gm + dy_off + n * dy_img + ((y + 1) * pitch + 1) * CB;
-    __global const REAL* xp = x_gm + x_off + n * x_img + cb * plane + (y * pitch) * CB;
+    __global const REAL* dp = NN_IMAGE(dy, n) + nn_pixel(pitch, y, 0);
+    __global const REAL* xp = NN_IMAGE(x, n) + cb * plane + (y * pitch) * CB;
     for (int x = 0; x < W; ++x) {
       const REAL d = dp[x * CB];
       bacc += d;
@@ -499,35 +428,28 @@ __kernel void conv3x3_bwd_weights_oc1_partial(__global const REAL* x_gm,
           acc_pm[ky * 3 + kx] = fma(vload16(ky * pitch + x + kx, xp), dv, acc_pm[ky * 3 + kx]);
     }
   }
-  __global REAL* out = part_gm + part_off + ((chunk * cbs + cb) * 9) * CB;
+  __global REAL* out = part_gm + part_off + ((w.chunk * w.groups + cb) * 9) * CB;
 #pragma unroll
   for (int t = 0; t < 9; ++t) vstore16(acc_pm[t], t, out);
-  if (cb == 0) part_gm[bpart_off + chunk] = bacc;
+  if (cb == 0) part_gm[bpart_off + w.chunk] = bacc;
 }
 
 // dw[c*9 + t] = sum over chunks (in order) of the OC == 1 partials; db[0] = sum of the bias
 // partials. global: C*9 + 1.
-__kernel void conv3x3_reduce_oc1(__global const REAL* part_gm,
-                                 const int part_off,
+__kernel void conv3x3_reduce_oc1(NN_ARRAY_IN(part),
                                  const int bpart_off,
                                  const int chunks,
                                  const int C,
-                                 __global REAL* dw_gm,
-                                 const int dw_off,
-                                 __global REAL* db_gm,
-                                 const int db_off) {
+                                 NN_ARRAY_OUT(dw),
+                                 NN_ARRAY_OUT(db)) {
   const int e = get_global_id(0);
-  const int cbs = (C + CB - 1) / CB;
+  const int cbs = nn_blocks(C);
   if (e < C * 9) {
     const int c = e / 9;
     const int t = e % 9;
-    REAL s = (REAL)0;
-    for (int k = 0; k < chunks; ++k)
-      s += part_gm[part_off + ((k * cbs + c / CB) * 9 + t) * CB + c % CB];
-    dw_gm[dw_off + e] = s;
+    __global const REAL* p = part_gm + part_off + (c / CB * 9 + t) * CB + c % CB;
+    dw_gm[dw_off + e] = nn_add_strided((REAL)0, p, cbs * 9 * CB, chunks);
   } else if (e == C * 9) {
-    REAL s = (REAL)0;
-    for (int k = 0; k < chunks; ++k) s += part_gm[bpart_off + k];
-    db_gm[db_off] = s;
+    db_gm[db_off] = nn_add_strided((REAL)0, part_gm + bpart_off, 1, chunks);
   }
 }

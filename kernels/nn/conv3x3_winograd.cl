@@ -11,7 +11,7 @@
 // broadcast-scalar x float16 weight FMAs. No __local, no barriers; a fixed summation order.
 // The weight gradient by F(3x3, 2x2) is the last kernel of this file. The host
 // (host/launch/nn/conv3x3.cpp) always passes WR, WOB and WRW from NnTiles.
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
 #ifndef WR
 #define WR 8
@@ -59,13 +59,8 @@ inline void wino_input_tile(
 // kernel g[ky][kx] = packed[((blk*C + c)*9 + ky*3 + kx)*16 + l], for c < C; zero for
 // C <= c < Cp (Cp = 16 * ceil(C/16)). `packed` is either conv3x3 packing (forward or the
 // flipped bwd-data one: both are [blocks][C][9][16]). global: blocks * Cp * 16.
-__kernel void conv3x3_wino_pack(__global const REAL* packed_gm,
-                                const int packed_off,
-                                const int C,
-                                const int Cp,
-                                const int count,
-                                __global REAL* u_gm,
-                                const int u_off) {
+__kernel void conv3x3_wino_pack(
+    NN_ARRAY_IN(packed), const int C, const int Cp, const int count, NN_ARRAY_OUT(u)) {
   const int e = get_global_id(0);
   if (e >= count) return;
   const int l = e % CB;
@@ -97,18 +92,7 @@ __kernel void conv3x3_wino_pack(__global const REAL* packed_gm,
 // out(n, ocb, y, x) (+)= bias + conv for the output blocks ocb = ocb_first + g*WOB + o
 // (g < groups, o < WOB). Same arguments as conv3x3_fwd otherwise, with `u` from
 // conv3x3_wino_pack. global: (ceil(ceil(W/2) / WR), ceil(H/2), N*groups), local (1, 1, 1).
-__kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
-                               const int in_off,
-                               const int in_img,
-                               const int C,
-                               __global const REAL* u_gm,
-                               const int u_off,
-                               __global const REAL* bias_gm,
-                               const int bias_off,
-                               const int bias_count,
-                               __global REAL* out_gm,
-                               const int out_off,
-                               const int out_img,
+__kernel void conv3x3_wino_fwd(NN_CONV_FWD_PARAMS(u),
                                const int ocb_first,
                                const int groups,
                                const int accumulate,
@@ -121,8 +105,8 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
   const int tiles_x = (W + 1) / 2;
   if (tx0 >= tiles_x || 2 * ty >= H) return;
   const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int cbs = (C + CB - 1) / CB;
+  const int plane = nn_plane(H, W);
+  const int cbs = nn_blocks(C);
   const int cp = cbs * CB;
 
   // Padded input rows 2ty .. 2ty+3 and columns 2tx .. 2tx+3; a row or column past the bottom /
@@ -138,7 +122,7 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
   for (int e = 0; e < 16 * WOB * WR; ++e) acc_pm[e] = (REAL16)(0);
   REAL v_pm[WR * 16 * CB];  // [r][p][input lane]
 
-  __global const REAL* ib = in_gm + in_off + n * in_img;
+  __global const REAL* ib = NN_IMAGE(in, n);
   __global const REAL* ub = u_gm + u_off + (ocb * cp) * 16 * CB;
   for (int cb = 0; cb < cbs; ++cb) {
     __global const REAL* ip = ib + cb * plane;
@@ -174,13 +158,8 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
   }
 
   for (int o = 0; o < WOB; ++o) {
-    REAL bias_pm[CB];
-    for (int l = 0; l < CB; ++l) {
-      const int oc = (ocb + o) * CB + l;
-      bias_pm[l] = oc < bias_count ? bias_gm[bias_off + oc] : (REAL)0;
-    }
-    const REAL16 b = vload16(0, bias_pm);
-    __global REAL* ob = out_gm + out_off + n * out_img + (ocb + o) * plane;
+    const REAL16 b = nn_block_bias(bias_gm + bias_off, bias_count, ocb + o);
+    __global REAL* ob = NN_IMAGE(out, n) + (ocb + o) * plane;
     for (int r = 0; r < WR; ++r) {
       const int x = 2 * (tx0 + r);
       if (x >= W) break;
@@ -198,7 +177,7 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
       for (int i = 0; i < 2; ++i) {
         const int y = 2 * ty + i;
         if (y >= H) break;
-        __global REAL* op = ob + ((y + 1) * pitch + x + 1) * CB;
+        __global REAL* op = ob + nn_pixel(pitch, y, x);
         REAL16 y0 = b + (s_pm[i][0] + s_pm[i][1] + s_pm[i][2]);
         if (accumulate) y0 += vload16(0, op);
         vstore16(y0, 0, op);
@@ -232,31 +211,14 @@ __kernel void conv3x3_wino_fwd(__global const REAL* in_gm,
 // part[((chunk*ocbs + ocb)*Cp + c)*9 + t][16], bias partial bpart[(chunk*ocbs + ocb)*16 + l]
 // (from cb == 0). Channels >= C of the last block give partial rows that are never read.
 // global: (ceil(C/16) * ocbs, chunks), local (1, 1).
-__kernel void conv3x3_wino_bwd_weights_partial(__global const REAL* x_gm,
-                                               const int x_off,
-                                               const int x_img,
-                                               const int C,
-                                               __global const REAL* dy_gm,
-                                               const int dy_off,
-                                               const int dy_img,
-                                               const int ocbs,
-                                               const int N,
-                                               const int H,
-                                               const int W,
-                                               const int rows_per_chunk,
-                                               __global REAL* part_gm,
-                                               const int part_off,
-                                               const int bpart_off) {
-  const int cbs = (C + CB - 1) / CB;
-  const int cb = get_global_id(0) % cbs;
-  const int ocb = get_global_id(0) / cbs;
-  const int chunk = get_global_id(1);
-  const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
+__kernel void conv3x3_wino_bwd_weights_partial(NN_WEIGHT_PARTIAL_PARAMS) {
   const int th = (H + 1) / 2;
+  const NnPartialItem w = nn_partial_item(C, CB, rows_per_chunk, N * th);
+  const int cb = w.g;
+  const int ocb = w.ocb;
+  const int pitch = PITCH(W);
+  const int plane = nn_plane(H, W);
   const int tiles_x = (W + 1) / 2;
-  const int r0 = chunk * rows_per_chunk;
-  const int r1 = min(r0 + rows_per_chunk, N * th);
 
   REAL16 acc_pm[16 * CB];  // [p][input lane], float16 over the output lanes
   for (int e = 0; e < 16 * CB; ++e) acc_pm[e] = (REAL16)(0);
@@ -265,11 +227,11 @@ __kernel void conv3x3_wino_bwd_weights_partial(__global const REAL* x_gm,
   REAL16 f_pm[WRW * 16];     // [t][p]
   const RINT16 all_lanes = (RINT16)(-1);
 
-  for (int tr = r0; tr < r1; ++tr) {
+  for (int tr = w.rows.x; tr < w.rows.y; ++tr) {
     const int n = tr / th;
     const int ty = tr % th;
-    __global const REAL* xb = x_gm + x_off + n * x_img + cb * plane;
-    __global const REAL* db = dy_gm + dy_off + n * dy_img + ocb * plane;
+    __global const REAL* xb = NN_IMAGE(x, n) + cb * plane;
+    __global const REAL* db = NN_IMAGE(dy, n) + ocb * plane;
     int row_off[4];
 #pragma unroll
     for (int i = 0; i < 4; ++i) row_off[i] = min(2 * ty + i, H + 1) * pitch * CB;
@@ -332,8 +294,8 @@ __kernel void conv3x3_wino_bwd_weights_partial(__global const REAL* x_gm,
   }
 
   // dW = A^T M A per input channel: columns first (s[i][j], i = ky), then rows (kx).
-  const int cp = cbs * CB;
-  __global REAL* out = part_gm + part_off + ((chunk * ocbs + ocb) * cp + cb * CB) * 9 * CB;
+  const int cp = w.groups * CB;
+  __global REAL* out = part_gm + part_off + ((w.chunk * ocbs + ocb) * cp + cb * CB) * 9 * CB;
   for (int c = 0; c < CB; ++c) {
     REAL16 s_pm[3][4];
 #pragma unroll
@@ -351,5 +313,5 @@ __kernel void conv3x3_wino_bwd_weights_partial(__global const REAL* x_gm,
       vstore16(s_pm[i][1] + s_pm[i][2] + s_pm[i][3], c * 9 + i * 3 + 2, out);
     }
   }
-  if (cb == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
+  if (cb == 0) vstore16(bacc, w.chunk * ocbs + ocb, part_gm + bpart_off);
 }

@@ -4,7 +4,7 @@
 // Tensors: t[off + n*img + cb*plane + ((y+1)*PITCH(W) + x+1)*16 + l] (input H x W, output
 // 2H x 2W). Packed forward weights wf[((ocb*C + c)*4 + a*2 + b)*16 + l], backward-data
 // wb[((cb*OC + oc)*4 + a*2 + b)*16 + l]; weight gradients as row-split partials (weights.cl).
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
 #ifndef OWBT
 #define OWBT 4
@@ -22,39 +22,29 @@
 #define ICBT 4
 #endif
 
+// Row lengths and block planes of the input (H x W) and the output (2H x 2W).
+typedef struct {
+  int pitch, plane, opitch, oplane;
+} ConvtPlanes;
+
+inline ConvtPlanes convt_planes(int H, int W) {
+  ConvtPlanes s;
+  s.pitch = PITCH(W);
+  s.plane = nn_plane(H, W);
+  s.opitch = PITCH(2 * W);
+  s.oplane = nn_plane(2 * H, 2 * W);
+  return s;
+}
+
 // A work-item: OWBT input pixels of row i x 16 output channels x 4 taps.
 // global: (ceil(W/OWBT), H, N*ocbs); H, W: input size.
-__kernel void convt2x2_fwd(__global const REAL* in_gm,
-                           const int in_off,
-                           const int in_img,
-                           const int C,
-                           __global const REAL* w_gm,
-                           const int w_off,
-                           __global const REAL* bias_gm,
-                           const int bias_off,
-                           const int OC,
-                           __global REAL* out_gm,
-                           const int out_off,
-                           const int out_img,
-                           const int ocbs,
-                           const int H,
-                           const int W) {
-  const int x0 = get_global_id(0) * OWBT;
-  const int i = get_global_id(1);
-  const int n = get_global_id(2) / ocbs;
-  const int ocb = get_global_id(2) % ocbs;
-  if (x0 >= W || i >= H) return;
-  const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int opitch = PITCH(2 * W);
-  const int oplane = (2 * H + 2) * opitch * CB;
+__kernel void convt2x2_fwd(NN_CONV_FWD_PARAMS(w), const int ocbs, const int H, const int W) {
+  const NnRowItem it = nn_row_item(OWBT, ocbs);
+  const int ocb = it.block;
+  if (it.x0 >= W || it.y >= H) return;
+  const ConvtPlanes s = convt_planes(H, W);
 
-  REAL bias_pm[CB];
-  for (int l = 0; l < CB; ++l) {
-    const int oc = ocb * CB + l;
-    bias_pm[l] = oc < OC ? bias_gm[bias_off + oc] : (REAL)0;
-  }
-  const REAL16 b = vload16(0, bias_pm);
+  const REAL16 b = nn_block_bias(bias_gm + bias_off, bias_count, ocb);
   REAL16 acc_pm[OWBT][4];
 #pragma unroll
   for (int q = 0; q < OWBT; ++q)
@@ -62,9 +52,9 @@ __kernel void convt2x2_fwd(__global const REAL* in_gm,
     for (int t = 0; t < 4; ++t) acc_pm[q][t] = b;
 
   __global const REAL* wp = w_gm + w_off + ocb * C * 4 * CB;
-  __global const REAL* ip = in_gm + in_off + n * in_img + ((i + 1) * pitch + x0 + 1) * CB;
+  __global const REAL* ip = NN_IMAGE(in, it.n) + nn_pixel(s.pitch, it.y, it.x0);
   for (int c = 0; c < C; ++c) {
-    __global const REAL* p = ip + (c >> 4) * plane + (c & 15);
+    __global const REAL* p = ip + (c >> 4) * s.plane + (c & 15);
     REAL16 wv[4];
 #pragma unroll
     for (int t = 0; t < 4; ++t) wv[t] = vload16(c * 4 + t, wp);
@@ -75,15 +65,15 @@ __kernel void convt2x2_fwd(__global const REAL* in_gm,
       for (int t = 0; t < 4; ++t) acc_pm[q][t] = fma(r, wv[t], acc_pm[q][t]);
     }
   }
-  __global REAL* op = out_gm + out_off + n * out_img + ocb * oplane;
+  __global REAL* op = NN_IMAGE(out, it.n) + ocb * s.oplane;
 #pragma unroll
   for (int q = 0; q < OWBT; ++q) {
-    if (x0 + q < W) {
+    if (it.x0 + q < W) {
 #pragma unroll
       for (int t = 0; t < 4; ++t) {
-        const int yy = 2 * i + t / 2;
-        const int xx = 2 * (x0 + q) + t % 2;
-        vstore16(acc_pm[q][t], (yy + 1) * opitch + xx + 1, op);
+        const int yy = 2 * it.y + t / 2;
+        const int xx = 2 * (it.x0 + q) + t % 2;
+        vstore16(acc_pm[q][t], (yy + 1) * s.opitch + xx + 1, op);
       }
     }
   }
@@ -91,42 +81,32 @@ __kernel void convt2x2_fwd(__global const REAL* in_gm,
 
 // dx(n, cb, i, x0..x0+OWBD) (+)= sum_oc sum_ab dy[oc][2i+a][2j+b] * wb. global:
 // (ceil(W/OWBD), H, N*cbs); H, W: the input (dx) size.
-__kernel void convt2x2_bwd_data(__global const REAL* dy_gm,
-                                const int dy_off,
-                                const int dy_img,
+__kernel void convt2x2_bwd_data(NN_TENSOR_IN(dy),
                                 const int OC,
-                                __global const REAL* w_gm,
-                                const int w_off,
-                                __global REAL* dx_gm,
-                                const int dx_off,
-                                const int dx_img,
+                                NN_ARRAY_IN(w),
+                                NN_TENSOR_OUT(dx),
                                 const int cbs,
                                 const int accumulate,
                                 const int H,
                                 const int W) {
-  const int x0 = get_global_id(0) * OWBD;
-  const int i = get_global_id(1);
-  const int n = get_global_id(2) / cbs;
-  const int cb = get_global_id(2) % cbs;
-  if (x0 >= W || i >= H) return;
-  const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int opitch = PITCH(2 * W);
-  const int oplane = (2 * H + 2) * opitch * CB;
+  const NnRowItem it = nn_row_item(OWBD, cbs);
+  const int cb = it.block;
+  if (it.x0 >= W || it.y >= H) return;
+  const ConvtPlanes s = convt_planes(H, W);
   int col_pm[OWBD];
 #pragma unroll
-  for (int q = 0; q < OWBD; ++q) col_pm[q] = 2 * min(x0 + q, W - 1) + 1;
+  for (int q = 0; q < OWBD; ++q) col_pm[q] = 2 * min(it.x0 + q, W - 1) + 1;
 
   REAL16 acc_pm[OWBD];
 #pragma unroll
   for (int q = 0; q < OWBD; ++q) acc_pm[q] = (REAL16)(0);
   __global const REAL* wp = w_gm + w_off + cb * OC * 4 * CB;
-  __global const REAL* dp0 = dy_gm + dy_off + n * dy_img;
+  __global const REAL* dp0 = NN_IMAGE(dy, it.n);
   for (int oc = 0; oc < OC; ++oc) {
-    __global const REAL* dp = dp0 + (oc >> 4) * oplane + (oc & 15);
+    __global const REAL* dp = dp0 + (oc >> 4) * s.oplane + (oc & 15);
 #pragma unroll
     for (int a = 0; a < 2; ++a) {
-      __global const REAL* row = dp + (2 * i + a + 1) * opitch * CB;
+      __global const REAL* row = dp + (2 * it.y + a + 1) * s.opitch * CB;
 #pragma unroll
       for (int bb = 0; bb < 2; ++bb) {
         const REAL16 wv = vload16(oc * 4 + a * 2 + bb, wp);
@@ -136,77 +116,39 @@ __kernel void convt2x2_bwd_data(__global const REAL* dy_gm,
       }
     }
   }
-  __global REAL* op = dx_gm + dx_off + n * dx_img + cb * plane + ((i + 1) * pitch + x0 + 1) * CB;
-#pragma unroll
-  for (int q = 0; q < OWBD; ++q) {
-    if (x0 + q < W) {
-      REAL16 v = acc_pm[q];
-      if (accumulate) v += vload16(q, op);
-      vstore16(v, q, op);
-    }
-  }
+  __global REAL* op = NN_IMAGE(dx, it.n) + cb * s.plane + nn_pixel(s.pitch, it.y, it.x0);
+  NN_STORE_PIXELS(acc_pm, OWBD, W - it.x0, accumulate, op);
 }
 
 // Partials of dw[c][oc][a][b] over a chunk of input rows r = n*H + i: a work-item owns ICBT
 // input channels x 4 taps x 16 output channels. part[((chunk*ocbs + ocb)*Cp + c)*4 + t][16],
 // bias partials at bpart[(chunk*ocbs + ocb)*16 + l]. global: (ceil(C/ICBT)*ocbs, chunks).
-__kernel void convt2x2_bwd_weights_partial(__global const REAL* x_gm,
-                                           const int x_off,
-                                           const int x_img,
-                                           const int C,
-                                           __global const REAL* dy_gm,
-                                           const int dy_off,
-                                           const int dy_img,
-                                           const int ocbs,
-                                           const int N,
-                                           const int H,
-                                           const int W,
-                                           const int rows_per_chunk,
-                                           __global REAL* part_gm,
-                                           const int part_off,
-                                           const int bpart_off) {
-  const int groups = (C + ICBT - 1) / ICBT;
-  const int g = get_global_id(0) % groups;
-  const int ocb = get_global_id(0) / groups;
-  const int chunk = get_global_id(1);
-  const int pitch = PITCH(W);
-  const int plane = (H + 2) * pitch * CB;
-  const int opitch = PITCH(2 * W);
-  const int oplane = (2 * H + 2) * opitch * CB;
-  const int r0 = chunk * rows_per_chunk;
-  const int r1 = min(r0 + rows_per_chunk, N * H);
+__kernel void convt2x2_bwd_weights_partial(NN_WEIGHT_PARTIAL_PARAMS) {
+  const NnPartialItem w = nn_partial_item(C, ICBT, rows_per_chunk, N * H);
+  const int g = w.g;
+  const ConvtPlanes s = convt_planes(H, W);
   REAL16 acc_pm[ICBT][4];
-#pragma unroll
-  for (int k = 0; k < ICBT; ++k)
-#pragma unroll
-    for (int t = 0; t < 4; ++t) acc_pm[k][t] = (REAL16)(0);
+  NN_ZERO_2D(acc_pm, ICBT, 4);
   REAL16 bacc = (REAL16)(0);
-  for (int r = r0; r < r1; ++r) {
+  for (int r = w.rows.x; r < w.rows.y; ++r) {
     const int n = r / H;
     const int i = r % H;
-    __global const REAL* xp = x_gm + x_off + n * x_img + ((i + 1) * pitch + 1) * CB;
-    __global const REAL* dp = dy_gm + dy_off + n * dy_img + ocb * oplane;
+    __global const REAL* xp = NN_IMAGE(x, n) + nn_pixel(s.pitch, i, 0);
+    __global const REAL* dp = NN_IMAGE(dy, n) + w.ocb * s.oplane;
     for (int j = 0; j < W; ++j) {
       REAL16 d[4];
 #pragma unroll
       for (int t = 0; t < 4; ++t)
-        d[t] = vload16((2 * i + t / 2 + 1) * opitch + 2 * j + t % 2 + 1, dp);
+        d[t] = vload16((2 * i + t / 2 + 1) * s.opitch + 2 * j + t % 2 + 1, dp);
       bacc += d[0] + d[1] + d[2] + d[3];
 #pragma unroll
       for (int k = 0; k < ICBT; ++k) {
         const int c = g * ICBT + k;
-        const REAL16 v = (REAL16)(xp[(c >> 4) * plane + j * CB + (c & 15)]);
+        const REAL16 v = (REAL16)(xp[(c >> 4) * s.plane + j * CB + (c & 15)]);
 #pragma unroll
         for (int t = 0; t < 4; ++t) acc_pm[k][t] = fma(v, d[t], acc_pm[k][t]);
       }
     }
   }
-  const int cp = groups * ICBT;
-#pragma unroll
-  for (int k = 0; k < ICBT; ++k) {
-    __global REAL* out = part_gm + part_off + (((chunk * ocbs + ocb) * cp + g * ICBT + k) * 4) * CB;
-#pragma unroll
-    for (int t = 0; t < 4; ++t) vstore16(acc_pm[k][t], t, out);
-  }
-  if (g == 0) vstore16(bacc, chunk * ocbs + ocb, part_gm + bpart_off);
+  NN_STORE_WEIGHT_PARTIALS(acc_pm, bacc, ICBT, 4, g, w.groups * ICBT, w.chunk, ocbs, w.ocb);
 }

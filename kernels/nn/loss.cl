@@ -2,20 +2,15 @@
 // Masked regression loss of docs/algorithm.md section 7 and its gradient, in one work-item (fixed
 // order): L_n = 0.5 sum_i m_i (v_i - t_i)^2 / sum_i m_i over images with sum_i m_i > 0,
 // L = mean of those L_n. v, t, m, dv: [off + n*K + k]; loss: [L, counted, L_0 .. L_{N-1}].
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
-__kernel void nn_masked_loss(__global const REAL* v_gm,
-                             const int v_off,
-                             __global const REAL* t_gm,
-                             const int t_off,
-                             __global const REAL* m_gm,
-                             const int m_off,
+__kernel void nn_masked_loss(NN_ARRAY_IN(v),
+                             NN_ARRAY_IN(t),
+                             NN_ARRAY_IN(m),
                              const int N,
                              const int K,
-                             __global REAL* loss_gm,
-                             const int loss_off,
-                             __global REAL* dv_gm,
-                             const int dv_off) {
+                             NN_ARRAY_OUT(loss),
+                             NN_ARRAY_OUT(dv)) {
   if (get_global_id(0) != 0) return;
   int counted = 0;
   for (int n = 0; n < N; ++n) {

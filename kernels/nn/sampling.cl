@@ -3,7 +3,7 @@
 // docs/algorithm.md sections 1 and 7). Pixel (col i, row j) is the point (i + 0.5, j + 0.5); the
 // map is 0 outside the image. map: m[off + n*img + ((y+1)*PITCH(W) + x+1)*16] (lane 0);
 // keypoints kp[kp_off + (n*K + k)*2 + {0: x, 1: y}]; values v[v_off + n*K + k].
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
 // Calls BODY(index, weight) for the in-image taps of the sample at (px, py).
 #define NN_FOR_EACH_TAP(px, py, H, W, pitch, BODY)                                            \
@@ -28,22 +28,18 @@
   }
 
 // global: N*K (rounded up; guarded by total).
-__kernel void nn_sample_bilinear(__global const REAL* map_gm,
-                                 const int map_off,
-                                 const int map_img,
+__kernel void nn_sample_bilinear(NN_TENSOR_IN(map),
                                  const int H,
                                  const int W,
-                                 __global const REAL* kp_gm,
-                                 const int kp_off,
+                                 NN_ARRAY_IN(kp),
                                  const int K,
                                  const int total,
-                                 __global REAL* v_gm,
-                                 const int v_off) {
+                                 NN_ARRAY_OUT(v)) {
   const int e = get_global_id(0);
   if (e >= total) return;
   const int n = e / K;
   const int pitch = PITCH(W);
-  __global const REAL* mp = map_gm + map_off + n * map_img;
+  __global const REAL* mp = NN_IMAGE(map, n);
   const REAL px = kp_gm[kp_off + 2 * e];
   const REAL py = kp_gm[kp_off + 2 * e + 1];
   REAL s = (REAL)0;
@@ -58,21 +54,17 @@ __kernel void nn_sample_bilinear(__global const REAL* map_gm,
 
 // dmap[n] += sum_k weight * dv[n][k] in the order k = 0..K-1 (dmap zeroed by the launcher).
 // One work-item per image: deterministic without atomics. global: N.
-__kernel void nn_sample_bilinear_transpose(__global const REAL* dv_gm,
-                                           const int dv_off,
-                                           __global const REAL* kp_gm,
-                                           const int kp_off,
+__kernel void nn_sample_bilinear_transpose(NN_ARRAY_IN(dv),
+                                           NN_ARRAY_IN(kp),
                                            const int K,
                                            const int N,
-                                           __global REAL* map_gm,
-                                           const int map_off,
-                                           const int map_img,
+                                           NN_TENSOR_OUT(map),
                                            const int H,
                                            const int W) {
   const int n = get_global_id(0);
   if (n >= N) return;
   const int pitch = PITCH(W);
-  __global REAL* mp = map_gm + map_off + n * map_img;
+  __global REAL* mp = NN_IMAGE(map, n);
   for (int k = 0; k < K; ++k) {
     const int e = n * K + k;
     const REAL px = kp_gm[kp_off + 2 * e];

@@ -4,23 +4,21 @@
 // convolution (T = 4 taps, canonical w[((c*OC + oc)*4 + t)]) (docs/algorithm.md section 6).
 // Packed forward:  p[((ocb*C + c)*T + t)*16 + l] = w(oc = 16*ocb + l, c, t), 0 for oc >= OC.
 // Packed backward: p[((cb*OC + oc)*T + t)*16 + l] = w(oc, c = 16*cb + l, flip ? T-1-t : t).
-#include "nn/real.clh"
+#include "nn/tensor.clh"
 
 inline int canonical_index(int oc, int c, int t, int C, int OC, int T, int oc_major) {
   return oc_major ? (oc * C + c) * T + t : (c * OC + oc) * T + t;
 }
 
 // global: packed element count (ceil(OC/16)*16*C*T forward, ceil(C/16)*16*OC*T backward).
-__kernel void nn_pack_weights(__global const REAL* w_gm,
-                              const int w_off,
+__kernel void nn_pack_weights(NN_ARRAY_IN(w),
                               const int C,
                               const int OC,
                               const int T,
                               const int oc_major,
                               const int backward,
                               const int flip,
-                              __global REAL* p_gm,
-                              const int p_off,
+                              NN_ARRAY_OUT(p),
                               const int count) {
   const int e = get_global_id(0);
   if (e >= count) return;
@@ -43,8 +41,7 @@ __kernel void nn_pack_weights(__global const REAL* w_gm,
 
 // dw (canonical) = sum over chunks (in order) of part[((chunk*ocbs + ocb)*Cp + c)*T + t][l];
 // db[oc] = sum over chunks of bpart[(chunk*ocbs + ocb)*16 + l]. global: OC*C*T + OC.
-__kernel void nn_reduce_weight_partials(__global const REAL* part_gm,
-                                        const int part_off,
+__kernel void nn_reduce_weight_partials(NN_ARRAY_IN(part),
                                         const int bpart_off,
                                         const int chunks,
                                         const int C,
@@ -52,13 +49,11 @@ __kernel void nn_reduce_weight_partials(__global const REAL* part_gm,
                                         const int OC,
                                         const int T,
                                         const int oc_major,
-                                        __global REAL* dw_gm,
-                                        const int dw_off,
-                                        __global REAL* db_gm,
-                                        const int db_off) {
+                                        NN_ARRAY_OUT(dw),
+                                        NN_ARRAY_OUT(db)) {
   const int e = get_global_id(0);
   const int nw = OC * C * T;
-  const int ocbs = (OC + CB - 1) / CB;
+  const int ocbs = nn_blocks(OC);
   if (e < nw) {
     int oc, c;
     const int t = e % T;
@@ -69,16 +64,10 @@ __kernel void nn_reduce_weight_partials(__global const REAL* part_gm,
       oc = (e / T) % OC;
       c = e / (T * OC);
     }
-    const int ocb = oc / CB;
-    const int l = oc % CB;
-    REAL s = (REAL)0;
-    for (int k = 0; k < chunks; ++k)
-      s += part_gm[part_off + (((k * ocbs + ocb) * Cp + c) * T + t) * CB + l];
-    dw_gm[dw_off + e] = s;
+    __global const REAL* p = part_gm + part_off + ((oc / CB * Cp + c) * T + t) * CB + oc % CB;
+    dw_gm[dw_off + e] = nn_add_strided((REAL)0, p, ocbs * Cp * T * CB, chunks);
   } else if (e < nw + OC) {
     const int oc = e - nw;
-    REAL s = (REAL)0;
-    for (int k = 0; k < chunks; ++k) s += part_gm[bpart_off + (k * ocbs + oc / CB) * CB + oc % CB];
-    db_gm[db_off + oc] = s;
+    db_gm[db_off + oc] = nn_add_strided((REAL)0, part_gm + bpart_off + oc, ocbs * CB, chunks);
   }
 }
