@@ -116,7 +116,7 @@ void RunConv3x3(benchmark::State& state, NnContext& ctx) {
         break;
       case kBackwardWeights:
         ness::host::nn::Conv3x3BackwardWeights(
-            ctx, x.view(), y.view(), weights.span(), bias.span(), scratch.span());
+            ctx, x.view(), y.view(), {weights.span(), bias.span(), scratch.span()});
         break;
     }
   };
@@ -206,7 +206,7 @@ void BM_Conv3x3BwdWeightsTiles(benchmark::State& state) {
                              ness::host::nn::Conv3x3BackwardWeightsScratchCount(ctx, x.view(), oc));
   auto run = [&] {
     ness::host::nn::Conv3x3BackwardWeights(
-        ctx, x.view(), y.view(), dw.span(), db.span(), scratch.span());
+        ctx, x.view(), y.view(), {dw.span(), db.span(), scratch.span()});
   };
   TimeAgainstPeak(state, 2.0 * h * w * c * oc * 9, run);
 }
@@ -235,17 +235,15 @@ void BM_BatchNormReluPool(benchmark::State& state) {
   ness::host::nn::SpanView am_span{am.buffer(), 0, am.size(), ness::host::nn::Real::kFloat};
   ness::host::nn::BatchNormOptions options;
   options.relu = true;
+  ness::host::nn::BatchNormSpans bn;
+  bn.gamma = gamma.span();
+  bn.beta = beta.span();
+  bn.running_mean = rm.span();
+  bn.running_var = rv.span();
+  bn.saved = saved.span();
+  bn.scratch = scratch.span();
   auto run = [&] {
-    ness::host::nn::BatchNormTrainForward(ctx,
-                                          x.view(),
-                                          gamma.span(),
-                                          beta.span(),
-                                          rm.span(),
-                                          rv.span(),
-                                          saved.span(),
-                                          y.view(),
-                                          scratch.span(),
-                                          options);
+    ness::host::nn::BatchNormTrainForward(ctx, x.view(), bn, y.view(), options);
     ness::host::nn::MaxPool2x2Forward(ctx, y.view(), p.view(), am_span);
   };
   run();
@@ -282,7 +280,7 @@ void BM_ConvTranspose2x2(benchmark::State& state) {
       ness::host::nn::ConvTranspose2x2BackwardData(ctx, y.view(), packed.span(), x.view());
     } else {
       ness::host::nn::ConvTranspose2x2BackwardWeights(
-          ctx, x.view(), y.view(), weights.span(), bias.span(), scratch.span());
+          ctx, x.view(), y.view(), {weights.span(), bias.span(), scratch.span()});
     }
   };
   TimeAgainstPeak(state, 2.0 * h * w * c * oc * 4, run);

@@ -45,6 +45,20 @@ struct Bn {
         dgamma(rt, s.c),
         dbeta(rt, s.c),
         scratch(rt, size_t(s.n) * ((s.c + 15) / 16) * s.h * 32) {}
+  // The launchers' spans, with other gamma / beta when given.
+  host::nn::BatchNormSpans Spans(const GuardedArray<T>* other_gamma = nullptr,
+                                 const GuardedArray<T>* other_beta = nullptr) const {
+    host::nn::BatchNormSpans spans;
+    spans.gamma = (other_gamma ? *other_gamma : gd).span();
+    spans.beta = (other_beta ? *other_beta : bd).span();
+    spans.running_mean = rmd.span();
+    spans.running_var = rvd.span();
+    spans.saved = saved.span();
+    spans.scratch = scratch.span();
+    spans.dgamma = dgamma.span();
+    spans.dbeta = dbeta.span();
+    return spans;
+  }
 };
 
 class BatchNorm : public ::testing::TestWithParam<std::tuple<Shape, bool>> {};
@@ -59,16 +73,7 @@ TEST_P(BatchNorm, TrainForwardMatchesReference) {
   GuardedTensor<float> y(rt, s.n, s.c, s.h, s.w);
   BatchNormOptions options;
   options.relu = relu;
-  host::nn::BatchNormTrainForward(ctx,
-                                  x.view(),
-                                  bn.gd.span(),
-                                  bn.bd.span(),
-                                  bn.rmd.span(),
-                                  bn.rvd.span(),
-                                  bn.saved.span(),
-                                  y.view(),
-                                  bn.scratch.span(),
-                                  options);
+  host::nn::BatchNormTrainForward(ctx, x.view(), bn.Spans(), y.view(), options);
   auto rm = bn.rmean, rv = bn.rvar;
   std::vector<double> mean, invstd;
   const auto want = reference::BatchNormTrain(
@@ -85,8 +90,7 @@ TEST_P(BatchNorm, TrainForwardMatchesReference) {
 
   // Inference with the updated running statistics.
   GuardedTensor<float> yi(rt, s.n, s.c, s.h, s.w);
-  host::nn::BatchNormInferenceForward(
-      ctx, x.view(), bn.gd.span(), bn.bd.span(), bn.rmd.span(), bn.rvd.span(), yi.view(), options);
+  host::nn::BatchNormInferenceForward(ctx, x.view(), bn.Spans(), yi.view(), options);
   const auto want_i = reference::BatchNormInference(
       bn.x, bn.gamma, bn.beta, rm, rv, s.n, s.c, s.h, s.w, 1e-5, relu);
   EXPECT_LT(test::Nmse(yi.Get(rt), want_i), test::kNmseForward);
@@ -106,28 +110,8 @@ TEST_P(BatchNorm, BackwardMatchesReferenceAndIsDeterministic) {
   GuardedTensor<float> dx(rt, s.n, s.c, s.h, s.w, prior);
   BatchNormOptions options;
   options.relu = relu;
-  host::nn::BatchNormTrainForward(ctx,
-                                  x.view(),
-                                  bn.gd.span(),
-                                  bn.bd.span(),
-                                  bn.rmd.span(),
-                                  bn.rvd.span(),
-                                  bn.saved.span(),
-                                  y.view(),
-                                  bn.scratch.span(),
-                                  options);
-  host::nn::BatchNormBackward(ctx,
-                              x.view(),
-                              dy.view(),
-                              bn.gd.span(),
-                              bn.bd.span(),
-                              bn.saved.span(),
-                              dx.view(),
-                              bn.dgamma.span(),
-                              bn.dbeta.span(),
-                              bn.scratch.span(),
-                              options,
-                              true);
+  host::nn::BatchNormTrainForward(ctx, x.view(), bn.Spans(), y.view(), options);
+  host::nn::BatchNormBackward(ctx, x.view(), dy.view(), bn.Spans(), dx.view(), options, true);
   std::vector<double> dg, db;
   auto want = reference::BatchNormBackward(
       bn.x, bn.g, bn.gamma, bn.beta, s.n, s.c, s.h, s.w, 1e-5, relu, &dg, &db);
@@ -140,18 +124,7 @@ TEST_P(BatchNorm, BackwardMatchesReferenceAndIsDeterministic) {
   EXPECT_TRUE(bn.dgamma.GuardsIntact(rt) && bn.dbeta.GuardsIntact(rt));
   // Same inputs again (overwrite mode from the same prior): bitwise the same.
   dx.Set(rt, prior);
-  host::nn::BatchNormBackward(ctx,
-                              x.view(),
-                              dy.view(),
-                              bn.gd.span(),
-                              bn.bd.span(),
-                              bn.saved.span(),
-                              dx.view(),
-                              bn.dgamma.span(),
-                              bn.dbeta.span(),
-                              bn.scratch.span(),
-                              options,
-                              true);
+  host::nn::BatchNormBackward(ctx, x.view(), dy.view(), bn.Spans(), dx.view(), options, true);
   EXPECT_EQ(dx.Get(rt), got);
 }
 
@@ -171,21 +144,11 @@ TEST(BatchNormPreconditions, OneValuePerChannelIsRejected) {
   auto rng = test::TestRng();
   Bn<float> bn(rt, Shape{1, 3, 1, 1}, rng);
   GuardedTensor<float> x(rt, 1, 3, 1, 1, bn.x), y(rt, 1, 3, 1, 1);
-  EXPECT_THROW(host::nn::BatchNormTrainForward(ctx,
-                                               x.view(),
-                                               bn.gd.span(),
-                                               bn.bd.span(),
-                                               bn.rmd.span(),
-                                               bn.rvd.span(),
-                                               bn.saved.span(),
-                                               y.view(),
-                                               bn.scratch.span()),
+  EXPECT_THROW(host::nn::BatchNormTrainForward(ctx, x.view(), bn.Spans(), y.view()),
                InvalidArgument);
   GuardedArray<float> short_gamma(rt, 2);
-  EXPECT_THROW(
-      host::nn::BatchNormInferenceForward(
-          ctx, x.view(), short_gamma.span(), bn.bd.span(), bn.rmd.span(), bn.rvd.span(), y.view()),
-      InvalidArgument);
+  EXPECT_THROW(host::nn::BatchNormInferenceForward(ctx, x.view(), bn.Spans(&short_gamma), y.view()),
+               InvalidArgument);
 }
 
 // L = <[relu](BN(x)), g>: the backward kernels (REAL=double) against central differences of
@@ -207,30 +170,11 @@ TEST(BatchNormGradient, FiniteDifferencesInDouble) {
                        const std::vector<double>& bv) {
       GuardedArray<double> gm(rt, gv), bt(rt, bv);
       x.Set(rt, xv);
-      host::nn::BatchNormTrainForward(ctx,
-                                      x.view(),
-                                      gm.span(),
-                                      bt.span(),
-                                      bn.rmd.span(),
-                                      bn.rvd.span(),
-                                      bn.saved.span(),
-                                      y.view(),
-                                      bn.scratch.span(),
-                                      options);
+      host::nn::BatchNormTrainForward(ctx, x.view(), bn.Spans(&gm, &bt), y.view(), options);
       return test::Dot(y.Get(rt), bn.g);
     };
     forward(bn.x, bn.gamma, bn.beta);
-    host::nn::BatchNormBackward(ctx,
-                                x.view(),
-                                dy.view(),
-                                bn.gd.span(),
-                                bn.bd.span(),
-                                bn.saved.span(),
-                                dx.view(),
-                                bn.dgamma.span(),
-                                bn.dbeta.span(),
-                                bn.scratch.span(),
-                                options);
+    host::nn::BatchNormBackward(ctx, x.view(), dy.view(), bn.Spans(), dx.view(), options);
     const auto gx = dx.Get(rt), gg = bn.dgamma.Get(rt), gb = bn.dbeta.Get(rt);
     std::vector<double> mean, invstd;
     auto rm = bn.rmean, rv = bn.rvar;
@@ -242,19 +186,13 @@ TEST(BatchNormGradient, FiniteDifferencesInDouble) {
     auto of_x = [&](const std::vector<double>& v) { return forward(v, bn.gamma, bn.beta); };
     auto of_gamma = [&](const std::vector<double>& v) { return forward(bn.x, v, bn.beta); };
     auto of_beta = [&](const std::vector<double>& v) { return forward(bn.x, bn.gamma, v); };
-    double asym = 0;
-    int count = 0;
-    for (int k = 0; k < 8; ++k) {
-      const size_t i = (k * 41 + 3) % bn.x.size();
-      asym += test::CentralDifferenceError(of_x, bn.x, i, gx[i]);
-      ++count;
-    }
-    for (int c = 0; c < s.c; ++c) {
-      asym += test::CentralDifferenceError(of_gamma, bn.gamma, c, gg[c]);
-      asym += test::CentralDifferenceError(of_beta, bn.beta, c, gb[c]);
-      count += 2;
-    }
-    EXPECT_LT(asym / count, test::kFiniteDifference) << (relu ? "with ReLU" : "without ReLU");
+    std::vector<size_t> x_coordinates;
+    for (int k = 0; k < 8; ++k) x_coordinates.push_back((k * 41 + 3) % bn.x.size());
+    const auto channels = test::AllCoordinates(s.c);
+    const double error = test::MeanDifferenceError({{of_x, bn.x, gx, x_coordinates},
+                                                    {of_gamma, bn.gamma, gg, channels},
+                                                    {of_beta, bn.beta, gb, channels}});
+    EXPECT_LT(error, test::kFiniteDifference) << (relu ? "with ReLU" : "without ReLU");
   }
 }
 

@@ -9,7 +9,7 @@
 
 #include <cstring>
 
-#include "tests/nn/nn_test_util.hpp"
+#include "tests/nn/conv_test_util.hpp"
 
 namespace ness {
 namespace {
@@ -19,9 +19,9 @@ using host::nn::NnTiles;
 using test::GuardedArray;
 using test::GuardedTensor;
 
-struct Shape {
-  int n, c, oc, h, w;
-};
+using Shape = test::ConvShape;
+template <typename T>
+using Layer = test::ConvLayer<T, test::Conv3x3Kind>;
 std::string Name(const Shape& s) {
   return "n" + std::to_string(s.n) + "_c" + std::to_string(s.c) + "_oc" + std::to_string(s.oc) +
          "_" + std::to_string(s.h) + "x" + std::to_string(s.w);
@@ -36,28 +36,6 @@ const Shape kShapes[] = {{1, 1, 1, 1, 1},
                          {3, 1, 3, 2, 1},
                          {3, 20, 1, 5, 11},
                          {2, 48, 32, 4, 34}};
-
-// Everything one layer needs, on the device, in type T.
-template <typename T>
-struct Layer {
-  Shape s;
-  std::vector<double> x, w, b, g;
-  GuardedArray<T> wd, bd, wf, wb;
-  Layer(host::Runtime& rt, const Shape& shape, std::mt19937& rng)
-      : s(shape),
-        x(test::RandomVec(size_t(s.n) * s.c * s.h * s.w, rng)),
-        w(test::RandomVec(size_t(s.oc) * s.c * 9, rng)),
-        b(test::RandomVec(s.oc, rng)),
-        g(test::RandomVec(size_t(s.n) * s.oc * s.h * s.w, rng)),
-        wd(rt, w),
-        bd(rt, b),
-        wf(rt, host::nn::Conv3x3PackedForwardCount(s.c, s.oc)),
-        wb(rt, host::nn::Conv3x3PackedBackwardCount(s.c, s.oc)) {}
-  void Pack(NnContext& ctx) {
-    host::nn::Conv3x3PackForwardWeights(ctx, wd.span(), s.c, s.oc, wf.span());
-    host::nn::Conv3x3PackBackwardWeights(ctx, wd.span(), s.c, s.oc, wb.span());
-  }
-};
 
 // Tile variants of both kernel profiles (the GPU profile is forced: it runs on PoCL too).
 // cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails. cpu1 is
@@ -183,7 +161,7 @@ TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
   GuardedArray<float> dw(rt, size_t(s.oc) * s.c * 9), db(rt, s.oc);
   GuardedArray<float> scratch(rt,
                               host::nn::Conv3x3BackwardWeightsScratchCount(ctx, x.view(), s.oc));
-  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), dw.span(), db.span(), scratch.span());
+  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
   std::vector<double> want_w, want_b;
   reference::Conv3x3BackwardWeights(layer.x, layer.g, s.n, s.c, s.oc, s.h, s.w, &want_w, &want_b);
   const auto got_w = dw.Get(rt);
@@ -192,7 +170,7 @@ TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
   EXPECT_LT(test::Nmse(got_b, want_b), test::kNmseBackward);
   EXPECT_TRUE(dw.GuardsIntact(rt) && db.GuardsIntact(rt) && scratch.GuardsIntact(rt));
   // A second identical run gives bitwise the same result.
-  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), dw.span(), db.span(), scratch.span());
+  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
   const auto again_w = dw.Get(rt);
   EXPECT_EQ(std::memcmp(again_w.data(), got_w.data(), got_w.size() * sizeof(double)), 0);
   EXPECT_EQ(db.Get(rt), got_b);
@@ -240,44 +218,15 @@ TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
   auto rng = test::TestRng();
   Layer<double> layer(rt, s, rng);
   layer.Pack(ctx);
-  GuardedTensor<double> x(rt, s.n, s.c, s.h, s.w, layer.x);
-  GuardedTensor<double> y(rt, s.n, s.oc, s.h, s.w);
-  GuardedTensor<double> g(rt, s.n, s.oc, s.h, s.w, layer.g);
-  GuardedTensor<double> dx(rt, s.n, s.c, s.h, s.w);
-  GuardedArray<double> dw(rt, size_t(s.oc) * s.c * 9), db(rt, s.oc);
-  GuardedArray<double> scratch(rt,
-                               host::nn::Conv3x3BackwardWeightsScratchCount(ctx, x.view(), s.oc));
-  host::nn::Conv3x3BackwardData(ctx, g.view(), layer.wb.span(), dx.view());
-  host::nn::Conv3x3BackwardWeights(ctx, x.view(), g.view(), dw.span(), db.span(), scratch.span());
-  const auto gx = dx.Get(rt), gw = dw.Get(rt), gb = db.Get(rt);
-
-  auto loss = [&](const std::vector<double>& xv,
-                  const std::vector<double>& wv,
-                  const std::vector<double>& bv) {
-    GuardedArray<double> w(rt, wv), b(rt, bv);
-    GuardedArray<double> wf(rt, host::nn::Conv3x3PackedForwardCount(s.c, s.oc));
-    host::nn::Conv3x3PackForwardWeights(ctx, w.span(), s.c, s.oc, wf.span());
-    x.Set(rt, xv);
-    host::nn::Conv3x3Forward(ctx, x.view(), wf.span(), b.span(), y.view());
-    return test::Dot(y.Get(rt), layer.g);
-  };
-  auto of_x = [&](const std::vector<double>& v) { return loss(v, layer.w, layer.b); };
-  auto of_w = [&](const std::vector<double>& v) { return loss(layer.x, v, layer.b); };
-  auto of_b = [&](const std::vector<double>& v) { return loss(layer.x, layer.w, v); };
-  double asym = 0;
-  int count = 0;
+  test::ConvProbes probes;
   std::uniform_int_distribution<size_t> pick_x(0, layer.x.size() - 1),
       pick_w(0, layer.w.size() - 1);
   for (int k = 0; k < 6; ++k) {
-    const size_t i = pick_x(rng);
-    asym += test::CentralDifferenceError(of_x, layer.x, i, gx[i]);
-    const size_t j = pick_w(rng);
-    asym += test::CentralDifferenceError(of_w, layer.w, j, gw[j]);
-    const int o = k % s.oc;
-    asym += test::CentralDifferenceError(of_b, layer.b, o, gb[o]);
-    count += 3;
+    probes.x.push_back(pick_x(rng));
+    probes.w.push_back(pick_w(rng));
+    probes.b.push_back(k % s.oc);
   }
-  EXPECT_LT(asym / count, test::kFiniteDifference);
+  EXPECT_LT(test::ConvGradientError(ctx, layer, probes), test::kFiniteDifference);
 }
 
 // OC = 17: the general kernels; OC = 1: the last-layer kernels (lanes over input channels);

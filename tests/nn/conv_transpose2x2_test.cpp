@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/nn_test_util.hpp"
+#include "tests/nn/conv_test_util.hpp"
 
 namespace ness {
 namespace {
@@ -15,9 +15,9 @@ using host::nn::NnContext;
 using test::GuardedArray;
 using test::GuardedTensor;
 
-struct Shape {
-  int n, c, oc, h, w;
-};
+using Shape = test::ConvShape;
+template <typename T>
+using Layer = test::ConvLayer<T, test::ConvTranspose2x2Kind>;
 const Shape kShapes[] = {{1, 1, 1, 1, 1},
                          {1, 3, 16, 3, 5},
                          {3, 15, 17, 5, 7},
@@ -37,27 +37,6 @@ class ConvT : public ::testing::TestWithParam<std::tuple<Shape, int>> {
     }
     ctx.set_tiles(tiles);
     return ctx;
-  }
-};
-
-template <typename T>
-struct Layer {
-  Shape s;
-  std::vector<double> x, w, b, g;
-  GuardedArray<T> wd, bd, wf, wb;
-  Layer(host::Runtime& rt, const Shape& shape, std::mt19937& rng)
-      : s(shape),
-        x(test::RandomVec(size_t(s.n) * s.c * s.h * s.w, rng)),
-        w(test::RandomVec(size_t(s.c) * s.oc * 4, rng)),
-        b(test::RandomVec(s.oc, rng)),
-        g(test::RandomVec(size_t(s.n) * s.oc * 4 * s.h * s.w, rng)),
-        wd(rt, w),
-        bd(rt, b),
-        wf(rt, host::nn::ConvTranspose2x2PackedForwardCount(s.c, s.oc)),
-        wb(rt, host::nn::ConvTranspose2x2PackedBackwardCount(s.c, s.oc)) {}
-  void Pack(NnContext& ctx) {
-    host::nn::ConvTranspose2x2PackForwardWeights(ctx, wd.span(), s.c, s.oc, wf.span());
-    host::nn::ConvTranspose2x2PackBackwardWeights(ctx, wd.span(), s.c, s.oc, wb.span());
   }
 };
 
@@ -118,7 +97,7 @@ TEST_P(ConvT, BackwardMatchesReferenceAdjointAndDeterminism) {
   GuardedArray<float> scratch(
       rt, host::nn::ConvTranspose2x2BackwardWeightsScratchCount(ctx, x.view(), s.oc));
   host::nn::ConvTranspose2x2BackwardWeights(
-      ctx, x.view(), dy.view(), dw.span(), db.span(), scratch.span());
+      ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
   std::vector<double> want_w, want_b;
   reference::ConvT2x2BackwardWeights(layer.x, layer.g, s.n, s.c, s.oc, s.h, s.w, &want_w, &want_b);
   const auto got_w = dw.Get(rt);
@@ -126,7 +105,7 @@ TEST_P(ConvT, BackwardMatchesReferenceAdjointAndDeterminism) {
   EXPECT_LT(test::Nmse(db.Get(rt), want_b), test::kNmseBackward);
   EXPECT_TRUE(dw.GuardsIntact(rt) && db.GuardsIntact(rt) && scratch.GuardsIntact(rt));
   host::nn::ConvTranspose2x2BackwardWeights(
-      ctx, x.view(), dy.view(), dw.span(), db.span(), scratch.span());
+      ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
   EXPECT_EQ(dw.Get(rt), got_w);
 
   // Adjoint: <convT(x) without bias, g> = <x, convT^T(g)>.
@@ -149,6 +128,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes,
                                   std::to_string(std::get<1>(info.param));
                          });
 
+// Finite differences in double: L = <convT(x, w) + b, g> (see test::ConvGradientError).
 TEST(ConvTGradient, FiniteDifferencesInDouble) {
   auto& rt = test::TestRuntime();
   NnContext ctx(rt);
@@ -156,40 +136,13 @@ TEST(ConvTGradient, FiniteDifferencesInDouble) {
   auto rng = test::TestRng();
   Layer<double> layer(rt, s, rng);
   layer.Pack(ctx);
-  GuardedTensor<double> x(rt, s.n, s.c, s.h, s.w, layer.x);
-  GuardedTensor<double> g(rt, s.n, s.oc, 2 * s.h, 2 * s.w, layer.g);
-  GuardedTensor<double> y(rt, s.n, s.oc, 2 * s.h, 2 * s.w);
-  GuardedTensor<double> dx(rt, s.n, s.c, s.h, s.w);
-  GuardedArray<double> dw(rt, size_t(s.c) * s.oc * 4), db(rt, s.oc);
-  GuardedArray<double> scratch(
-      rt, host::nn::ConvTranspose2x2BackwardWeightsScratchCount(ctx, x.view(), s.oc));
-  host::nn::ConvTranspose2x2BackwardData(ctx, g.view(), layer.wb.span(), dx.view());
-  host::nn::ConvTranspose2x2BackwardWeights(
-      ctx, x.view(), g.view(), dw.span(), db.span(), scratch.span());
-  const auto gx = dx.Get(rt), gw = dw.Get(rt), gb = db.Get(rt);
-  auto loss = [&](const std::vector<double>& xv,
-                  const std::vector<double>& wv,
-                  const std::vector<double>& bv) {
-    GuardedArray<double> w(rt, wv), b(rt, bv);
-    GuardedArray<double> wf(rt, host::nn::ConvTranspose2x2PackedForwardCount(s.c, s.oc));
-    host::nn::ConvTranspose2x2PackForwardWeights(ctx, w.span(), s.c, s.oc, wf.span());
-    x.Set(rt, xv);
-    host::nn::ConvTranspose2x2Forward(ctx, x.view(), wf.span(), b.span(), y.view());
-    return test::Dot(y.Get(rt), layer.g);
-  };
-  auto of_x = [&](const std::vector<double>& v) { return loss(v, layer.w, layer.b); };
-  auto of_w = [&](const std::vector<double>& v) { return loss(layer.x, v, layer.b); };
-  auto of_b = [&](const std::vector<double>& v) { return loss(layer.x, layer.w, v); };
-  double asym = 0;
-  int count = 0;
-  for (int k = 0; k < 6; ++k) {
-    const size_t i = (k * 37) % layer.x.size(), j = (k * 53) % layer.w.size();
-    asym += test::CentralDifferenceError(of_x, layer.x, i, gx[i]);
-    asym += test::CentralDifferenceError(of_w, layer.w, j, gw[j]);
-    asym += test::CentralDifferenceError(of_b, layer.b, k, gb[k]);
-    count += 3;
+  test::ConvProbes probes;
+  for (size_t k = 0; k < 6; ++k) {
+    probes.x.push_back((k * 37) % layer.x.size());
+    probes.w.push_back((k * 53) % layer.w.size());
+    probes.b.push_back(k);
   }
-  EXPECT_LT(asym / count, test::kFiniteDifference);
+  EXPECT_LT(test::ConvGradientError(ctx, layer, probes), test::kFiniteDifference);
 }
 
 }  // namespace

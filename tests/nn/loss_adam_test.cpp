@@ -29,8 +29,7 @@ void CheckLoss(int n, int k, bool check_fd) {
   if (n > 1)
     for (int i = 0; i < k; ++i) m[k + i] = 0.0;  // image 1 has no masked keypoint
   GuardedArray<T> vd(rt, v), td(rt, t), md(rt, m), loss(rt, size_t(n) + 2), dv(rt, v.size());
-  host::nn::MaskedRegressionLoss(
-      ctx, vd.span(), td.span(), md.span(), n, k, loss.span(), dv.span());
+  host::nn::MaskedRegressionLoss(ctx, {vd.span(), td.span(), md.span(), loss.span(), dv.span()}, n, k);
   std::vector<double> want_dv, per_image;
   int counted = 0;
   const auto vf = test::ToDouble(test::FromDouble<T>(v)),
@@ -48,12 +47,11 @@ void CheckLoss(int n, int k, bool check_fd) {
     auto of_v = [&](const std::vector<double>& values) {
       GuardedArray<T> a(rt, values);
       host::nn::MaskedRegressionLoss(
-          ctx, a.span(), td.span(), md.span(), n, k, loss.span(), dv.span());
+          ctx, {a.span(), td.span(), md.span(), loss.span(), dv.span()}, n, k);
       return static_cast<double>(loss.Get(rt)[0]);
     };
-    double asym = 0;
-    for (size_t i = 0; i < v.size(); ++i) asym += test::CentralDifferenceError(of_v, v, i, g[i]);
-    EXPECT_LT(asym / v.size(), test::kFiniteDifference);
+    EXPECT_LT(test::MeanDifferenceError({{of_v, v, g, test::AllCoordinates(v.size())}}),
+              test::kFiniteDifference);
   }
 }
 
@@ -66,7 +64,7 @@ TEST(MaskedLoss, NoMaskedKeypointGivesZero) {
   NnContext ctx(rt);
   GuardedArray<float> v(rt, std::vector<double>(8, 3.0)), t(rt, std::vector<double>(8, 1.0));
   GuardedArray<float> m(rt, 8), loss(rt, 4), dv(rt, std::vector<double>(8, 7.0));
-  host::nn::MaskedRegressionLoss(ctx, v.span(), t.span(), m.span(), 2, 4, loss.span(), dv.span());
+  host::nn::MaskedRegressionLoss(ctx, {v.span(), t.span(), m.span(), loss.span(), dv.span()}, 2, 4);
   EXPECT_EQ(loss.Get(rt), std::vector<double>(4, 0.0));
   EXPECT_EQ(dv.Get(rt), std::vector<double>(8, 0.0));
 }
@@ -88,7 +86,7 @@ void CheckAdam(double weight_decay, double tolerance) {
     g = test::ToDouble(test::FromDouble<T>(g));
     if (step == 2) g[0] = 0.0;  // v stays tiny: eps after the square root matters
     GuardedArray<T> gd(rt, g);
-    host::nn::AdamStep(ctx, pd.span(), gd.span(), md.span(), vd.span(), step, options);
+    host::nn::AdamStep(ctx, {pd.span(), gd.span(), md.span(), vd.span()}, step, options);
     reference::AdamStep(&p, g, &m, &v, step, options.lr, 0.9, 0.999, 1e-8, weight_decay);
   }
   const auto got = pd.Get(rt);
@@ -111,9 +109,9 @@ TEST(Adam, RejectsBadOptions) {
   GuardedArray<float> a(rt, 4), b(rt, 4), c(rt, 4), d(rt, 4);
   host::nn::AdamOptions bad;
   bad.lr = 0;
-  EXPECT_THROW(host::nn::AdamStep(ctx, a.span(), b.span(), c.span(), d.span(), 1, bad),
-               InvalidArgument);
-  EXPECT_THROW(host::nn::AdamStep(ctx, a.span(), b.span(), c.span(), d.span(), 0), InvalidArgument);
+  const host::nn::AdamSpans spans{a.span(), b.span(), c.span(), d.span()};
+  EXPECT_THROW(host::nn::AdamStep(ctx, spans, 1, bad), InvalidArgument);
+  EXPECT_THROW(host::nn::AdamStep(ctx, spans, 0), InvalidArgument);
 }
 
 }  // namespace

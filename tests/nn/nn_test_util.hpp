@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -36,6 +37,36 @@ double CentralDifferenceError(
   plus[i] += h;
   minus[i] -= h;
   return std::abs((f(plus) - f(minus)) / (2 * h) - analytic);
+}
+
+// One tensor of a gradient check: the loss as a function of that tensor alone, the tensor's
+// value, the analytic gradient and the coordinates to probe.
+struct GradientProbe {
+  std::function<double(const std::vector<double>&)> loss;
+  const std::vector<double>& point;
+  const std::vector<double>& analytic;
+  std::vector<size_t> coordinates;
+};
+
+// The mean CentralDifferenceError over every probed coordinate of every probe (compare with
+// kFiniteDifference).
+inline double MeanDifferenceError(const std::vector<GradientProbe>& probes) {
+  double sum = 0;
+  size_t count = 0;
+  for (const auto& probe : probes) {
+    for (size_t i : probe.coordinates) {
+      sum += CentralDifferenceError(probe.loss, probe.point, i, probe.analytic[i]);
+      ++count;
+    }
+  }
+  return count ? sum / count : 0.0;
+}
+
+// 0, 1, ..., count-1 (every coordinate).
+inline std::vector<size_t> AllCoordinates(size_t count) {
+  std::vector<size_t> all(count);
+  for (size_t i = 0; i < count; ++i) all[i] = i;
+  return all;
 }
 
 inline double Nmse(const std::vector<double>& got, const std::vector<double>& want) {

@@ -26,35 +26,28 @@ bool AdamOptions::Check(std::string* error) const {
 }
 
 void AdamStep(NnContext& ctx,
-              const SpanView& params,
-              const SpanView& grads,
-              const SpanView& m,
-              const SpanView& v,
+              const AdamSpans& spans,
               long long step,
               const AdamOptions& options) {
   const char* where = "AdamStep";
   std::string error;
   Require(options.Check(&error), where, error);
   Require(step >= 1, where, "step must be >= 1 (1-based), got " + std::to_string(step));
-  const Real real = params.real;
-  const size_t count = params.count;
-  RequireSpan(params, count, real, where, "params");
-  RequireSpan(grads, count, real, where, "grads");
-  RequireSpan(m, count, real, where, "m");
-  RequireSpan(v, count, real, where, "v");
+  const Real real = spans.params.real;
+  const size_t count = spans.params.count;
+  RequireSpan(spans.params, count, real, where, "params");
+  RequireSpan(spans.grads, count, real, where, "grads");
+  RequireSpan(spans.m, count, real, where, "m");
+  RequireSpan(spans.v, count, real, where, "v");
   if (count == 0) return;
   const double bc1 = 1.0 - std::pow(options.beta1, double(step));
   const double bc2 = 1.0 - std::pow(options.beta2, double(step));
   cl::Kernel& k = ctx.Kernel("adam.cl", "nn_adam", real);
   SetArgs(k,
-          params.buffer,
-          ToInt(params.offset, where),
-          grads.buffer,
-          ToInt(grads.offset, where),
-          m.buffer,
-          ToInt(m.offset, where),
-          v.buffer,
-          ToInt(v.offset, where),
+          spans.params,
+          spans.grads,
+          spans.m,
+          spans.v,
           ToInt(count, where),
           RealArg{options.beta1, real},
           RealArg{options.beta2, real},

@@ -21,12 +21,16 @@ struct AdamOptions {
   bool Check(std::string* error) const;
 };
 
-// params, grads, m, v: equal counts (m, v start at 0 for t = 1). step: t, 1-based.
+// What one Adam step reads and updates: equal counts (m, v start at 0 for t = 1).
+struct AdamSpans {
+  SpanView params;  // updated in place
+  SpanView grads;
+  SpanView m, v;  // first and second moments, updated in place
+};
+
+// One step of the optimiser; step: t, 1-based.
 void AdamStep(NnContext& ctx,
-              const SpanView& params,
-              const SpanView& grads,
-              const SpanView& m,
-              const SpanView& v,
+              const AdamSpans& spans,
               long long step,
               const AdamOptions& options = {});
 

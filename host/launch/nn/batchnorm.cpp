@@ -13,7 +13,6 @@ namespace ness::host::nn {
 using internal::Require;
 using internal::RequireShape;
 using internal::RequireSpan;
-using internal::ToInt;
 
 bool BatchNormOptions::Check(std::string* error) const {
   auto fail = [&](const std::string& what) {
@@ -31,6 +30,7 @@ size_t BatchNormScratchCount(const TensorView& x) {
 
 namespace {
 
+// The checks of every launcher: options, x and y of equal shape, and the named C-value spans.
 void CheckCommon(const TensorView& x,
                  const TensorView& y,
                  std::initializer_list<std::pair<const SpanView*, const char*>> spans,
@@ -43,33 +43,35 @@ void CheckCommon(const TensorView& x,
   for (const auto& [span, name] : spans) RequireSpan(*span, size_t(x.c), x.real, where, name);
 }
 
+// saved and scratch, which the training forward and the backward both need.
+void CheckSavedAndScratch(const TensorView& x, const BatchNormSpans& bn, const char* where) {
+  RequireSpan(bn.saved, 2 * size_t(x.c), x.real, where, "saved");
+  RequireSpan(bn.scratch, BatchNormScratchCount(x), x.real, where, "scratch");
+}
+
 cl::NDRange ElementwiseRange(const TensorView& x) {
   return cl::NDRange((x.w + 15) / 16, x.h, size_t(x.n) * x.blocks());
 }
+cl::NDRange RowRange(const TensorView& x) { return cl::NDRange(x.h, x.blocks(), x.n); }
+cl::NDRange ChannelRange(const TensorView& x) { return cl::NDRange(RoundUp(x.c, 16)); }
 
-// y = [relu](x * scale + shift), scale/shift from (stat1, stat2) (see bn_apply).
+// y = [relu](x * scale + shift), scale/shift from (stat1, stat2) (see bn_apply): the saved
+// [mean, invstd] or, from_var, the running mean and variance.
 void Apply(NnContext& ctx,
            const TensorView& x,
-           const SpanView& gamma,
-           const SpanView& beta,
-           const SpanView& stat1,
-           const SpanView& stat2,
-           size_t stat2_shift,
+           const BatchNormSpans& bn,
            bool from_var,
            const BatchNormOptions& options,
-           const TensorView& y,
-           const char* where) {
+           const TensorView& y) {
+  const SpanView& stat1 = from_var ? bn.running_mean : bn.saved;
+  const SpanView stat2 = from_var ? bn.running_var : internal::Skip(bn.saved, size_t(x.c));
   cl::Kernel& k = ctx.Kernel("batchnorm.cl", "bn_apply", x.real);
   SetArgs(k,
           x,
-          gamma.buffer,
-          ToInt(gamma.offset, where),
-          beta.buffer,
-          ToInt(beta.offset, where),
-          stat1.buffer,
-          ToInt(stat1.offset, where),
-          stat2.buffer,
-          ToInt(stat2.offset + stat2_shift, where),
+          bn.gamma,
+          bn.beta,
+          stat1,
+          stat2,
           int(from_var),
           RealArg{options.eps, x.real},
           int(options.relu),
@@ -84,136 +86,89 @@ void Apply(NnContext& ctx,
 
 void BatchNormTrainForward(NnContext& ctx,
                            const TensorView& x,
-                           const SpanView& gamma,
-                           const SpanView& beta,
-                           const SpanView& running_mean,
-                           const SpanView& running_var,
-                           const SpanView& saved,
+                           const BatchNormSpans& bn,
                            const TensorView& y,
-                           const SpanView& scratch,
                            const BatchNormOptions& options) {
   const char* where = "BatchNormTrainForward";
   CheckCommon(x,
               y,
-              {{&gamma, "gamma"},
-               {&beta, "beta"},
-               {&running_mean, "running_mean"},
-               {&running_var, "running_var"}},
+              {{&bn.gamma, "gamma"},
+               {&bn.beta, "beta"},
+               {&bn.running_mean, "running_mean"},
+               {&bn.running_var, "running_var"}},
               options,
               where);
-  RequireSpan(saved, 2 * size_t(x.c), x.real, where, "saved");
-  RequireSpan(scratch, BatchNormScratchCount(x), x.real, where, "scratch");
+  CheckSavedAndScratch(x, bn, where);
   Require(size_t(x.n) * x.h * x.w >= 2,
           where,
           "training statistics need more than one value per channel, got " + x.ShapeString());
   cl::Kernel& stats = ctx.Kernel("batchnorm.cl", "bn_row_stats", x.real);
-  SetArgs(stats, x, x.h, x.w, scratch.buffer, ToInt(scratch.offset, where));
-  ctx.Run(stats, cl::NDRange(x.h, x.blocks(), x.n));
+  SetArgs(stats, x, x.h, x.w, bn.scratch);
+  ctx.Run(stats, RowRange(x));
   cl::Kernel& fin = ctx.Kernel("batchnorm.cl", "bn_finalize_stats", x.real);
   SetArgs(fin,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
+          bn.scratch,
           x.n,
           x.h,
           x.w,
           x.c,
           RealArg{options.momentum, x.real},
           RealArg{options.eps, x.real},
-          running_mean.buffer,
-          ToInt(running_mean.offset, where),
-          running_var.buffer,
-          ToInt(running_var.offset, where),
-          saved.buffer,
-          ToInt(saved.offset, where));
-  ctx.Run(fin, cl::NDRange(RoundUp(x.c, 16)));
-  Apply(ctx, x, gamma, beta, saved, saved, x.c, false, options, y, where);
+          bn.running_mean,
+          bn.running_var,
+          bn.saved);
+  ctx.Run(fin, ChannelRange(x));
+  Apply(ctx, x, bn, false, options, y);
 }
 
 void BatchNormInferenceForward(NnContext& ctx,
                                const TensorView& x,
-                               const SpanView& gamma,
-                               const SpanView& beta,
-                               const SpanView& running_mean,
-                               const SpanView& running_var,
+                               const BatchNormSpans& bn,
                                const TensorView& y,
                                const BatchNormOptions& options) {
-  const char* where = "BatchNormInferenceForward";
   CheckCommon(x,
               y,
-              {{&gamma, "gamma"},
-               {&beta, "beta"},
-               {&running_mean, "running_mean"},
-               {&running_var, "running_var"}},
+              {{&bn.gamma, "gamma"},
+               {&bn.beta, "beta"},
+               {&bn.running_mean, "running_mean"},
+               {&bn.running_var, "running_var"}},
               options,
-              where);
-  Apply(ctx, x, gamma, beta, running_mean, running_var, 0, true, options, y, where);
+              "BatchNormInferenceForward");
+  Apply(ctx, x, bn, true, options, y);
 }
 
 void BatchNormBackward(NnContext& ctx,
                        const TensorView& x,
                        const TensorView& dy,
-                       const SpanView& gamma,
-                       const SpanView& beta,
-                       const SpanView& saved,
+                       const BatchNormSpans& bn,
                        const TensorView& dx,
-                       const SpanView& dgamma,
-                       const SpanView& dbeta,
-                       const SpanView& scratch,
                        const BatchNormOptions& options,
                        bool accumulate) {
   const char* where = "BatchNormBackward";
   CheckCommon(x,
               dy,
-              {{&gamma, "gamma"}, {&beta, "beta"}, {&dgamma, "dgamma"}, {&dbeta, "dbeta"}},
+              {{&bn.gamma, "gamma"}, {&bn.beta, "beta"}, {&bn.dgamma, "dgamma"}, {&bn.dbeta, "dbeta"}},
               options,
               where);
   RequireShape(dx, x.n, x.c, x.h, x.w, x.real, where, "dx");
-  RequireSpan(saved, 2 * size_t(x.c), x.real, where, "saved");
-  RequireSpan(scratch, BatchNormScratchCount(x), x.real, where, "scratch");
+  CheckSavedAndScratch(x, bn, where);
   Require(!(dx.buffer() == x.buffer() && dx.offset == x.offset), where, "dx must not alias x");
   cl::Kernel& row = ctx.Kernel("batchnorm.cl", "bn_bwd_row", x.real);
-  SetArgs(row,
-          x,
-          dy,
-          gamma.buffer,
-          ToInt(gamma.offset, where),
-          beta.buffer,
-          ToInt(beta.offset, where),
-          saved.buffer,
-          ToInt(saved.offset, where),
-          int(options.relu),
-          x.c,
-          x.h,
-          x.w,
-          scratch.buffer,
-          ToInt(scratch.offset, where));
-  ctx.Run(row, cl::NDRange(x.h, x.blocks(), x.n));
+  SetArgs(
+      row, x, dy, bn.gamma, bn.beta, bn.saved, int(options.relu), x.c, x.h, x.w, bn.scratch);
+  ctx.Run(row, RowRange(x));
   cl::Kernel& fin = ctx.Kernel("batchnorm.cl", "bn_bwd_finalize", x.real);
-  SetArgs(fin,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
-          x.h,
-          x.n,
-          x.c,
-          dgamma.buffer,
-          ToInt(dgamma.offset, where),
-          dbeta.buffer,
-          ToInt(dbeta.offset, where));
-  ctx.Run(fin, cl::NDRange(RoundUp(x.c, 16)));
+  SetArgs(fin, bn.scratch, x.h, x.n, x.c, bn.dgamma, bn.dbeta);
+  ctx.Run(fin, ChannelRange(x));
   cl::Kernel& app = ctx.Kernel("batchnorm.cl", "bn_bwd_apply", x.real);
   SetArgs(app,
           x,
           dy,
-          gamma.buffer,
-          ToInt(gamma.offset, where),
-          beta.buffer,
-          ToInt(beta.offset, where),
-          saved.buffer,
-          ToInt(saved.offset, where),
-          dgamma.buffer,
-          ToInt(dgamma.offset, where),
-          dbeta.buffer,
-          ToInt(dbeta.offset, where),
+          bn.gamma,
+          bn.beta,
+          bn.saved,
+          bn.dgamma,
+          bn.dbeta,
           int(options.relu),
           int(accumulate),
           dx,

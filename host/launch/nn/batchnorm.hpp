@@ -23,46 +23,42 @@ struct BatchNormOptions {
 // Scratch elements the training forward and the backward need for x.
 size_t BatchNormScratchCount(const TensorView& x);
 
-// y = [relu](gamma * (x - mean) * invstd + beta) with the batch mean and biased variance.
-// gamma, beta, running_mean, running_var: C values; running_* updated in place. saved: 2*C
-// values written [mean[0..C), invstd[0..C)] for the backward. x: (N, C, H, W) with
+// One layer's device vectors (C values each unless said). Each launcher names the ones it uses.
+struct BatchNormSpans {
+  SpanView gamma, beta;                // the affine parameters
+  SpanView running_mean, running_var;  // updated in place by the training forward
+  SpanView saved;    // 2*C values [mean[0..C), invstd[0..C)] of the training forward
+  SpanView scratch;  // BatchNormScratchCount(x) elements of per-row partial sums
+  SpanView dgamma, dbeta;  // written (overwritten) by the backward
+};
+
+// y = [relu](gamma * (x - mean) * invstd + beta) with the batch mean and biased variance; uses
+// every span but dgamma and dbeta, writes saved for the backward. x: (N, C, H, W) with
 // N*H*W >= 2 (InvalidArgument otherwise, as PyTorch); y: same shape, may be a channel slice,
 // and may be x itself only when no backward follows (the backward needs x).
 void BatchNormTrainForward(NnContext& ctx,
                            const TensorView& x,
-                           const SpanView& gamma,
-                           const SpanView& beta,
-                           const SpanView& running_mean,
-                           const SpanView& running_var,
-                           const SpanView& saved,
+                           const BatchNormSpans& bn,
                            const TensorView& y,
-                           const SpanView& scratch,
                            const BatchNormOptions& options = {});
 
-// y = [relu](gamma * (x - running_mean) / sqrt(running_var + eps) + beta). y may be x.
+// y = [relu](gamma * (x - running_mean) / sqrt(running_var + eps) + beta). y may be x. Uses
+// gamma, beta and the running statistics.
 void BatchNormInferenceForward(NnContext& ctx,
                                const TensorView& x,
-                               const SpanView& gamma,
-                               const SpanView& beta,
-                               const SpanView& running_mean,
-                               const SpanView& running_var,
+                               const BatchNormSpans& bn,
                                const TensorView& y,
                                const BatchNormOptions& options = {});
 
 // Backward of the training forward. x: the forward's input (not overwritten in between);
 // dy: gradient w.r.t. the output (after the ReLU when options.relu: the ReLU mask is recomputed
-// from x). Writes dgamma, dbeta (C values each, overwritten) and dx (=|+= when accumulate).
-// dx may alias dy (in place) but not x.
+// from x). Uses gamma, beta, saved and scratch; writes dgamma, dbeta and dx (=|+= when
+// accumulate). dx may alias dy (in place) but not x.
 void BatchNormBackward(NnContext& ctx,
                        const TensorView& x,
                        const TensorView& dy,
-                       const SpanView& gamma,
-                       const SpanView& beta,
-                       const SpanView& saved,
+                       const BatchNormSpans& bn,
                        const TensorView& dx,
-                       const SpanView& dgamma,
-                       const SpanView& dbeta,
-                       const SpanView& scratch,
                        const BatchNormOptions& options = {},
                        bool accumulate = false);
 

@@ -18,10 +18,7 @@ namespace {
 int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }
 
 void RequireDisjoint(const TensorView& in, const TensorView& out, const char* where) {
-  Require(in.buffer() != out.buffer() || in.offset + size_t(in.n) * in.image_stride <= out.offset ||
-              out.offset + size_t(out.n) * out.image_stride <= in.offset,
-          where,
-          "input and output must not share storage");
+  Require(internal::Disjoint(in, out), where, "input and output must not share storage");
 }
 
 // Winograd for this layer's fwd / bwd-data (F(2x2, 3x3)) and bwd-weights (F(3x3, 2x2))? CPU
@@ -31,15 +28,24 @@ bool UseWinograd(const NnTiles& tiles, int c_in) {
          c_in >= tiles.wino_min_channels;
 }
 
+// One fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out when accumulate).
+struct ConvCall {
+  TensorView in;
+  SpanView packed;
+  const SpanView* bias;  // nullptr: no bias (bwd-data)
+  TensorView out;
+  bool accumulate;
+  const char* where;
+  // The kernels' bias arguments: the bias span and its count, or an empty span and 0.
+  SpanView bias_span() const { return bias ? *bias : SpanView{packed.buffer, 0, 0, packed.real}; }
+  int bias_count() const { return bias ? out.c : 0; }
+};
+
 // The Winograd path of LaunchConv: transform the packed weights into the context's scratch,
 // then the tiled convolution.
-void LaunchWinograd(NnContext& ctx,
-                    const TensorView& in,
-                    const SpanView& packed,
-                    const SpanView* bias,
-                    const TensorView& out,
-                    bool accumulate,
-                    const char* where) {
+void LaunchWinograd(NnContext& ctx, const ConvCall& call) {
+  const TensorView& in = call.in;
+  const TensorView& out = call.out;
   const NnTiles& tiles = ctx.tiles();
   const int ocbs = out.blocks();
   const int cp = in.blocks() * kChannelBlock;
@@ -47,7 +53,7 @@ void LaunchWinograd(NnContext& ctx,
   const cl::Buffer& u = ctx.Scratch(u_count * RealBytes(in.real));
   cl::Kernel& pack = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_pack", in.real);
   const size_t items = size_t(ocbs) * cp * kChannelBlock;
-  SetArgs(pack, packed.buffer, ToInt(packed.offset, where), in.c, cp, ToInt(items, where), u, 0);
+  SetArgs(pack, call.packed, in.c, cp, ToInt(items, call.where), u, 0);
   ctx.Run(pack, cl::NDRange(RoundUp(items, 64)));
   // Pairs of output blocks (WOB = 2) where wino_pairs is on, then an odd last block alone.
   const int pairs = tiles.wino_pairs ? ocbs / 2 : 0;
@@ -65,13 +71,12 @@ void LaunchWinograd(NnContext& ctx,
             in.c,
             u,
             0,
-            bias ? bias->buffer : packed.buffer,
-            bias ? ToInt(bias->offset, where) : 0,
-            bias ? out.c : 0,
+            call.bias_span(),
+            call.bias_count(),
             out,
             first,
             groups,
-            int(accumulate),
+            int(call.accumulate),
             in.h,
             in.w);
     // One work-item per work-group: PoCL otherwise lays out the private tile arrays of every
@@ -79,23 +84,20 @@ void LaunchWinograd(NnContext& ctx,
     ctx.Run(k,
             cl::NDRange((tiles_x + wr - 1) / wr, tiles_y, size_t(in.n) * groups),
             cl::NDRange(1, 1, 1),
-            where);
+            call.where);
   }
 }
 
-// The shared fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out).
-void LaunchConv(NnContext& ctx,
-                const TensorView& in,
-                const SpanView& packed,
-                const SpanView* bias,
-                const TensorView& out,
-                bool accumulate,
-                const char* where) {
-  RequireDisjoint(in, out, where);
-  RequireSpan(packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, where, "weights");
+// The shared fwd / bwd-data launch.
+void LaunchConv(NnContext& ctx, const ConvCall& call) {
+  const TensorView& in = call.in;
+  const TensorView& out = call.out;
+  RequireDisjoint(in, out, call.where);
+  RequireSpan(
+      call.packed, size_t(out.blocks()) * kChannelBlock * in.c * 9, in.real, call.where, "weights");
   const NnTiles& tiles = ctx.tiles();
   if (UseWinograd(tiles, in.c)) {
-    LaunchWinograd(ctx, in, packed, bias, out, accumulate, where);
+    LaunchWinograd(ctx, call);
     return;
   }
   cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd", in.real, tiles.ConvOptions());
@@ -103,14 +105,12 @@ void LaunchConv(NnContext& ctx,
   SetArgs(k,
           in,
           in.c,
-          packed.buffer,
-          ToInt(packed.offset, where),
-          bias ? bias->buffer : packed.buffer,
-          bias ? ToInt(bias->offset, where) : 0,
-          bias ? out.c : 0,
+          call.packed,
+          call.bias_span(),
+          call.bias_count(),
           out,
           ocbs,
-          int(accumulate),
+          int(call.accumulate),
           in.h,
           in.w);
   if (tiles.profile == NnProfile::kGpu) {
@@ -120,7 +120,7 @@ void LaunchConv(NnContext& ctx,
     ctx.Run(k,
             cl::NDRange(tiles_x * lx, tiles_y * tiles.gpu_tile_h, size_t(in.n) * ocbs * lq),
             cl::NDRange(lx, tiles.gpu_tile_h, lq),
-            where);
+            call.where);
     return;
   }
   const int owb = tiles.conv_owb;
@@ -141,14 +141,14 @@ void Conv3x3PackForwardWeights(
     NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
   // OC == 1 uses the lanes-over-input-channels packing of conv3x3_fwd_oc1 (= the backward
   // layout without the flip).
-  internal::PackWeights(
-      ctx, weights, c_in, c_out, 9, true, c_out == 1, false, packed, "Conv3x3PackForwardWeights");
+  const internal::WeightPacking packing{c_in, c_out, 9, true, c_out == 1, false};
+  internal::PackWeights(ctx, weights, packing, packed, "Conv3x3PackForwardWeights");
 }
 
 void Conv3x3PackBackwardWeights(
     NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
-  internal::PackWeights(
-      ctx, weights, c_in, c_out, 9, true, true, true, packed, "Conv3x3PackBackwardWeights");
+  const internal::WeightPacking packing{c_in, c_out, 9, true, true, true};
+  internal::PackWeights(ctx, weights, packing, packed, "Conv3x3PackBackwardWeights");
 }
 
 void Conv3x3Forward(NnContext& ctx,
@@ -164,21 +164,11 @@ void Conv3x3Forward(NnContext& ctx,
     RequireDisjoint(x, y, where);
     RequireSpan(packed_forward, Conv3x3PackedForwardCount(x.c, 1), x.real, where, "weights");
     cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_fwd_oc1", x.real);
-    SetArgs(k,
-            x,
-            x.c,
-            packed_forward.buffer,
-            ToInt(packed_forward.offset, where),
-            bias.buffer,
-            ToInt(bias.offset, where),
-            y,
-            0,
-            x.h,
-            x.w);
+    SetArgs(k, x, x.c, packed_forward, bias, y, 0, x.h, x.w);
     ctx.Run(k, cl::NDRange((x.w + 7) / 8, x.h, x.n));
     return;
   }
-  LaunchConv(ctx, x, packed_forward, &bias, y, false, where);
+  LaunchConv(ctx, ConvCall{x, packed_forward, &bias, y, false, where});
 }
 
 void Conv3x3BackwardData(NnContext& ctx,
@@ -189,129 +179,99 @@ void Conv3x3BackwardData(NnContext& ctx,
   const char* where = "Conv3x3BackwardData";
   RequireShape(dy, -1, -1, -1, -1, dy.real, where, "dy");
   RequireShape(dx, dy.n, -1, dy.h, dy.w, dy.real, where, "dx");
-  LaunchConv(ctx, dy, packed_backward, nullptr, dx, accumulate, where);
+  LaunchConv(ctx, ConvCall{dy, packed_backward, nullptr, dx, accumulate, where});
 }
 
 namespace {
-struct BwdWeightsPlan {
-  bool winograd = false;  // conv3x3_wino_bwd_weights_partial: rows are tile rows (2 rows each)
-  int icb, groups, c_padded, ocbs;
-  internal::RowSplit split;
-  size_t part_count, bpart_count;
-};
 // Bytes of one row of x (all blocks) plus one row of dy (all blocks).
 size_t RowBytes(const TensorView& x, int c_out) {
   return size_t(x.pitch()) * kChannelBlock * RealBytes(x.real) * (x.blocks() + Blocks(c_out));
 }
+// The row split and partial counts of a plan whose work-items cover `groups` channel groups of
+// `channels_per_group` input channels for each of ocbs output blocks, over `rows` rows of
+// `row_bytes` each (chunk_bytes: the kernel's tile).
+void SplitRows(NnContext& ctx,
+               int channels_per_group,
+               int rows,
+               int chunk_bytes,
+               size_t row_bytes,
+               internal::WeightGradientPlan* p) {
+  p->c_padded = p->groups * channels_per_group;
+  const size_t partials_per_chunk = size_t(p->ocbs) * p->c_padded * 9 * kChannelBlock;
+  p->split = internal::ChooseRowSplit(
+      rows, p->groups * p->ocbs, ctx.tiles(), chunk_bytes, row_bytes, partials_per_chunk);
+  p->part_count = size_t(p->split.chunks) * partials_per_chunk;
+  p->bpart_count = size_t(p->split.chunks) * p->ocbs * kChannelBlock;
+}
+// winograd: conv3x3_wino_bwd_weights_partial (rows are tile rows, 2 rows each).
+struct BwdWeightsPlan : internal::WeightGradientPlan {
+  bool winograd = false;
+};
 BwdWeightsPlan PlanBwdWeights(NnContext& ctx, const TensorView& x, int c_out) {
   BwdWeightsPlan p;
+  p.c_in = x.c;
+  p.c_out = c_out;
+  p.taps = 9;
+  p.oc_major = true;
+  p.ocbs = Blocks(c_out);
+  const NnTiles& tiles = ctx.tiles();
   if (c_out == 1) {  // conv3x3_bwd_weights_oc1_partial: one channel block per work-item
-    p.icb = 0;
     p.groups = x.blocks();
-    p.c_padded = x.blocks() * kChannelBlock;
+    p.c_padded = p.groups * kChannelBlock;
     p.ocbs = 1;
-    p.split = internal::ChooseRowSplit(x.n * x.h,
-                                       p.groups,
-                                       ctx.tiles(),
-                                       ctx.tiles().bwdw_chunk_bytes,
-                                       RowBytes(x, 1),
-                                       size_t(p.groups) * 9 * kChannelBlock);
-    p.part_count = size_t(p.split.chunks) * p.groups * 9 * kChannelBlock;
+    const size_t partials_per_chunk = size_t(p.c_padded) * 9;
+    p.split = internal::ChooseRowSplit(
+        x.n * x.h, p.groups, tiles, tiles.bwdw_chunk_bytes, RowBytes(x, 1), partials_per_chunk);
+    p.part_count = size_t(p.split.chunks) * partials_per_chunk;
     p.bpart_count = size_t(p.split.chunks);
     return p;
   }
-  if (UseWinograd(ctx.tiles(), x.c)) {  // a work-item per (input block, output block)
+  if (UseWinograd(tiles, x.c)) {  // a work-item per (input block, output block)
     p.winograd = true;
-    p.icb = kChannelBlock;
     p.groups = x.blocks();
-    p.c_padded = p.groups * kChannelBlock;
-    p.ocbs = Blocks(c_out);
-    p.split = internal::ChooseRowSplit(x.n * ((x.h + 1) / 2),
-                                       p.groups * p.ocbs,
-                                       ctx.tiles(),
-                                       ctx.tiles().wino_bwdw_chunk_bytes,
-                                       2 * RowBytes(x, c_out),
-                                       size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
-    p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
-    p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
+    SplitRows(ctx,
+              kChannelBlock,
+              x.n * ((x.h + 1) / 2),
+              tiles.wino_bwdw_chunk_bytes,
+              2 * RowBytes(x, c_out),
+              &p);
     return p;
   }
   // CPU profile: a work-item per (ICB channels, output block); GPU profile: a work-group per
   // (gpu_bwdw_kc channels, output block). Both write the same partial layout.
-  const bool gpu = ctx.tiles().profile == NnProfile::kGpu;
-  p.icb = gpu ? ctx.tiles().gpu_bwdw_kc : ctx.tiles().bwdw_icb;
-  p.groups = (x.c + p.icb - 1) / p.icb;
-  p.c_padded = p.groups * p.icb;
-  p.ocbs = Blocks(c_out);
-  p.split = internal::ChooseRowSplit(x.n * x.h,
-                                     p.groups * p.ocbs,
-                                     ctx.tiles(),
-                                     ctx.tiles().bwdw_chunk_bytes,
-                                     RowBytes(x, c_out),
-                                     size_t(p.ocbs) * p.c_padded * 9 * kChannelBlock);
-  p.part_count = size_t(p.split.chunks) * p.ocbs * p.c_padded * 9 * kChannelBlock;
-  p.bpart_count = size_t(p.split.chunks) * p.ocbs * kChannelBlock;
+  const int icb = tiles.profile == NnProfile::kGpu ? tiles.gpu_bwdw_kc : tiles.bwdw_icb;
+  p.groups = (x.c + icb - 1) / icb;
+  SplitRows(ctx, icb, x.n * x.h, tiles.bwdw_chunk_bytes, RowBytes(x, c_out), &p);
   return p;
 }
-}  // namespace
 
-namespace {
 void BackwardWeightsOc1(NnContext& ctx,
                         const TensorView& x,
                         const TensorView& dy,
-                        const SpanView& dweights,
-                        const SpanView& dbias,
-                        const SpanView& scratch,
+                        const WeightGradients& grads,
                         const BwdWeightsPlan& p) {
-  const char* where = "Conv3x3BackwardWeights";
   cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_bwd_weights_oc1_partial", x.real);
-  SetArgs(k,
-          x,
-          x.c,
-          dy,
-          x.n,
-          x.h,
-          x.w,
-          p.split.rows_per_chunk,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
-          ToInt(scratch.offset + p.part_count, where));
+  const SpanView bias_partials = internal::Skip(grads.scratch, p.part_count);
+  SetArgs(k, x, x.c, dy, x.n, x.h, x.w, p.split.rows_per_chunk, grads.scratch, bias_partials);
   ctx.Run(k, cl::NDRange(p.groups, p.split.chunks));
   cl::Kernel& r = ctx.Kernel("conv3x3.cl", "conv3x3_reduce_oc1", x.real);
-  SetArgs(r,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
-          ToInt(scratch.offset + p.part_count, where),
-          p.split.chunks,
-          x.c,
-          dweights.buffer,
-          ToInt(dweights.offset, where),
-          dbias.buffer,
-          ToInt(dbias.offset, where));
+  SetArgs(r, grads.scratch, bias_partials, p.split.chunks, x.c, grads.dweights, grads.dbias);
   ctx.Run(r, cl::NDRange(RoundUp(size_t(x.c) * 9 + 1, 64)));
 }
 }  // namespace
 
 size_t Conv3x3BackwardWeightsScratchCount(NnContext& ctx, const TensorView& x, int c_out) {
-  const BwdWeightsPlan p = PlanBwdWeights(ctx, x, c_out);
-  return p.part_count + p.bpart_count;
+  return PlanBwdWeights(ctx, x, c_out).scratch_count();
 }
 
 void Conv3x3BackwardWeights(NnContext& ctx,
                             const TensorView& x,
                             const TensorView& dy,
-                            const SpanView& dweights,
-                            const SpanView& dbias,
-                            const SpanView& scratch) {
-  const char* where = "Conv3x3BackwardWeights";
-  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
-  RequireShape(dy, x.n, -1, x.h, x.w, x.real, where, "dy");
+                            const WeightGradients& grads) {
   const BwdWeightsPlan p = PlanBwdWeights(ctx, x, dy.c);
-  RequireSpan(dweights, size_t(dy.c) * x.c * 9, x.real, where, "dweights");
-  RequireSpan(dbias, size_t(dy.c), x.real, where, "dbias");
-  RequireSpan(scratch, p.part_count + p.bpart_count, x.real, where, "scratch");
+  internal::CheckWeightGradients(x, dy, 1, p, grads, "Conv3x3BackwardWeights");
   if (dy.c == 1) {
-    BackwardWeightsOc1(ctx, x, dy, dweights, dbias, scratch, p);
+    BackwardWeightsOc1(ctx, x, dy, grads, p);
     return;
   }
   const NnTiles& tiles = ctx.tiles();
@@ -323,32 +283,23 @@ void Conv3x3BackwardWeights(NnContext& ctx,
                        "-DWRW=" + std::to_string(tiles.wino_bwdw_tiles))
           : ctx.Kernel(
                 "conv3x3.cl", "conv3x3_bwd_weights_partial", x.real, tiles.BwdWeightsOptions());
-  SetArgs(k,
-          x,
-          x.c,
-          dy,
-          p.ocbs,
-          x.n,
-          x.h,
-          x.w,
-          p.split.rows_per_chunk,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
-          ToInt(scratch.offset + p.part_count, where));
+  internal::SetWeightPartialArgs(k, x, dy, p, grads.scratch);
   if (p.winograd) {  // one work-item per group: see LaunchWinograd
-    ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks), cl::NDRange(1, 1), where);
+    ctx.Run(k,
+            cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks),
+            cl::NDRange(1, 1),
+            "Conv3x3BackwardWeights");
   } else if (tiles.profile == NnProfile::kGpu) {
     const size_t pxg = tiles.gpu_bwdw_pxg, lq = kChannelBlock / tiles.gpu_woc;
     const size_t kc = tiles.gpu_bwdw_kc;
     ctx.Run(k,
             cl::NDRange(pxg * p.groups, lq * p.ocbs, kc * p.split.chunks),
             cl::NDRange(pxg, lq, kc),
-            where);
+            "Conv3x3BackwardWeights");
   } else {
     ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks));
   }
-  internal::ReduceWeightPartials(
-      ctx, scratch, p.part_count, p.split.chunks, x.c, p.c_padded, dy.c, 9, true, dweights, dbias);
+  internal::ReduceWeightPartials(ctx, p, grads);
 }
 
 }  // namespace ness::host::nn

@@ -51,14 +51,13 @@ void Conv3x3BackwardData(NnContext& ctx,
 // Scratch elements needed by Conv3x3BackwardWeights for this x and OC (row-split partials).
 size_t Conv3x3BackwardWeightsScratchCount(NnContext& ctx, const TensorView& x, int c_out);
 
-// dweights = sum over n, y, x of dy * shifted x, in canonical layout [OC][C][3][3]; dbias[oc] =
-// sum of dy (overwritten, not accumulated). x: (N, C, H, W); dy: (N, OC, H, W). Rows are split
-// into chunks whose partials go to `scratch` and are summed in a fixed order: deterministic.
+// grads.dweights = sum over n, y, x of dy * shifted x, in canonical layout [OC][C][3][3];
+// grads.dbias[oc] = sum of dy (overwritten, not accumulated). x: (N, C, H, W); dy: (N, OC, H, W).
+// Rows are split into chunks whose partials go to grads.scratch and are summed in a fixed
+// order: deterministic.
 void Conv3x3BackwardWeights(NnContext& ctx,
                             const TensorView& x,
                             const TensorView& dy,
-                            const SpanView& dweights,
-                            const SpanView& dbias,
-                            const SpanView& scratch);
+                            const WeightGradients& grads);
 
 }  // namespace ness::host::nn

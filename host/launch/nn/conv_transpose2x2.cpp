@@ -9,16 +9,11 @@ namespace ness::host::nn {
 using internal::Require;
 using internal::RequireShape;
 using internal::RequireSpan;
-using internal::ToInt;
+using internal::Disjoint;
 
 namespace {
 int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }
 constexpr int kIcbT = 4;  // channels per work-item of the weight-gradient kernel (ICBT)
-
-bool Disjoint(const TensorView& a, const TensorView& b) {
-  return a.buffer() != b.buffer() || a.offset + size_t(a.n) * a.image_stride <= b.offset ||
-         b.offset + size_t(b.n) * b.image_stride <= a.offset;
-}
 }  // namespace
 
 size_t ConvTranspose2x2PackedForwardCount(int c_in, int c_out) {
@@ -30,30 +25,14 @@ size_t ConvTranspose2x2PackedBackwardCount(int c_in, int c_out) {
 
 void ConvTranspose2x2PackForwardWeights(
     NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
-  internal::PackWeights(ctx,
-                        weights,
-                        c_in,
-                        c_out,
-                        4,
-                        false,
-                        false,
-                        false,
-                        packed,
-                        "ConvTranspose2x2PackForwardWeights");
+  const internal::WeightPacking packing{c_in, c_out, 4, false, false, false};
+  internal::PackWeights(ctx, weights, packing, packed, "ConvTranspose2x2PackForwardWeights");
 }
 
 void ConvTranspose2x2PackBackwardWeights(
     NnContext& ctx, const SpanView& weights, int c_in, int c_out, const SpanView& packed) {
-  internal::PackWeights(ctx,
-                        weights,
-                        c_in,
-                        c_out,
-                        4,
-                        false,
-                        true,
-                        false,
-                        packed,
-                        "ConvTranspose2x2PackBackwardWeights");
+  const internal::WeightPacking packing{c_in, c_out, 4, false, true, false};
+  internal::PackWeights(ctx, weights, packing, packed, "ConvTranspose2x2PackBackwardWeights");
 }
 
 void ConvTranspose2x2Forward(NnContext& ctx,
@@ -72,18 +51,7 @@ void ConvTranspose2x2Forward(NnContext& ctx,
   cl::Kernel& k =
       ctx.Kernel("conv_transpose2x2.cl", "convt2x2_fwd", x.real, "-DOWBT=" + std::to_string(owb));
   const int ocbs = y.blocks();
-  SetArgs(k,
-          x,
-          x.c,
-          packed_forward.buffer,
-          ToInt(packed_forward.offset, where),
-          bias.buffer,
-          ToInt(bias.offset, where),
-          y.c,
-          y,
-          ocbs,
-          x.h,
-          x.w);
+  SetArgs(k, x, x.c, packed_forward, bias, y.c, y, ocbs, x.h, x.w);
   ctx.Run(k, cl::NDRange((x.w + owb - 1) / owb, x.h, size_t(x.n) * ocbs));
 }
 
@@ -102,27 +70,17 @@ void ConvTranspose2x2BackwardData(NnContext& ctx,
   cl::Kernel& k = ctx.Kernel(
       "conv_transpose2x2.cl", "convt2x2_bwd_data", dx.real, "-DOWBD=" + std::to_string(owb));
   const int cbs = dx.blocks();
-  SetArgs(k,
-          dy,
-          dy.c,
-          packed_backward.buffer,
-          ToInt(packed_backward.offset, where),
-          dx,
-          cbs,
-          int(accumulate),
-          dx.h,
-          dx.w);
+  SetArgs(k, dy, dy.c, packed_backward, dx, cbs, int(accumulate), dx.h, dx.w);
   ctx.Run(k, cl::NDRange((dx.w + owb - 1) / owb, dx.h, size_t(dx.n) * cbs));
 }
 
 namespace {
-struct Plan {
-  int groups, c_padded, ocbs;
-  internal::RowSplit split;
-  size_t part_count, bpart_count;
-};
-Plan MakePlan(NnContext& ctx, const TensorView& x, int c_out) {
-  Plan p;
+internal::WeightGradientPlan MakePlan(NnContext& ctx, const TensorView& x, int c_out) {
+  internal::WeightGradientPlan p;
+  p.c_in = x.c;
+  p.c_out = c_out;
+  p.taps = 4;
+  p.oc_major = false;
   p.groups = (x.c + kIcbT - 1) / kIcbT;
   p.c_padded = p.groups * kIcbT;
   p.ocbs = Blocks(c_out);
@@ -142,39 +100,19 @@ Plan MakePlan(NnContext& ctx, const TensorView& x, int c_out) {
 }  // namespace
 
 size_t ConvTranspose2x2BackwardWeightsScratchCount(NnContext& ctx, const TensorView& x, int c_out) {
-  const Plan p = MakePlan(ctx, x, c_out);
-  return p.part_count + p.bpart_count;
+  return MakePlan(ctx, x, c_out).scratch_count();
 }
 
 void ConvTranspose2x2BackwardWeights(NnContext& ctx,
                                      const TensorView& x,
                                      const TensorView& dy,
-                                     const SpanView& dweights,
-                                     const SpanView& dbias,
-                                     const SpanView& scratch) {
-  const char* where = "ConvTranspose2x2BackwardWeights";
-  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
-  RequireShape(dy, x.n, -1, 2 * x.h, 2 * x.w, x.real, where, "dy");
-  const Plan p = MakePlan(ctx, x, dy.c);
-  RequireSpan(dweights, size_t(x.c) * dy.c * 4, x.real, where, "dweights");
-  RequireSpan(dbias, size_t(dy.c), x.real, where, "dbias");
-  RequireSpan(scratch, p.part_count + p.bpart_count, x.real, where, "scratch");
+                                     const WeightGradients& grads) {
+  const internal::WeightGradientPlan p = MakePlan(ctx, x, dy.c);
+  internal::CheckWeightGradients(x, dy, 2, p, grads, "ConvTranspose2x2BackwardWeights");
   cl::Kernel& k = ctx.Kernel("conv_transpose2x2.cl", "convt2x2_bwd_weights_partial", x.real);
-  SetArgs(k,
-          x,
-          x.c,
-          dy,
-          p.ocbs,
-          x.n,
-          x.h,
-          x.w,
-          p.split.rows_per_chunk,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
-          ToInt(scratch.offset + p.part_count, where));
+  internal::SetWeightPartialArgs(k, x, dy, p, grads.scratch);
   ctx.Run(k, cl::NDRange(size_t(p.groups) * p.ocbs, p.split.chunks));
-  internal::ReduceWeightPartials(
-      ctx, scratch, p.part_count, p.split.chunks, x.c, p.c_padded, dy.c, 4, false, dweights, dbias);
+  internal::ReduceWeightPartials(ctx, p, grads);
 }
 
 }  // namespace ness::host::nn

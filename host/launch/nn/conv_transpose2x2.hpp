@@ -41,12 +41,11 @@ void ConvTranspose2x2BackwardData(NnContext& ctx,
 
 size_t ConvTranspose2x2BackwardWeightsScratchCount(NnContext& ctx, const TensorView& x, int c_out);
 
-// dweights canonical [C][OC][2][2] and dbias [OC] (overwritten), deterministic row split.
+// grads.dweights canonical [C][OC][2][2] and grads.dbias [OC] (overwritten), deterministic row
+// split.
 void ConvTranspose2x2BackwardWeights(NnContext& ctx,
                                      const TensorView& x,
                                      const TensorView& dy,
-                                     const SpanView& dweights,
-                                     const SpanView& dbias,
-                                     const SpanView& scratch);
+                                     const WeightGradients& grads);
 
 }  // namespace ness::host::nn

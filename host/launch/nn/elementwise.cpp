@@ -8,7 +8,6 @@ namespace ness::host::nn {
 
 using internal::Require;
 using internal::RequireShape;
-using internal::ToInt;
 
 namespace {
 enum Op { kRelu = 0, kReluBwd = 1, kClamp = 2, kClampBwd = 3, kAccumulate = 4, kZero = 5 };

@@ -9,16 +9,18 @@
 
 namespace ness::host::nn {
 
-// values, targets, mask: N*K values [n][k] (mask 0 or 1; any m >= 0 is a weight).
-// loss: N + 2 values written [L, number of images counted, L_0, ..., L_{N-1}] (L_n = 0 for an
-// image without masked keypoints). dvalues: N*K values, dL/dv (overwritten).
+// The loss's inputs and outputs. values, targets, mask: N*K values [n][k] (mask 0 or 1; any
+// m >= 0 is a weight). loss: N + 2 values written [L, number of images counted, L_0, ...,
+// L_{N-1}] (L_n = 0 for an image without masked keypoints). dvalues: N*K values, dL/dv
+// (overwritten).
+struct MaskedLossSpans {
+  SpanView values, targets, mask;
+  SpanView loss, dvalues;
+};
+
 void MaskedRegressionLoss(NnContext& ctx,
-                          const SpanView& values,
-                          const SpanView& targets,
-                          const SpanView& mask,
+                          const MaskedLossSpans& spans,
                           int images,
-                          int keypoints_per_image,
-                          const SpanView& loss,
-                          const SpanView& dvalues);
+                          int keypoints_per_image);
 
 }  // namespace ness::host::nn

@@ -34,7 +34,7 @@ void MaxPool2x2Forward(NnContext& ctx,
   RequireShape(y, x.n, x.c, x.h / 2, x.w / 2, x.real, where, "y");
   CheckArgmax(argmax, y, where);
   cl::Kernel& k = ctx.Kernel("maxpool.cl", "maxpool2x2_fwd", x.real);
-  SetArgs(k, x, y, argmax.buffer, ToInt(argmax.offset, where), x.blocks(), x.h, x.w);
+  SetArgs(k, x, y, argmax, x.blocks(), x.h, x.w);
   ctx.Run(k, cl::NDRange((y.w + 7) / 8, y.h, size_t(x.n) * x.blocks()));
 }
 
@@ -49,15 +49,7 @@ void MaxPool2x2Backward(NnContext& ctx,
   RequireShape(dy, dx.n, dx.c, dx.h / 2, dx.w / 2, dx.real, where, "dy");
   CheckArgmax(argmax, dy, where);
   cl::Kernel& k = ctx.Kernel("maxpool.cl", "maxpool2x2_bwd", dx.real);
-  SetArgs(k,
-          dy,
-          argmax.buffer,
-          ToInt(argmax.offset, where),
-          dx,
-          dx.blocks(),
-          int(accumulate),
-          dx.h,
-          dx.w);
+  SetArgs(k, dy, argmax, dx, dx.blocks(), int(accumulate), dx.h, dx.w);
   ctx.Run(k, cl::NDRange((dx.w + 15) / 16, dx.h, size_t(dx.n) * dx.blocks()));
 }
 

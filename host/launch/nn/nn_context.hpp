@@ -82,6 +82,15 @@ struct NnTiles {
   std::string BwdWeightsOptions() const;
 };
 
+// What a backward-weights launcher writes: the canonical weight gradient and bias gradient
+// (overwritten), and the scratch span of its row-split partials (see each launcher's
+// ...BackwardWeightsScratchCount).
+struct WeightGradients {
+  SpanView dweights;
+  SpanView dbias;
+  SpanView scratch;
+};
+
 class NnContext {
  public:
   explicit NnContext(Runtime& rt, KernelTimer* timer = nullptr)

@@ -41,6 +41,11 @@ void RequireShape(const TensorView& t,
   ToInt(t.offset + size_t(t.n) * t.image_stride, where);
 }
 
+bool Disjoint(const TensorView& a, const TensorView& b) {
+  return a.buffer() != b.buffer() || a.offset + size_t(a.n) * a.image_stride <= b.offset ||
+         b.offset + size_t(b.n) * b.image_stride <= a.offset;
+}
+
 void RequireSpan(const SpanView& s, size_t count, Real real, const char* where, const char* name) {
   Require(s.buffer() != nullptr && s.count >= count && s.real == real,
           where,
@@ -51,32 +56,26 @@ void RequireSpan(const SpanView& s, size_t count, Real real, const char* where, 
 
 void PackWeights(NnContext& ctx,
                  const SpanView& weights,
-                 int c_in,
-                 int c_out,
-                 int taps,
-                 bool oc_major,
-                 bool backward,
-                 bool flip,
+                 const WeightPacking& packing,
                  const SpanView& packed,
                  const char* where) {
+  const int c_in = packing.c_in, c_out = packing.c_out, taps = packing.taps;
   Require(c_in >= 1 && c_out >= 1, where, "channel counts must be >= 1");
   const size_t canonical = size_t(c_in) * c_out * taps;
-  const int blocks = ((backward ? c_in : c_out) + kChannelBlock - 1) / kChannelBlock;
-  const size_t count = size_t(blocks) * kChannelBlock * (backward ? c_out : c_in) * taps;
+  const int blocks = ((packing.backward ? c_in : c_out) + kChannelBlock - 1) / kChannelBlock;
+  const size_t count = size_t(blocks) * kChannelBlock * (packing.backward ? c_out : c_in) * taps;
   RequireSpan(weights, canonical, weights.real, where, "weights");
   RequireSpan(packed, count, weights.real, where, "packed");
   cl::Kernel& k = ctx.Kernel("weights.cl", "nn_pack_weights", weights.real);
   SetArgs(k,
-          weights.buffer,
-          ToInt(weights.offset, where),
+          weights,
           c_in,
           c_out,
           taps,
-          int(oc_major),
-          int(backward),
-          int(flip),
-          packed.buffer,
-          ToInt(packed.offset, where),
+          int(packing.oc_major),
+          int(packing.backward),
+          int(packing.flip),
+          packed,
           ToInt(count, where));
   ctx.Run(k, cl::NDRange(RoundUp(count, 64)));
 }
@@ -105,46 +104,77 @@ RowSplit ChooseRowSplit(int rows,
   return split;
 }
 
+void CheckWeightGradients(const TensorView& x,
+                          const TensorView& dy,
+                          int scale,
+                          const WeightGradientPlan& plan,
+                          const WeightGradients& grads,
+                          const char* where) {
+  RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
+  RequireShape(dy, x.n, -1, scale * x.h, scale * x.w, x.real, where, "dy");
+  RequireSpan(grads.dweights, size_t(dy.c) * x.c * plan.taps, x.real, where, "dweights");
+  RequireSpan(grads.dbias, size_t(dy.c), x.real, where, "dbias");
+  RequireSpan(grads.scratch, plan.scratch_count(), x.real, where, "scratch");
+}
+
+void SetWeightPartialArgs(cl::Kernel& kernel,
+                          const TensorView& x,
+                          const TensorView& dy,
+                          const WeightGradientPlan& plan,
+                          const SpanView& scratch) {
+  SetArgs(kernel,
+          x,
+          x.c,
+          dy,
+          plan.ocbs,
+          x.n,
+          x.h,
+          x.w,
+          plan.split.rows_per_chunk,
+          scratch,
+          Skip(scratch, plan.part_count));
+}
+
 void ReduceWeightPartials(NnContext& ctx,
-                          const SpanView& scratch,
-                          size_t bpart_offset,
-                          int chunks,
-                          int c_in,
-                          int c_padded,
-                          int c_out,
-                          int taps,
-                          bool oc_major,
-                          const SpanView& dweights,
-                          const SpanView& dbias) {
-  const char* where = "ReduceWeightPartials";
-  const size_t total = size_t(c_out) * c_in * taps + c_out;
-  cl::Kernel& k = ctx.Kernel("weights.cl", "nn_reduce_weight_partials", scratch.real);
+                          const WeightGradientPlan& plan,
+                          const WeightGradients& grads) {
+  const size_t total = size_t(plan.c_out) * plan.c_in * plan.taps + plan.c_out;
+  cl::Kernel& k = ctx.Kernel("weights.cl", "nn_reduce_weight_partials", grads.scratch.real);
   SetArgs(k,
-          scratch.buffer,
-          ToInt(scratch.offset, where),
-          ToInt(scratch.offset + bpart_offset, where),
-          chunks,
-          c_in,
-          c_padded,
-          c_out,
-          taps,
-          int(oc_major),
-          dweights.buffer,
-          ToInt(dweights.offset, where),
-          dbias.buffer,
-          ToInt(dbias.offset, where));
+          grads.scratch,
+          Skip(grads.scratch, plan.part_count),
+          plan.split.chunks,
+          plan.c_in,
+          plan.c_padded,
+          plan.c_out,
+          plan.taps,
+          int(plan.oc_major),
+          grads.dweights,
+          grads.dbias);
   ctx.Run(k, cl::NDRange(RoundUp(total, 64)));
 }
 
 }  // namespace ness::host::nn::internal
 
 namespace ness::host::nn {
+namespace {
+// The int kernel argument for an element offset or stride; names the kernel when it does not
+// fit (the kernel's name is looked up only then).
+int KernelInt(cl::Kernel& kernel, size_t value) {
+  if (value <= size_t(std::numeric_limits<int>::max())) return static_cast<int>(value);
+  return internal::ToInt(value, KernelName(kernel).c_str());
+}
+}  // namespace
 
 void SetArg(cl::Kernel& kernel, cl_uint* index, const TensorView& tensor) {
-  const std::string where = KernelName(kernel);
   host::internal::SetOne(kernel, (*index)++, tensor.buffer);
-  host::internal::SetOne(kernel, (*index)++, internal::ToInt(tensor.offset, where.c_str()));
-  host::internal::SetOne(kernel, (*index)++, internal::ToInt(tensor.image_stride, where.c_str()));
+  host::internal::SetOne(kernel, (*index)++, KernelInt(kernel, tensor.offset));
+  host::internal::SetOne(kernel, (*index)++, KernelInt(kernel, tensor.image_stride));
+}
+
+void SetArg(cl::Kernel& kernel, cl_uint* index, const SpanView& span) {
+  host::internal::SetOne(kernel, (*index)++, span.buffer);
+  host::internal::SetOne(kernel, (*index)++, KernelInt(kernel, span.offset));
 }
 
 }  // namespace ness::host::nn

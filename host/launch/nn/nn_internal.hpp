@@ -42,18 +42,22 @@ void RequireShape(const TensorView& t,
                   Real real,
                   const char* where,
                   const char* name);
+// The two tensors' storage does not overlap (different buffers or disjoint element ranges).
+bool Disjoint(const TensorView& a, const TensorView& b);
 // Span holds at least `count` elements of `real`.
 void RequireSpan(const SpanView& s, size_t count, Real real, const char* where, const char* name);
 
-// Packs canonical weights (T taps) into the forward or backward layout of weights.cl.
+// How canonical weights (taps per channel pair) map to a packed layout of weights.cl.
+struct WeightPacking {
+  int c_in = 0, c_out = 0, taps = 0;
+  bool oc_major = false;  // canonical [OC][C][taps] (conv3x3) instead of [C][OC][taps] (convT)
+  bool backward = false;  // the bwd-data layout (blocks over input channels)
+  bool flip = false;      // taps reversed (the 180-degree rotation of conv3x3's bwd-data)
+};
+// Packs `weights` into `packed` as `packing` says.
 void PackWeights(NnContext& ctx,
                  const SpanView& weights,
-                 int c_in,
-                 int c_out,
-                 int taps,
-                 bool oc_major,
-                 bool backward,
-                 bool flip,
+                 const WeightPacking& packing,
                  const SpanView& packed,
                  const char* where);
 
@@ -72,19 +76,45 @@ RowSplit ChooseRowSplit(int rows,
                         size_t row_bytes,
                         size_t partials_per_chunk);
 
-// Sums the partials in scratch [part: chunks*ocbs*Cp*T*16][bpart: chunks*ocbs*16] into the
-// canonical dweights and dbias.
+// The row split of a weight-gradient reduction and where its partials lie in the scratch
+// span: [part: chunks*ocbs*Cp*T*16][bpart: chunks*ocbs*16] (conv3x3 OC == 1: its own layout).
+struct WeightGradientPlan {
+  int c_in = 0, c_out = 0, taps = 0;
+  bool oc_major = false;  // canonical weight layout, as in WeightPacking
+  int groups = 0;         // work-items (or work-groups) per chunk and output block
+  int c_padded = 0;       // input channels rounded up to the work-items' channel groups
+  int ocbs = 0;           // output channel blocks
+  RowSplit split;
+  size_t part_count = 0, bpart_count = 0;
+  size_t scratch_count() const { return part_count + bpart_count; }
+};
+
+// The checks every backward-weights launcher makes: x (N, C, H, W), dy (N, OC, H*scale,
+// W*scale), dweights, dbias and scratch large enough for `plan`.
+void CheckWeightGradients(const TensorView& x,
+                          const TensorView& dy,
+                          int scale,
+                          const WeightGradientPlan& plan,
+                          const WeightGradients& grads,
+                          const char* where);
+
+// The arguments every *_bwd_weights_partial kernel takes: x, C, dy, OC blocks, N, H, W, rows per
+// chunk, then the partials and bias partials in grads.scratch.
+void SetWeightPartialArgs(cl::Kernel& kernel,
+                          const TensorView& x,
+                          const TensorView& dy,
+                          const WeightGradientPlan& plan,
+                          const SpanView& scratch);
+
+// Sums the partials in grads.scratch into the canonical grads.dweights and grads.dbias.
 void ReduceWeightPartials(NnContext& ctx,
-                          const SpanView& scratch,
-                          size_t bpart_offset,
-                          int chunks,
-                          int c_in,
-                          int c_padded,
-                          int c_out,
-                          int taps,
-                          bool oc_major,
-                          const SpanView& dweights,
-                          const SpanView& dbias);
+                          const WeightGradientPlan& plan,
+                          const WeightGradients& grads);
+
+// Elements [shift, count) of a span (shift <= count).
+inline SpanView Skip(const SpanView& span, size_t shift) {
+  return SpanView{span.buffer, span.offset + shift, span.count - shift, span.real};
+}
 
 }  // namespace ness::host::nn::internal
 
@@ -94,5 +124,7 @@ namespace ness::host::nn {
 // every nn kernel takes them in (SetArgs(kernel, x, ...) expands x; found by argument-dependent
 // lookup).
 void SetArg(cl::Kernel& kernel, cl_uint* index, const TensorView& tensor);
+// A span as kernel arguments: its buffer and int element offset.
+void SetArg(cl::Kernel& kernel, cl_uint* index, const SpanView& span);
 
 }  // namespace ness::host::nn

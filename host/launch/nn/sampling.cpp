@@ -12,28 +12,35 @@ using internal::RequireShape;
 using internal::RequireSpan;
 using internal::ToInt;
 
+namespace {
+// The checks of both directions: map (N, 1, H, W), K >= 1, N*K keypoint pairs and N*K values;
+// returns N*K.
+size_t CheckSampling(const TensorView& map,
+                     const SpanView& keypoints,
+                     int keypoints_per_image,
+                     const SpanView& values,
+                     const char* where,
+                     const char* map_name,
+                     const char* values_name) {
+  RequireShape(map, -1, 1, -1, -1, map.real, where, map_name);
+  Require(keypoints_per_image >= 1, where, "keypoints_per_image must be >= 1");
+  const size_t total = size_t(map.n) * keypoints_per_image;
+  RequireSpan(keypoints, 2 * total, map.real, where, "keypoints");
+  RequireSpan(values, total, map.real, where, values_name);
+  return total;
+}
+}  // namespace
+
 void SampleBilinear(NnContext& ctx,
                     const TensorView& map,
                     const SpanView& keypoints,
                     int keypoints_per_image,
                     const SpanView& values) {
   const char* where = "SampleBilinear";
-  RequireShape(map, -1, 1, -1, -1, map.real, where, "map");
-  Require(keypoints_per_image >= 1, where, "keypoints_per_image must be >= 1");
-  const size_t total = size_t(map.n) * keypoints_per_image;
-  RequireSpan(keypoints, 2 * total, map.real, where, "keypoints");
-  RequireSpan(values, total, map.real, where, "values");
+  const size_t total =
+      CheckSampling(map, keypoints, keypoints_per_image, values, where, "map", "values");
   cl::Kernel& k = ctx.Kernel("sampling.cl", "nn_sample_bilinear", map.real);
-  SetArgs(k,
-          map,
-          map.h,
-          map.w,
-          keypoints.buffer,
-          ToInt(keypoints.offset, where),
-          keypoints_per_image,
-          ToInt(total, where),
-          values.buffer,
-          ToInt(values.offset, where));
+  SetArgs(k, map, map.h, map.w, keypoints, keypoints_per_image, ToInt(total, where), values);
   ctx.Run(k, cl::NDRange(RoundUp(total, 64)));
 }
 
@@ -42,24 +49,16 @@ void SampleBilinearTranspose(NnContext& ctx,
                              const SpanView& keypoints,
                              int keypoints_per_image,
                              const TensorView& dmap) {
-  const char* where = "SampleBilinearTranspose";
-  RequireShape(dmap, -1, 1, -1, -1, dmap.real, where, "dmap");
-  Require(keypoints_per_image >= 1, where, "keypoints_per_image must be >= 1");
-  const size_t total = size_t(dmap.n) * keypoints_per_image;
-  RequireSpan(keypoints, 2 * total, dmap.real, where, "keypoints");
-  RequireSpan(dvalues, total, dmap.real, where, "dvalues");
+  CheckSampling(dmap,
+                keypoints,
+                keypoints_per_image,
+                dvalues,
+                "SampleBilinearTranspose",
+                "dmap",
+                "dvalues");
   TensorZero(ctx, dmap);
   cl::Kernel& k = ctx.Kernel("sampling.cl", "nn_sample_bilinear_transpose", dmap.real);
-  SetArgs(k,
-          dvalues.buffer,
-          ToInt(dvalues.offset, where),
-          keypoints.buffer,
-          ToInt(keypoints.offset, where),
-          keypoints_per_image,
-          dmap.n,
-          dmap,
-          dmap.h,
-          dmap.w);
+  SetArgs(k, dvalues, keypoints, keypoints_per_image, dmap.n, dmap, dmap.h, dmap.w);
   ctx.Run(k, cl::NDRange(dmap.n));
 }
 
