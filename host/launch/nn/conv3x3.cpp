@@ -251,7 +251,7 @@ void BackwardWeightsOc1(NnContext& ctx,
                         const WeightGradients& grads,
                         const BwdWeightsPlan& p) {
   cl::Kernel& k = ctx.Kernel("conv3x3.cl", "conv3x3_bwd_weights_oc1_partial", x.real);
-  const SpanView bias_partials = internal::Skip(grads.scratch, p.part_count);
+  const int bias_partials = internal::OffsetAfter(grads.scratch, p.part_count);
   SetArgs(k, x, x.c, dy, x.n, x.h, x.w, p.split.rows_per_chunk, grads.scratch, bias_partials);
   ctx.Run(k, cl::NDRange(p.groups, p.split.chunks));
   cl::Kernel& r = ctx.Kernel("conv3x3.cl", "conv3x3_reduce_oc1", x.real);

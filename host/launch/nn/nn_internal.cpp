@@ -132,7 +132,7 @@ void SetWeightPartialArgs(cl::Kernel& kernel,
           x.w,
           plan.split.rows_per_chunk,
           scratch,
-          Skip(scratch, plan.part_count));
+          OffsetAfter(scratch, plan.part_count));
 }
 
 void ReduceWeightPartials(NnContext& ctx,
@@ -142,7 +142,7 @@ void ReduceWeightPartials(NnContext& ctx,
   cl::Kernel& k = ctx.Kernel("weights.cl", "nn_reduce_weight_partials", grads.scratch.real);
   SetArgs(k,
           grads.scratch,
-          Skip(grads.scratch, plan.part_count),
+          OffsetAfter(grads.scratch, plan.part_count),
           plan.split.chunks,
           plan.c_in,
           plan.c_padded,

@@ -116,6 +116,12 @@ inline SpanView Skip(const SpanView& span, size_t shift) {
   return SpanView{span.buffer, span.offset + shift, span.count - shift, span.real};
 }
 
+// The kernels' bpart_off: the element offset, in span's buffer, of element `shift` of the span
+// (the bias partials follow the weight partials in one scratch buffer).
+inline int OffsetAfter(const SpanView& span, size_t shift) {
+  return ToInt(span.offset + shift, "bias partial offset");
+}
+
 }  // namespace ness::host::nn::internal
 
 namespace ness::host::nn {

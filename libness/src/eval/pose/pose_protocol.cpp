@@ -55,7 +55,8 @@ Prepared Prepare(const PoseProtocolOptions& o) {
   p.opt.pixel_offset =
       o.pixel_offset >= 0 ? o.pixel_offset : (p.layout == PoseLayout::kPairsText ? 0.0 : 0.5);
   p.opt.match.num_threads = 1;  // pairs are parallel already
-  util::ThrowIfInvalid(p.opt.Check(&error) || !o.features);
+  util::ThrowIfInvalid(p.opt);
+  util::ThrowIfInvalid(o.features);
 
   p.pairs = LoadPosePairs(o.pairs, o.root, p.layout);
   if (o.limit > 0 && static_cast<int>(p.pairs.size()) > o.limit) p.pairs.resize(o.limit);
