@@ -144,8 +144,7 @@ void UNetEngine<T>::Backward(const TensorView& d_output) {
 }
 
 // The members of this file for the engine's two element types.
-#define NESS_UNET_BACKWARD(T) \
-  template void UNetEngine<T>::Backward(const TensorView&);
+#define NESS_UNET_BACKWARD(T) template void UNetEngine<T>::Backward(const TensorView&);
 NESS_UNET_BACKWARD(float)
 NESS_UNET_BACKWARD(double)
 #undef NESS_UNET_BACKWARD

@@ -39,9 +39,8 @@ class LayoutBuilder {
     c.out_channels = static_cast<int>(weight.shape[transposed ? 1 : 0]);
     c.weight = Place(weight, Slot::kParams, &params_);
     c.weight_count = size_t(Elements(weight));
-    c.bias = Place(Take(transposed ? ParamKind::kConvTBias : ParamKind::kConvBias),
-                   Slot::kParams,
-                   &params_);
+    c.bias = Place(
+        Take(transposed ? ParamKind::kConvTBias : ParamKind::kConvBias), Slot::kParams, &params_);
     const int in = c.in_channels, out = c.out_channels;
     c.packed_forward_count = transposed ? ConvTranspose2x2PackedForwardCount(in, out)
                                         : Conv3x3PackedForwardCount(in, out);
@@ -180,9 +179,9 @@ template <typename T>
 UNetMemory UNetEngine<T>::memory() const {
   const Impl& m = *impl_;
   UNetMemory mem;
-  mem.parameters = (m.params.size() + m.stats.size() + m.packed_forward.size() +
-                    m.packed_backward.size()) *
-                   sizeof(T);
+  mem.parameters =
+      (m.params.size() + m.stats.size() + m.packed_forward.size() + m.packed_backward.size()) *
+      sizeof(T);
   mem.training =
       (m.grads.size() + m.adam_m.size() + m.adam_v.size() + m.keypoints.size() + m.targets.size() +
        m.mask.size() + m.values.size() + m.dvalues.size() + m.loss.size()) *
@@ -206,11 +205,11 @@ void UNetEngine<T>::ReleaseActivations() {
 }
 
 // The members of this file for the engine's two element types.
-#define NESS_UNET_ENGINE(T) \
+#define NESS_UNET_ENGINE(T)                                                              \
   template UNetEngine<T>::UNetEngine(Runtime&, const UNetArch&, uint64_t, KernelTimer*); \
-  template UNetEngine<T>::~UNetEngine(); \
-  template void UNetEngine<T>::Repack(); \
-  template UNetMemory UNetEngine<T>::memory() const; \
+  template UNetEngine<T>::~UNetEngine();                                                 \
+  template void UNetEngine<T>::Repack();                                                 \
+  template UNetMemory UNetEngine<T>::memory() const;                                     \
   template void UNetEngine<T>::ReleaseActivations();
 NESS_UNET_ENGINE(float)
 NESS_UNET_ENGINE(double)

@@ -108,7 +108,9 @@ struct UNetEngine<T>::Impl {
   }
   // The layer's gradients and the first scratch_count elements of the scratch array.
   WeightGradients Gradients(const ConvLayer& c, size_t scratch_count) const {
-    return {Grad(c.weight, c.weight_count), Grad(c.bias, c.out_channels), scratch.Span(0, scratch_count)};
+    return {Grad(c.weight, c.weight_count),
+            Grad(c.bias, c.out_channels),
+            scratch.Span(0, scratch_count)};
   }
   // The layer's spans for the BatchNorm launchers, with the first scratch_count elements of
   // the scratch array.

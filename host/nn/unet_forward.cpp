@@ -169,8 +169,8 @@ std::vector<T> UNetEngine<T>::DownloadOutput() {
 }
 
 // The members of this file for the engine's two element types.
-#define NESS_UNET_FORWARD(T) \
-  template TensorView UNetEngine<T>::Forward(const TensorView&, bool); \
+#define NESS_UNET_FORWARD(T)                                                              \
+  template TensorView UNetEngine<T>::Forward(const TensorView&, bool);                    \
   template std::vector<T> UNetEngine<T>::Run(const std::vector<T>&, int, int, int, bool); \
   template std::vector<T> UNetEngine<T>::DownloadOutput();
 NESS_UNET_FORWARD(float)

@@ -85,10 +85,19 @@ typename UNetEngine<T>::StepResult UNetEngine<T>::TrainStep(const std::vector<T>
 }
 
 // The members of this file for the engine's two element types.
-#define NESS_UNET_TRAINING(T) \
-  template SpanView UNetEngine<T>::LossAndBackward(const std::vector<T>&, const std::vector<T>&, const std::vector<T>&, int); \
-  template void UNetEngine<T>::AdamUpdate(const AdamOptions&); \
-  template typename UNetEngine<T>::StepResult UNetEngine<T>::TrainStep(const std::vector<T>&, int, int, int, const std::vector<T>&, const std::vector<T>&, const std::vector<T>&, int, const AdamOptions&);
+#define NESS_UNET_TRAINING(T)                                                                 \
+  template SpanView UNetEngine<T>::LossAndBackward(                                           \
+      const std::vector<T>&, const std::vector<T>&, const std::vector<T>&, int);              \
+  template void UNetEngine<T>::AdamUpdate(const AdamOptions&);                                \
+  template typename UNetEngine<T>::StepResult UNetEngine<T>::TrainStep(const std::vector<T>&, \
+                                                                       int,                   \
+                                                                       int,                   \
+                                                                       int,                   \
+                                                                       const std::vector<T>&, \
+                                                                       const std::vector<T>&, \
+                                                                       const std::vector<T>&, \
+                                                                       int,                   \
+                                                                       const AdamOptions&);
 NESS_UNET_TRAINING(float)
 NESS_UNET_TRAINING(double)
 #undef NESS_UNET_TRAINING

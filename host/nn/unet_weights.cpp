@@ -120,15 +120,16 @@ void UNetEngine<T>::SetAdamState(const std::vector<T>& m, const std::vector<T>& 
 }
 
 // The members of this file for the engine's two element types.
-#define NESS_UNET_WEIGHTS(T) \
+#define NESS_UNET_WEIGHTS(T)                                                      \
   template void UNetEngine<T>::SetWeights(const TensorFile&, const std::string&); \
-  template TensorFile UNetEngine<T>::GetWeights(); \
-  template TensorFile UNetEngine<T>::GetGradients(); \
-  template size_t UNetEngine<T>::ParameterOffset(const std::string&) const; \
-  template std::vector<T> UNetEngine<T>::GetParameterArray(); \
-  template void UNetEngine<T>::SetParameterArray(const std::vector<T>&); \
-  template void UNetEngine<T>::GetAdamState(std::vector<T>*, std::vector<T>*); \
-  template void UNetEngine<T>::SetAdamState(const std::vector<T>&, const std::vector<T>&, long long);
+  template TensorFile UNetEngine<T>::GetWeights();                                \
+  template TensorFile UNetEngine<T>::GetGradients();                              \
+  template size_t UNetEngine<T>::ParameterOffset(const std::string&) const;       \
+  template std::vector<T> UNetEngine<T>::GetParameterArray();                     \
+  template void UNetEngine<T>::SetParameterArray(const std::vector<T>&);          \
+  template void UNetEngine<T>::GetAdamState(std::vector<T>*, std::vector<T>*);    \
+  template void UNetEngine<T>::SetAdamState(                                      \
+      const std::vector<T>&, const std::vector<T>&, long long);
 NESS_UNET_WEIGHTS(float)
 NESS_UNET_WEIGHTS(double)
 #undef NESS_UNET_WEIGHTS

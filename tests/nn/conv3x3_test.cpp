@@ -161,7 +161,8 @@ TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
   GuardedArray<float> dw(rt, size_t(s.oc) * s.c * 9), db(rt, s.oc);
   GuardedArray<float> scratch(rt,
                               host::nn::Conv3x3BackwardWeightsScratchCount(ctx, x.view(), s.oc));
-  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
+  host::nn::Conv3x3BackwardWeights(
+      ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
   std::vector<double> want_w, want_b;
   reference::Conv3x3BackwardWeights(layer.x, layer.g, s.n, s.c, s.oc, s.h, s.w, &want_w, &want_b);
   const auto got_w = dw.Get(rt);
@@ -170,7 +171,8 @@ TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
   EXPECT_LT(test::Nmse(got_b, want_b), test::kNmseBackward);
   EXPECT_TRUE(dw.GuardsIntact(rt) && db.GuardsIntact(rt) && scratch.GuardsIntact(rt));
   // A second identical run gives bitwise the same result.
-  host::nn::Conv3x3BackwardWeights(ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
+  host::nn::Conv3x3BackwardWeights(
+      ctx, x.view(), dy.view(), {dw.span(), db.span(), scratch.span()});
   const auto again_w = dw.Get(rt);
   EXPECT_EQ(std::memcmp(again_w.data(), got_w.data(), got_w.size() * sizeof(double)), 0);
   EXPECT_EQ(db.Get(rt), got_b);

@@ -109,8 +109,9 @@ double ConvGradientError(host::nn::NnContext& ctx,
   auto of_x = [&](const std::vector<double>& v) { return loss(v, layer.w, layer.b); };
   auto of_w = [&](const std::vector<double>& v) { return loss(layer.x, v, layer.b); };
   auto of_b = [&](const std::vector<double>& v) { return loss(layer.x, layer.w, v); };
-  return MeanDifferenceError(
-      {{of_x, layer.x, gx, probes.x}, {of_w, layer.w, gw, probes.w}, {of_b, layer.b, gb, probes.b}});
+  return MeanDifferenceError({{of_x, layer.x, gx, probes.x},
+                              {of_w, layer.w, gw, probes.w},
+                              {of_b, layer.b, gb, probes.b}});
 }
 
 }  // namespace ness::test

@@ -29,7 +29,8 @@ void CheckLoss(int n, int k, bool check_fd) {
   if (n > 1)
     for (int i = 0; i < k; ++i) m[k + i] = 0.0;  // image 1 has no masked keypoint
   GuardedArray<T> vd(rt, v), td(rt, t), md(rt, m), loss(rt, size_t(n) + 2), dv(rt, v.size());
-  host::nn::MaskedRegressionLoss(ctx, {vd.span(), td.span(), md.span(), loss.span(), dv.span()}, n, k);
+  host::nn::MaskedRegressionLoss(
+      ctx, {vd.span(), td.span(), md.span(), loss.span(), dv.span()}, n, k);
   std::vector<double> want_dv, per_image;
   int counted = 0;
   const auto vf = test::ToDouble(test::FromDouble<T>(v)),

@@ -25,10 +25,7 @@ bool AdamOptions::Check(std::string* error) const {
   return true;
 }
 
-void AdamStep(NnContext& ctx,
-              const AdamSpans& spans,
-              long long step,
-              const AdamOptions& options) {
+void AdamStep(NnContext& ctx, const AdamSpans& spans, long long step, const AdamOptions& options) {
   const char* where = "AdamStep";
   std::string error;
   Require(options.Check(&error), where, error);

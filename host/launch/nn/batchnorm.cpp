@@ -145,17 +145,17 @@ void BatchNormBackward(NnContext& ctx,
                        const BatchNormOptions& options,
                        bool accumulate) {
   const char* where = "BatchNormBackward";
-  CheckCommon(x,
-              dy,
-              {{&bn.gamma, "gamma"}, {&bn.beta, "beta"}, {&bn.dgamma, "dgamma"}, {&bn.dbeta, "dbeta"}},
-              options,
-              where);
+  CheckCommon(
+      x,
+      dy,
+      {{&bn.gamma, "gamma"}, {&bn.beta, "beta"}, {&bn.dgamma, "dgamma"}, {&bn.dbeta, "dbeta"}},
+      options,
+      where);
   RequireShape(dx, x.n, x.c, x.h, x.w, x.real, where, "dx");
   CheckSavedAndScratch(x, bn, where);
   Require(!(dx.buffer() == x.buffer() && dx.offset == x.offset), where, "dx must not alias x");
   cl::Kernel& row = ctx.Kernel("batchnorm.cl", "bn_bwd_row", x.real);
-  SetArgs(
-      row, x, dy, bn.gamma, bn.beta, bn.saved, int(options.relu), x.c, x.h, x.w, bn.scratch);
+  SetArgs(row, x, dy, bn.gamma, bn.beta, bn.saved, int(options.relu), x.c, x.h, x.w, bn.scratch);
   ctx.Run(row, RowRange(x));
   cl::Kernel& fin = ctx.Kernel("batchnorm.cl", "bn_bwd_finalize", x.real);
   SetArgs(fin, bn.scratch, x.h, x.n, x.c, bn.dgamma, bn.dbeta);

@@ -27,8 +27,8 @@ size_t BatchNormScratchCount(const TensorView& x);
 struct BatchNormSpans {
   SpanView gamma, beta;                // the affine parameters
   SpanView running_mean, running_var;  // updated in place by the training forward
-  SpanView saved;    // 2*C values [mean[0..C), invstd[0..C)] of the training forward
-  SpanView scratch;  // BatchNormScratchCount(x) elements of per-row partial sums
+  SpanView saved;          // 2*C values [mean[0..C), invstd[0..C)] of the training forward
+  SpanView scratch;        // BatchNormScratchCount(x) elements of per-row partial sums
   SpanView dgamma, dbeta;  // written (overwritten) by the backward
 };
 

@@ -6,10 +6,10 @@
 
 namespace ness::host::nn {
 
+using internal::Disjoint;
 using internal::Require;
 using internal::RequireShape;
 using internal::RequireSpan;
-using internal::Disjoint;
 
 namespace {
 int Blocks(int c) { return (c + kChannelBlock - 1) / kChannelBlock; }

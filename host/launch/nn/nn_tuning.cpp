@@ -202,7 +202,8 @@ double RunOnce(NnContext& ctx,
       Conv3x3Forward(ctx, b.x.view(), b.wf.span(), b.bias.span(), b.y.view());
       Conv3x3BackwardData(ctx, b.y.view(), b.wb.span(), b.dx.view());
     } else {
-      Conv3x3BackwardWeights(ctx, b.x.view(), b.y.view(), {b.dw.span(), b.db.span(), scratch.span()});
+      Conv3x3BackwardWeights(
+          ctx, b.x.view(), b.y.view(), {b.dw.span(), b.db.span(), scratch.span()});
     }
     rt.Finish();
     ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -49,13 +49,8 @@ void SampleBilinearTranspose(NnContext& ctx,
                              const SpanView& keypoints,
                              int keypoints_per_image,
                              const TensorView& dmap) {
-  CheckSampling(dmap,
-                keypoints,
-                keypoints_per_image,
-                dvalues,
-                "SampleBilinearTranspose",
-                "dmap",
-                "dvalues");
+  CheckSampling(
+      dmap, keypoints, keypoints_per_image, dvalues, "SampleBilinearTranspose", "dmap", "dvalues");
   TensorZero(ctx, dmap);
   cl::Kernel& k = ctx.Kernel("sampling.cl", "nn_sample_bilinear_transpose", dmap.real);
   SetArgs(k, dvalues, keypoints, keypoints_per_image, dmap.n, dmap, dmap.h, dmap.w);
