@@ -3,6 +3,7 @@
 #include "host/launch/shi_tomasi.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <limits>
 
@@ -34,6 +35,46 @@ size_t CandidateCapacity(int width, int height, int radius) {
   return ((width + b - 1) / b) * ((height + b - 1) / b);
 }
 
+enum class CopyDirection { kToDevice, kToHost };
+
+// Copies the unpadded interior of a padded device map to or from `mat` (CV_32FC1, the layout's
+// size), blocking.
+void CopyPaddedRect(cl::CommandQueue& queue,
+                    const DeviceBuffer<float>& buffer,
+                    const PaddedLayout& layout,
+                    cv::Mat* mat,
+                    CopyDirection direction) {
+  const std::array<size_t, 3> origin{layout.pad * sizeof(float), size_t(layout.pad), 0};
+  const std::array<size_t, 3> region{mat->cols * sizeof(float), size_t(mat->rows), 1};
+  const size_t pitch = layout.pitch * sizeof(float);
+  if (direction == CopyDirection::kToDevice) {
+    NESS_CL_CHECK(queue.enqueueWriteBufferRect(buffer.buffer(),
+                                               CL_TRUE,
+                                               origin,
+                                               {0, 0, 0},
+                                               region,
+                                               pitch,
+                                               0,
+                                               mat->step[0],
+                                               0,
+                                               mat->data),
+                  "clEnqueueWriteBufferRect",
+                  "padded map");
+  } else {
+    NESS_CL_CHECK(queue.enqueueReadBufferRect(buffer.buffer(),
+                                              CL_TRUE,
+                                              origin,
+                                              {0, 0, 0},
+                                              region,
+                                              pitch,
+                                              0,
+                                              mat->step[0],
+                                              0,
+                                              mat->data),
+                  "clEnqueueReadBufferRect",
+                  "padded map");
+  }
+}
 }  // namespace
 
 void SelectTopK(std::vector<CandidateRecord>* records, int k) {
@@ -125,20 +166,7 @@ void ShiTomasiPipeline::UploadScoreForTest(const cv::Mat& score) {
     throw InvalidArgument("UploadScoreForTest: need a non-empty CV_32FC1 map");
   Reallocate(score.cols, score.rows);
   cv::Mat m = score.isContinuous() ? score : score.clone();
-  const size_t row_bytes = score_layout_.pitch * sizeof(float);
-  NESS_CL_CHECK(queue_.enqueueWriteBufferRect(
-                    score_.buffer(),
-                    CL_TRUE,
-                    {score_layout_.pad * sizeof(float), static_cast<size_t>(score_layout_.pad), 0},
-                    {0, 0, 0},
-                    {m.cols * sizeof(float), static_cast<size_t>(m.rows), 1},
-                    row_bytes,
-                    0,
-                    m.step[0],
-                    0,
-                    m.data),
-                "clEnqueueWriteBufferRect",
-                "score");
+  CopyPaddedRect(queue_, score_, score_layout_, &m, CopyDirection::kToDevice);
 }
 
 void ShiTomasiPipeline::Reallocate(int width, int height) {
@@ -381,31 +409,16 @@ std::vector<Candidate> ShiTomasiPipeline::TopK(int k,
   return out;
 }
 
-namespace {
-cv::Mat ReadPadded(cl::CommandQueue& queue,
-                   const DeviceBuffer<float>& buffer,
-                   const PaddedLayout& layout) {
-  cv::Mat out(layout.height, layout.width, CV_32FC1);
-  const size_t row_bytes = layout.pitch * sizeof(float);
-  NESS_CL_CHECK(queue.enqueueReadBufferRect(
-                    buffer.buffer(),
-                    CL_TRUE,
-                    {layout.pad * sizeof(float), static_cast<size_t>(layout.pad), 0},
-                    {0, 0, 0},
-                    {layout.width * sizeof(float), static_cast<size_t>(layout.height), 1},
-                    row_bytes,
-                    0,
-                    out.step[0],
-                    0,
-                    out.data),
-                "clEnqueueReadBufferRect",
-                "padded map");
+cv::Mat ShiTomasiPipeline::GreyToHost() {
+  cv::Mat out(grey_layout_.height, grey_layout_.width, CV_32FC1);
+  CopyPaddedRect(queue_, grey_, grey_layout_, &out, CopyDirection::kToHost);
   return out;
 }
-}  // namespace
-
-cv::Mat ShiTomasiPipeline::GreyToHost() { return ReadPadded(queue_, grey_, grey_layout_); }
-cv::Mat ShiTomasiPipeline::ScoreToHost() { return ReadPadded(queue_, score_, score_layout_); }
+cv::Mat ShiTomasiPipeline::ScoreToHost() {
+  cv::Mat out(score_layout_.height, score_layout_.width, CV_32FC1);
+  CopyPaddedRect(queue_, score_, score_layout_, &out, CopyDirection::kToHost);
+  return out;
+}
 
 NmsCandidates ComputeShiTomasiCandidates(ShiTomasiPipeline& pipeline,
                                          const cv::Mat& image,

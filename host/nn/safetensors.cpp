@@ -179,22 +179,28 @@ std::vector<Entry> ValidateHeader(const Json& header,
 
 const char* DTypeName(DType dtype) { return dtype == DType::kF32 ? "F32" : "I64"; }
 
-HostTensor HostTensor::F32(std::vector<int64_t> shape, std::vector<float> values) {
+namespace {
+// A tensor of `dtype` whose values are `values`, or zeros when `values` is empty.
+template <typename V>
+HostTensor MakeTensor(DType dtype,
+                      std::vector<int64_t> shape,
+                      std::vector<V> values,
+                      std::vector<V> HostTensor::*member) {
   HostTensor t;
-  t.dtype = DType::kF32;
+  t.dtype = dtype;
   t.shape = std::move(shape);
-  t.f32 = std::move(values);
-  if (t.f32.empty()) t.f32.assign(static_cast<size_t>(t.NumElements()), 0.0f);
+  t.*member = std::move(values);
+  if ((t.*member).empty()) (t.*member).assign(static_cast<size_t>(t.NumElements()), V(0));
   return t;
+}
+}  // namespace
+
+HostTensor HostTensor::F32(std::vector<int64_t> shape, std::vector<float> values) {
+  return MakeTensor(DType::kF32, std::move(shape), std::move(values), &HostTensor::f32);
 }
 
 HostTensor HostTensor::I64(std::vector<int64_t> shape, std::vector<int64_t> values) {
-  HostTensor t;
-  t.dtype = DType::kI64;
-  t.shape = std::move(shape);
-  t.i64 = std::move(values);
-  if (t.i64.empty()) t.i64.assign(static_cast<size_t>(t.NumElements()), 0);
-  return t;
+  return MakeTensor(DType::kI64, std::move(shape), std::move(values), &HostTensor::i64);
 }
 
 int64_t HostTensor::NumElements() const {

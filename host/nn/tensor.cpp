@@ -30,9 +30,10 @@ size_t BlockedElementCount(int n, int c, int h, int w) {
   return size_t(n) * blocks * size_t(h + 2) * TensorView::Pitch(w) * kChannelBlock;
 }
 
-template <typename T>
-std::vector<T> PackNchw(const T* nchw, int n, int c, int h, int w) {
-  std::vector<T> out(BlockedElementCount(n, c, h, w), T(0));
+namespace {
+// Calls f(blocked index, NCHW index) for every element of an (n, c, h, w) tensor.
+template <typename F>
+void ForEachElement(int n, int c, int h, int w, const F& f) {
   const size_t pitch = TensorView::Pitch(w);
   const size_t block = size_t(h + 2) * pitch * kChannelBlock;
   const size_t image = size_t((c + kChannelBlock - 1) / kChannelBlock) * block;
@@ -40,10 +41,17 @@ std::vector<T> PackNchw(const T* nchw, int n, int c, int h, int w) {
     for (int ic = 0; ic < c; ++ic)
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-          out[in * image + (ic / kChannelBlock) * block +
-              ((y + 1) * pitch + (x + 1)) * kChannelBlock + ic % kChannelBlock] =
-              nchw[((size_t(in) * c + ic) * h + y) * w + x];
+          f(in * image + (ic / kChannelBlock) * block +
+                ((y + 1) * pitch + (x + 1)) * kChannelBlock + ic % kChannelBlock,
+            ((size_t(in) * c + ic) * h + y) * w + x);
         }
+}
+}  // namespace
+
+template <typename T>
+std::vector<T> PackNchw(const T* nchw, int n, int c, int h, int w) {
+  std::vector<T> out(BlockedElementCount(n, c, h, w), T(0));
+  ForEachElement(n, c, h, w, [&](size_t blocked, size_t plain) { out[blocked] = nchw[plain]; });
   return out;
 }
 
@@ -53,17 +61,7 @@ std::vector<T> UnpackNchw(const std::vector<T>& blocked, int n, int c, int h, in
     throw InvalidArgument("UnpackNchw: blocked data smaller than the shape needs");
   }
   std::vector<T> out(size_t(n) * c * h * w);
-  const size_t pitch = TensorView::Pitch(w);
-  const size_t block = size_t(h + 2) * pitch * kChannelBlock;
-  const size_t image = size_t((c + kChannelBlock - 1) / kChannelBlock) * block;
-  for (int in = 0; in < n; ++in)
-    for (int ic = 0; ic < c; ++ic)
-      for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-          out[((size_t(in) * c + ic) * h + y) * w + x] =
-              blocked[in * image + (ic / kChannelBlock) * block +
-                      ((y + 1) * pitch + (x + 1)) * kChannelBlock + ic % kChannelBlock];
-        }
+  ForEachElement(n, c, h, w, [&](size_t b, size_t plain) { out[plain] = blocked[b]; });
   return out;
 }
 

@@ -18,7 +18,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
-from cli_harness import BUILDING, NESS, SCRATCH, SRC, check, fresh, run_ness, run_tests, \
+from cli_harness import BUILDING, ENV, NESS, SCRATCH, SRC, check, fresh, run_ness, run_tests, \
     write_ppm  # noqa: E402
 
 
@@ -178,11 +178,11 @@ def test_bad_inputs():
 def test_errors_for_unavailable_options():
     # Without --model, ness-st uses the shipped model unless $NESS_MODEL names another file.
     missing = os.path.join(SCRATCH, "missing.safetensors")
-    os.environ["NESS_MODEL"] = missing
+    ENV["NESS_MODEL"] = missing  # the environment every run of the harness gets
     try:
         p = run("--detector", "ness-st", BUILDING, "-o", os.path.join(SCRATCH, "x.h5"), expect=1)
     finally:
-        del os.environ["NESS_MODEL"]
+        del ENV["NESS_MODEL"]
     check(missing in p.stderr and "NESS_MODEL" in p.stderr, p.stderr)
     p = run("--detector", "ness-st", "--model", missing, BUILDING, "-o",
             os.path.join(SCRATCH, "x.h5"), expect=1)

@@ -61,18 +61,27 @@ struct Bn {
   }
 };
 
-class BatchNorm : public ::testing::TestWithParam<std::tuple<Shape, bool>> {};
+// The setup every parameterised test shares: a layer of shape s, its input x and output y.
+class BatchNorm : public ::testing::TestWithParam<std::tuple<Shape, bool>> {
+ protected:
+  host::Runtime& rt = test::TestRuntime();
+  NnContext ctx{rt};
+  Shape s = std::get<0>(GetParam());
+  bool relu = std::get<1>(GetParam());
+  std::mt19937 rng = test::TestRng();
+  Bn<float> bn{rt, s, rng};
+  GuardedTensor<float> x{rt, s.n, s.c, s.h, s.w, bn.x};
+  GuardedTensor<float> y{rt, s.n, s.c, s.h, s.w};
+  BatchNormOptions options = WithRelu(relu);
+
+  static BatchNormOptions WithRelu(bool relu) {
+    BatchNormOptions o;
+    o.relu = relu;
+    return o;
+  }
+};
 
 TEST_P(BatchNorm, TrainForwardMatchesReference) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx(rt);
-  const auto [s, relu] = GetParam();
-  auto rng = test::TestRng();
-  Bn<float> bn(rt, s, rng);
-  GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, bn.x);
-  GuardedTensor<float> y(rt, s.n, s.c, s.h, s.w);
-  BatchNormOptions options;
-  options.relu = relu;
   host::nn::BatchNormTrainForward(ctx, x.view(), bn.Spans(), y.view(), options);
   auto rm = bn.rmean, rv = bn.rvar;
   std::vector<double> mean, invstd;
@@ -98,18 +107,9 @@ TEST_P(BatchNorm, TrainForwardMatchesReference) {
 }
 
 TEST_P(BatchNorm, BackwardMatchesReferenceAndIsDeterministic) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx(rt);
-  const auto [s, relu] = GetParam();
-  auto rng = test::TestRng();
-  Bn<float> bn(rt, s, rng);
-  GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, bn.x);
-  GuardedTensor<float> y(rt, s.n, s.c, s.h, s.w);
   GuardedTensor<float> dy(rt, s.n, s.c, s.h, s.w, bn.g);
   const auto prior = test::RandomVec(bn.x.size(), rng);
   GuardedTensor<float> dx(rt, s.n, s.c, s.h, s.w, prior);
-  BatchNormOptions options;
-  options.relu = relu;
   host::nn::BatchNormTrainForward(ctx, x.view(), bn.Spans(), y.view(), options);
   host::nn::BatchNormBackward(ctx, x.view(), dy.view(), bn.Spans(), dx.view(), options, true);
   std::vector<double> dg, db;

@@ -110,14 +110,15 @@ class Conv3x3 : public ::testing::TestWithParam<std::tuple<Shape, int>> {
     ctx.set_tiles(VariantTiles(std::get<1>(GetParam())));
     return ctx;
   }
+  // The setup every parameterised test shares: a random layer of shape s.
+  host::Runtime& rt = test::TestRuntime();
+  NnContext ctx = Ctx();
+  Shape s = std::get<0>(GetParam());
+  std::mt19937 rng = test::TestRng();
+  Layer<float> layer{rt, s, rng};
 };
 
 TEST_P(Conv3x3, ForwardMatchesReference) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx = Ctx();
-  const Shape s = std::get<0>(GetParam());
-  auto rng = test::TestRng();
-  Layer<float> layer(rt, s, rng);
   layer.Pack(ctx);
   GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
   GuardedTensor<float> y(rt, s.n, s.oc, s.h, s.w);
@@ -130,11 +131,6 @@ TEST_P(Conv3x3, ForwardMatchesReference) {
 }
 
 TEST_P(Conv3x3, BackwardDataMatchesReference) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx = Ctx();
-  const Shape s = std::get<0>(GetParam());
-  auto rng = test::TestRng();
-  Layer<float> layer(rt, s, rng);
   layer.Pack(ctx);
   GuardedTensor<float> dy(rt, s.n, s.oc, s.h, s.w, layer.g);
   const auto prior = test::RandomVec(size_t(s.n) * s.c * s.h * s.w, rng);
@@ -151,11 +147,6 @@ TEST_P(Conv3x3, BackwardDataMatchesReference) {
 }
 
 TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx = Ctx();
-  const Shape s = std::get<0>(GetParam());
-  auto rng = test::TestRng();
-  Layer<float> layer(rt, s, rng);
   GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
   GuardedTensor<float> dy(rt, s.n, s.oc, s.h, s.w, layer.g);
   GuardedArray<float> dw(rt, size_t(s.oc) * s.c * 9), db(rt, s.oc);
@@ -179,11 +170,6 @@ TEST_P(Conv3x3, BackwardWeightsMatchesReferenceAndIsDeterministic) {
 }
 
 TEST_P(Conv3x3, AdjointIdentity) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx = Ctx();
-  const Shape s = std::get<0>(GetParam());
-  auto rng = test::TestRng();
-  Layer<float> layer(rt, s, rng);
   layer.Pack(ctx);
   GuardedArray<float> zero_bias(rt, s.oc);
   GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);

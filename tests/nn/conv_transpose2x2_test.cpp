@@ -38,14 +38,15 @@ class ConvT : public ::testing::TestWithParam<std::tuple<Shape, int>> {
     ctx.set_tiles(tiles);
     return ctx;
   }
+  // The setup every parameterised test shares: a random layer of shape s.
+  host::Runtime& rt = test::TestRuntime();
+  NnContext ctx = Ctx();
+  Shape s = std::get<0>(GetParam());
+  std::mt19937 rng = test::TestRng();
+  Layer<float> layer{rt, s, rng};
 };
 
 TEST_P(ConvT, ForwardIntoConcatSliceMatchesReference) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx = Ctx();
-  const Shape s = std::get<0>(GetParam());
-  auto rng = test::TestRng();
-  Layer<float> layer(rt, s, rng);
   layer.Pack(ctx);
   GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
   // The up-sampled half of a concatenation [up (oc) | skip (5)]: the skip must survive.
@@ -78,11 +79,6 @@ TEST_P(ConvT, ForwardIntoConcatSliceMatchesReference) {
 }
 
 TEST_P(ConvT, BackwardMatchesReferenceAdjointAndDeterminism) {
-  auto& rt = test::TestRuntime();
-  NnContext ctx = Ctx();
-  const Shape s = std::get<0>(GetParam());
-  auto rng = test::TestRng();
-  Layer<float> layer(rt, s, rng);
   layer.Pack(ctx);
   GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
   GuardedTensor<float> dy(rt, s.n, s.oc, 2 * s.h, 2 * s.w, layer.g);

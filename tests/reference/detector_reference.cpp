@@ -195,7 +195,11 @@ double TensorAt(const Map& g, int px, int py, int which) {
 }
 }  // namespace
 
-double TensorScoreAt(const Map& grey, int x, int y, double ox, double oy, double harris_k) {
+namespace {
+// The score of the Lanczos-interpolated tensor at offset (ox, oy) from a pixel; tensor(dx, dy, w)
+// is component w of the tensor at pixel offset (dx, dy).
+template <typename TensorFn>
+double InterpolatedScore(const TensorFn& tensor, double ox, double oy, double harris_k) {
   const int fx = static_cast<int>(std::floor(ox)) - 2, fy = static_cast<int>(std::floor(oy)) - 2;
   double wx[6], wy[6], sx = 0, sy = 0;
   for (int k = 0; k < 6; ++k) {
@@ -205,11 +209,16 @@ double TensorScoreAt(const Map& grey, int x, int y, double ox, double oy, double
   double abc[3] = {0, 0, 0};
   for (int w = 0; w < 3; ++w)
     for (int v = 0; v < 6; ++v)
-      for (int u = 0; u < 6; ++u)
-        abc[w] += wx[u] / sx * wy[v] / sy * TensorAt(grey, x + fx + u, y + fy + v, w);
+      for (int u = 0; u < 6; ++u) abc[w] += wx[u] / sx * wy[v] / sy * tensor(fx + u, fy + v, w);
   const double a = abc[0], b = abc[1], c = abc[2];
   return harris_k < 0 ? 0.5 * (a + c - std::sqrt((a - c) * (a - c) + 4 * b * b))
                       : (a * c - b * b) - harris_k * (a + c) * (a + c);
+}
+}  // namespace
+
+double TensorScoreAt(const Map& grey, int x, int y, double ox, double oy, double harris_k) {
+  return InterpolatedScore(
+      [&](int dx, int dy, int w) { return TensorAt(grey, x + dx, y + dy, w); }, ox, oy, harris_k);
 }
 
 cv::Point2d TensorSubpixelOffset(const Map& grey, int x, int y, double harris_k) {
@@ -218,26 +227,13 @@ cv::Point2d TensorSubpixelOffset(const Map& grey, int x, int y, double harris_k)
   for (int w = 0; w < 3; ++w)
     for (int j = 0; j < 7; ++j)
       for (int i = 0; i < 7; ++i) t[w][j][i] = TensorAt(grey, x + i - 3, y + j - 3, w);
+  const auto cached = [&](int dx, int dy, int w) { return t[w][dy + 3][dx + 3]; };
   double best = -std::numeric_limits<double>::infinity();
   cv::Point2d at(0, 0);
   for (int gj = 0; gj <= 100; ++gj)
     for (int gi = 0; gi <= 100; ++gi) {
       const double ox = -0.5 + 0.01 * gi, oy = -0.5 + 0.01 * gj;
-      const int fx = static_cast<int>(std::floor(ox)) - 2,
-                fy = static_cast<int>(std::floor(oy)) - 2;
-      double wx[6], wy[6], sx = 0, sy = 0;
-      for (int k = 0; k < 6; ++k) {
-        sx += wx[k] = LanczosRef(ox - (fx + k));
-        sy += wy[k] = LanczosRef(oy - (fy + k));
-      }
-      double abc[3] = {0, 0, 0};
-      for (int w = 0; w < 3; ++w)
-        for (int v = 0; v < 6; ++v)
-          for (int u = 0; u < 6; ++u)
-            abc[w] += wx[u] / sx * wy[v] / sy * t[w][fy + v + 3][fx + u + 3];
-      const double a = abc[0], b = abc[1], c = abc[2];
-      const double s = harris_k < 0 ? 0.5 * (a + c - std::sqrt((a - c) * (a - c) + 4 * b * b))
-                                    : (a * c - b * b) - harris_k * (a + c) * (a + c);
+      const double s = InterpolatedScore(cached, ox, oy, harris_k);
       if (s > best) {
         best = s;
         at = {ox, oy};
