@@ -44,36 +44,16 @@ void CopyPaddedRect(cl::CommandQueue& queue,
                     const PaddedLayout& layout,
                     cv::Mat* mat,
                     CopyDirection direction) {
-  const std::array<size_t, 3> origin{layout.pad * sizeof(float), size_t(layout.pad), 0};
-  const std::array<size_t, 3> region{mat->cols * sizeof(float), size_t(mat->rows), 1};
-  const size_t pitch = layout.pitch * sizeof(float);
-  if (direction == CopyDirection::kToDevice) {
-    NESS_CL_CHECK(queue.enqueueWriteBufferRect(buffer.buffer(),
-                                               CL_TRUE,
-                                               origin,
-                                               {0, 0, 0},
-                                               region,
-                                               pitch,
-                                               0,
-                                               mat->step[0],
-                                               0,
-                                               mat->data),
-                  "clEnqueueWriteBufferRect",
-                  "padded map");
-  } else {
-    NESS_CL_CHECK(queue.enqueueReadBufferRect(buffer.buffer(),
-                                              CL_TRUE,
-                                              origin,
-                                              {0, 0, 0},
-                                              region,
-                                              pitch,
-                                              0,
-                                              mat->step[0],
-                                              0,
-                                              mat->data),
-                  "clEnqueueReadBufferRect",
-                  "padded map");
-  }
+  const std::array<size_t, 3> org{layout.pad * sizeof(float), size_t(layout.pad), 0}, zero{};
+  const std::array<size_t, 3> reg{mat->cols * sizeof(float), size_t(mat->rows), 1};
+  const cl::Buffer& b = buffer.buffer();
+  const size_t pitch = layout.pitch * sizeof(float), step = mat->step[0];
+  const bool write = direction == CopyDirection::kToDevice;
+  const cl_int status =
+      write ? queue.enqueueWriteBufferRect(b, CL_TRUE, org, zero, reg, pitch, 0, step, 0, mat->data)
+            : queue.enqueueReadBufferRect(b, CL_TRUE, org, zero, reg, pitch, 0, step, 0, mat->data);
+  NESS_CL_CHECK(
+      status, write ? "clEnqueueWriteBufferRect" : "clEnqueueReadBufferRect", "padded map");
 }
 }  // namespace
 

@@ -18,9 +18,7 @@ using host::nn::NnContext;
 using test::GuardedArray;
 using test::GuardedTensor;
 
-struct Shape {
-  int n, c, h, w;
-};
+using Shape = test::NchwShape;
 const Shape kShapes[] = {
     {1, 1, 1, 2}, {2, 3, 3, 5}, {3, 17, 4, 7}, {1, 33, 5, 19}, {3, 1, 2, 1}, {1, 16, 16, 16}};
 

@@ -15,9 +15,7 @@ namespace {
 using host::nn::NnContext;
 using test::GuardedTensor;
 
-struct Shape {
-  int n, c, h, w;
-};
+using Shape = test::NchwShape;
 const Shape kShapes[] = {{1, 1, 1, 1}, {3, 17, 5, 19}, {1, 16, 4, 16}, {3, 3, 2, 33}};
 
 class Elementwise : public ::testing::TestWithParam<Shape> {};

@@ -14,9 +14,7 @@ namespace {
 using host::nn::NnContext;
 using test::GuardedTensor;
 
-struct Shape {
-  int n, c, h, w;
-};
+using Shape = test::NchwShape;
 const Shape kShapes[] = {
     {1, 1, 2, 2}, {1, 3, 5, 7}, {3, 17, 4, 9}, {1, 16, 16, 32}, {3, 33, 3, 2}, {1, 15, 7, 35}};
 

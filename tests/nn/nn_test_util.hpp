@@ -20,6 +20,11 @@
 
 namespace ness::test {
 
+// The (n, c, h, w) shape the parameterised layer tests run over.
+struct NchwShape {
+  int n, c, h, w;
+};
+
 // Forward kernels vs the double reference (ggml max_nmse_err).
 constexpr double kNmseForward = 1e-7;
 // Backward kernels vs the reference backward: accumulation order differs (ggml per-op).

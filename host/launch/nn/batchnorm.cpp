@@ -43,6 +43,22 @@ void CheckCommon(const TensorView& x,
   for (const auto& [span, name] : spans) RequireSpan(*span, size_t(x.c), x.real, where, name);
 }
 
+// The checks of both forward launchers: gamma, beta and the running statistics.
+void CheckForward(const TensorView& x,
+                  const TensorView& y,
+                  const BatchNormSpans& bn,
+                  const BatchNormOptions& options,
+                  const char* where) {
+  CheckCommon(x,
+              y,
+              {{&bn.gamma, "gamma"},
+               {&bn.beta, "beta"},
+               {&bn.running_mean, "running_mean"},
+               {&bn.running_var, "running_var"}},
+              options,
+              where);
+}
+
 // saved and scratch, which the training forward and the backward both need.
 void CheckSavedAndScratch(const TensorView& x, const BatchNormSpans& bn, const char* where) {
   RequireSpan(bn.saved, 2 * size_t(x.c), x.real, where, "saved");
@@ -90,14 +106,7 @@ void BatchNormTrainForward(NnContext& ctx,
                            const TensorView& y,
                            const BatchNormOptions& options) {
   const char* where = "BatchNormTrainForward";
-  CheckCommon(x,
-              y,
-              {{&bn.gamma, "gamma"},
-               {&bn.beta, "beta"},
-               {&bn.running_mean, "running_mean"},
-               {&bn.running_var, "running_var"}},
-              options,
-              where);
+  CheckForward(x, y, bn, options, where);
   CheckSavedAndScratch(x, bn, where);
   Require(size_t(x.n) * x.h * x.w >= 2,
           where,
@@ -126,14 +135,7 @@ void BatchNormInferenceForward(NnContext& ctx,
                                const BatchNormSpans& bn,
                                const TensorView& y,
                                const BatchNormOptions& options) {
-  CheckCommon(x,
-              y,
-              {{&bn.gamma, "gamma"},
-               {&bn.beta, "beta"},
-               {&bn.running_mean, "running_mean"},
-               {&bn.running_var, "running_var"}},
-              options,
-              "BatchNormInferenceForward");
+  CheckForward(x, y, bn, options, "BatchNormInferenceForward");
   Apply(ctx, x, bn, true, options, y);
 }
 

@@ -123,15 +123,7 @@ TEST(UNetEngineTest, AdamStepsMatchReference) {
   std::map<std::string, double> grad_norm;
   double largest = 0;
   for (int step = 0; step < 3; ++step) {
-    const auto r = engine.TrainStep(p.As<float>(p.x),
-                                    p.n,
-                                    p.h,
-                                    p.w,
-                                    p.As<float>(p.kp),
-                                    p.As<float>(p.target),
-                                    p.As<float>(p.mask),
-                                    p.k,
-                                    adam);
+    const auto r = p.Step(&engine, adam);
     Nchw out;
     const double want = ReferenceStep(&ref, p, &out);
     if (step == 0)
@@ -212,16 +204,7 @@ TEST(UNetEngineTest, TwoIdenticalRunsAreBitwiseEqual) {
     UNetEngine<float> engine(test::TestRuntime(), arch);
     engine.SetWeights(w);
     AdamOptions adam;
-    for (int i = 0; i < 2; ++i)
-      engine.TrainStep(p.As<float>(p.x),
-                       p.n,
-                       p.h,
-                       p.w,
-                       p.As<float>(p.kp),
-                       p.As<float>(p.target),
-                       p.As<float>(p.mask),
-                       p.k,
-                       adam);
+    for (int i = 0; i < 2; ++i) p.Step(&engine, adam);
     *infer = engine.Run(p.As<float>(p.x), p.n, p.h, p.w, false);
     return engine.GetWeights();
   };

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "host/nn/unet.hpp"
 #include "host/nn/unet_arch.hpp"
 #include "tests/reference/unet_reference.hpp"
 
@@ -50,6 +51,11 @@ struct TrainProblem {
   template <typename T>
   std::vector<T> As(const std::vector<double>& v) const {
     return std::vector<T>(v.begin(), v.end());
+  }
+  // One engine training step on this problem.
+  template <typename T>
+  auto Step(host::nn::UNetEngine<T>* engine, const host::nn::AdamOptions& adam) const {
+    return engine->TrainStep(As<T>(x), n, h, w, As<T>(kp), As<T>(target), As<T>(mask), k, adam);
   }
   reference::Nchw XRef() const {
     reference::Nchw r(n, 3, h, w);

@@ -76,18 +76,7 @@ TEST(UNetTorchTest, EngineMatchesPyTorch) {
         "loss");
     losses[0] = l;
   }
-  for (int step = 1; step < 3; ++step)
-    losses.push_back(engine
-                         .TrainStep(p.As<float>(p.x),
-                                    p.n,
-                                    p.h,
-                                    p.w,
-                                    p.As<float>(p.kp),
-                                    p.As<float>(p.target),
-                                    p.As<float>(p.mask),
-                                    p.k,
-                                    adam)
-                         .loss);
+  for (int step = 1; step < 3; ++step) losses.push_back(p.Step(&engine, adam).loss);
   const auto& torch_loss = torch.tensors.at("loss").f32;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(losses[i], torch_loss[i], 1e-4 * torch_loss[i]) << i;
 

@@ -63,11 +63,30 @@ int NumParams(int model) {
 
 }  // namespace
 
-std::map<uint32_t, ColmapImage> ReadColmapImages(const std::string& path) {
+namespace {
+// The records of a COLMAP binary model file: a count, then `count` records (read_one reads one);
+// ids must be unique and nothing may follow the last record.
+template <typename Record, typename ReadOne>
+std::map<uint32_t, Record> ReadRecords(const std::string& path,
+                                       const std::string& kind,
+                                       const ReadOne& read_one) {
   Reader r(path);
   const uint64_t n = r.Get<uint64_t>();
-  std::map<uint32_t, ColmapImage> out;
+  std::map<uint32_t, Record> out;
   for (uint64_t i = 0; i < n; ++i) {
+    Record record = read_one(r);
+    const uint32_t id = record.id;
+    if (!out.emplace(id, std::move(record)).second) {
+      r.Fail("duplicate " + kind + " id " + std::to_string(id));
+    }
+  }
+  if (!r.AtEnd()) r.Fail("trailing bytes after " + std::to_string(n) + " " + kind + "s");
+  return out;
+}
+}  // namespace
+
+std::map<uint32_t, ColmapImage> ReadColmapImages(const std::string& path) {
+  return ReadRecords<ColmapImage>(path, "image", [](Reader& r) {
     ColmapImage im;
     im.id = r.Get<uint32_t>();
     for (double& q : im.qvec) q = r.Get<double>();
@@ -77,17 +96,12 @@ std::map<uint32_t, ColmapImage> ReadColmapImages(const std::string& path) {
     const uint64_t points = r.Get<uint64_t>();
     if (points > (1ull << 40)) r.Fail("implausible number of 2D points");
     r.Skip(points * 24);
-    if (!out.emplace(im.id, im).second) r.Fail("duplicate image id " + std::to_string(im.id));
-  }
-  if (!r.AtEnd()) r.Fail("trailing bytes after " + std::to_string(n) + " images");
-  return out;
+    return im;
+  });
 }
 
 std::map<uint32_t, ColmapCamera> ReadColmapCameras(const std::string& path) {
-  Reader r(path);
-  const uint64_t n = r.Get<uint64_t>();
-  std::map<uint32_t, ColmapCamera> out;
-  for (uint64_t i = 0; i < n; ++i) {
+  return ReadRecords<ColmapCamera>(path, "camera", [](Reader& r) {
     ColmapCamera c;
     c.id = r.Get<uint32_t>();
     c.model = r.Get<int32_t>();
@@ -96,10 +110,8 @@ std::map<uint32_t, ColmapCamera> ReadColmapCameras(const std::string& path) {
     const int p = NumParams(c.model);
     if (p < 0) r.Fail("unknown camera model " + std::to_string(c.model));
     for (int k = 0; k < p; ++k) c.params.push_back(r.Get<double>());
-    out[c.id] = c;
-  }
-  if (!r.AtEnd()) r.Fail("trailing bytes after " + std::to_string(n) + " cameras");
-  return out;
+    return c;
+  });
 }
 
 Calibration ColmapCalibration(const ColmapImage& im,
