@@ -156,14 +156,7 @@ class BaseDetector : public Detector {
     if (tensor) timings_.subpixel_ms = MsSince(subpixel_start);
     if (detect_options.keep_maps) out.score_map = pipeline.ScoreToHost();
     const auto ms = timer->Collect();
-    auto get = [&ms](const char* name) {
-      auto it = ms.find(name);
-      return it == ms.end() ? 0.0 : it->second;
-    };
-    timings_.grey_ms = get("detector_grey");
-    timings_.score_ms = get("detector_score");
-    timings_.nms_ms = get("detector_nms");
-    timings_.sort_ms = get("detector_bitonic_step");
+    SetKernelTimings(ms, &timings_);
     timings_.total_ms = MsSince(start);
     return out;
   }
@@ -189,6 +182,17 @@ host::ShiTomasiConfig PipelineConfig(const DetectorOptions& options, host::BaseS
 
 double MsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+void SetKernelTimings(const std::map<std::string, double>& kernel_ms, DetectTimings* timings) {
+  auto get = [&kernel_ms](const char* name) {
+    auto it = kernel_ms.find(name);
+    return it == kernel_ms.end() ? 0.0 : it->second;
+  };
+  timings->grey_ms = get("detector_grey");
+  timings->score_ms = get("detector_score");
+  timings->nms_ms = get("detector_nms");
+  timings->sort_ms = get("detector_bitonic_step");
 }
 
 host::BaseScore BaseScoreOf(DetectorKind kind) {

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <chrono>
+#include <map>
 #include <memory>
+#include <string>
 
 #include "ness/detector.hpp"
 
@@ -24,6 +26,10 @@ host::ShiTomasiConfig PipelineConfig(const DetectorOptions& options, host::BaseS
 
 // Milliseconds since `t`, for DetectTimings.
 double MsSince(std::chrono::steady_clock::time_point t);
+
+// The kernel times of a detection (ms per kernel name, as KernelTimer::Collect gives them) into
+// grey_ms, score_ms, nms_ms and sort_ms; kernels that did not run count 0.
+void SetKernelTimings(const std::map<std::string, double>& kernel_ms, DetectTimings* timings);
 
 // Applies the sub-pixel policy to a raw Newton offset (one component pair).
 void ApplySubpixelPolicy(SubpixelOutlier policy, float* dx, float* dy);

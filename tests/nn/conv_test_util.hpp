@@ -16,37 +16,27 @@ struct ConvShape {
   int n, c, oc, h, w;
 };
 
-// The two layer kinds: taps per channel pair, output size factor, and their launchers.
-struct Conv3x3Kind {
-  static constexpr int kTaps = 9, kScale = 1;
-  static size_t PackedForwardCount(int c, int oc) {
-    return host::nn::Conv3x3PackedForwardCount(c, oc);
+// The two layer kinds: taps per channel pair, output size factor, and their launchers
+// (host::nn::<Layer>PackedForwardCount, <Layer>Forward, ...).
+#define NESS_TEST_CONV_KIND(Kind, Layer, taps, scale)                                  \
+  struct Kind {                                                                        \
+    static constexpr int kTaps = taps, kScale = scale;                                 \
+    static size_t PackedForwardCount(int c, int oc) {                                  \
+      return host::nn::Layer##PackedForwardCount(c, oc);                               \
+    }                                                                                  \
+    static size_t PackedBackwardCount(int c, int oc) {                                 \
+      return host::nn::Layer##PackedBackwardCount(c, oc);                              \
+    }                                                                                  \
+    static constexpr auto PackForward = host::nn::Layer##PackForwardWeights;           \
+    static constexpr auto PackBackward = host::nn::Layer##PackBackwardWeights;         \
+    static constexpr auto Forward = host::nn::Layer##Forward;                          \
+    static constexpr auto BackwardData = host::nn::Layer##BackwardData;                \
+    static constexpr auto BackwardWeights = host::nn::Layer##BackwardWeights;          \
+    static constexpr auto ScratchCount = host::nn::Layer##BackwardWeightsScratchCount; \
   }
-  static size_t PackedBackwardCount(int c, int oc) {
-    return host::nn::Conv3x3PackedBackwardCount(c, oc);
-  }
-  static constexpr auto PackForward = host::nn::Conv3x3PackForwardWeights;
-  static constexpr auto PackBackward = host::nn::Conv3x3PackBackwardWeights;
-  static constexpr auto Forward = host::nn::Conv3x3Forward;
-  static constexpr auto BackwardData = host::nn::Conv3x3BackwardData;
-  static constexpr auto BackwardWeights = host::nn::Conv3x3BackwardWeights;
-  static constexpr auto ScratchCount = host::nn::Conv3x3BackwardWeightsScratchCount;
-};
-struct ConvTranspose2x2Kind {
-  static constexpr int kTaps = 4, kScale = 2;
-  static size_t PackedForwardCount(int c, int oc) {
-    return host::nn::ConvTranspose2x2PackedForwardCount(c, oc);
-  }
-  static size_t PackedBackwardCount(int c, int oc) {
-    return host::nn::ConvTranspose2x2PackedBackwardCount(c, oc);
-  }
-  static constexpr auto PackForward = host::nn::ConvTranspose2x2PackForwardWeights;
-  static constexpr auto PackBackward = host::nn::ConvTranspose2x2PackBackwardWeights;
-  static constexpr auto Forward = host::nn::ConvTranspose2x2Forward;
-  static constexpr auto BackwardData = host::nn::ConvTranspose2x2BackwardData;
-  static constexpr auto BackwardWeights = host::nn::ConvTranspose2x2BackwardWeights;
-  static constexpr auto ScratchCount = host::nn::ConvTranspose2x2BackwardWeightsScratchCount;
-};
+NESS_TEST_CONV_KIND(Conv3x3Kind, Conv3x3, 9, 1);
+NESS_TEST_CONV_KIND(ConvTranspose2x2Kind, ConvTranspose2x2, 4, 2);
+#undef NESS_TEST_CONV_KIND
 
 // Everything one layer needs, on the device, in type T: random x, canonical weights w, bias b
 // and output gradient g (drawn in that order), the weights on the device and packed.

@@ -98,13 +98,7 @@ class StabilityDetector : public Detector {
     timings_.select_ms = MsSince(select_start);
     if (detect_options.keep_maps) out.score_map = pipeline_->ScoreToHost();
     const auto ms = timer.Collect();
-    auto get = [&ms](const char* name) {
-      auto it = ms.find(name);
-      return it == ms.end() ? 0.0 : it->second;
-    };
-    timings_.grey_ms = get("detector_grey");
-    timings_.score_ms = get("detector_score");
-    timings_.nms_ms = get("detector_nms");
+    SetKernelTimings(ms, &timings_);
     timings_.total_ms = MsSince(start);
     return out;
   }
