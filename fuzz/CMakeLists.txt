@@ -11,7 +11,8 @@ set(NESS_FUZZ_SOURCE_NAMES
   safetensors.cpp checkpoint.cpp npy.cpp npz.cpp pickle.cpp calibration_io.cpp atomic_file.cpp
   pose_pairs.cpp eval_result.cpp hpatches.cpp image_input.cpp bounded_read.cpp feature_arrays.cpp
   image_header.cpp jpeg_decoder.cpp hdf5_util.cpp hdf5_writer.cpp per_image_writers.cpp
-  feature_io.cpp output_lock.cpp output_settings.cpp path_safety.cpp tuned_params.cpp csv.cpp)
+  feature_io.cpp output_lock.cpp output_settings.cpp path_safety.cpp tuned_params.cpp csv.cpp
+  contained_read.cpp)
 file(GLOB_RECURSE NESS_FUZZ_CANDIDATES CONFIGURE_DEPENDS
   "${PROJECT_SOURCE_DIR}/base/*.cpp" "${PROJECT_SOURCE_DIR}/host/*.cpp" "${PROJECT_SOURCE_DIR}/libness/src/*.cpp"
   "${PROJECT_SOURCE_DIR}/cli/*.cpp")

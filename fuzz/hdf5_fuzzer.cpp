@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const bool calibration = data[0] % 2 == 1;
   const std::string path = ness::fuzz::WriteScratch("file.h5", data + 1, size - 1);
   if (calibration) {
-    ness::fuzz::Parses([&] { (void)ness::pose_internal::ReadImcPtCalibration(path); });
+    ness::fuzz::Parses([&] { (void)ness::pose_internal::ParseImcPtCalibration(path); });
     return 0;
   }
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);

@@ -19,6 +19,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "libness/src/io/contained_read.hpp"
 #include "libness/src/io/feature_arrays.hpp"
 #include "libness/src/io/hdf5_handle.hpp"
 #include "libness/src/io/hdf5_util.hpp"
@@ -58,6 +59,9 @@ class Hdf5Writer : public FeatureWriter {
       if (H5Fis_hdf5(out.c_str()) <= 0) {
         throw IoError(out + ": --resume: not an HDF5 file (or a damaged one)");
       }
+      // libhdf5 can crash on a damaged file (docs/reliability.md, Fuzzing): the same reads
+      // first run in a child process, whose crash is an error naming the file.
+      CheckReadInChild(out, "--resume", [&] { ReadForResume(out); });
       fs::copy_file(out, tmp_, fs::copy_options::overwrite_existing, ec);
       if (ec) {
         std::remove(tmp_.c_str());
@@ -217,6 +221,21 @@ class Hdf5Writer : public FeatureWriter {
     if (file_.valid()) {
       file_.Close();
       std::remove(tmp_.c_str());
+    }
+  }
+
+  // What --resume reads of `path` (the image groups and the settings), on a read-only handle.
+  void ReadForResume(const std::string& path) const {
+    const Hdf5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+    if (!file.valid()) throw IoError(path + ": cannot open: " + Hdf5Reason());
+    Hdf5ImageGroups(file.get(), path);
+    const std::optional<std::string> listed = ReadStringAttribute(file.get(), kSettingsKeys);
+    for (const auto& [key, value] : options_.attributes) {
+      (void)value;
+      ReadStringAttribute(file.get(), key);
+    }
+    if (listed) {
+      for (const auto& key : SplitKeys(*listed)) ReadStringAttribute(file.get(), key);
     }
   }
 

@@ -14,6 +14,7 @@
 
 #include "base/io/atomic_file.hpp"
 #include "libness/src/eval/numbers_text.hpp"
+#include "libness/src/io/contained_read.hpp"
 #include "libness/src/io/hdf5_handle.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/io/npz.hpp"
@@ -58,6 +59,13 @@ std::vector<double> ReadH5Doubles(const std::string& path,
 }
 
 Calibration ReadImcPtCalibration(const std::string& path) {
+  // libhdf5 can crash on a damaged file (docs/reliability.md, Fuzzing): the reads run in a child
+  // process first, whose crash is an error naming the file.
+  io::CheckReadInChild(path, "IMC-PT calibration", [&] { ParseImcPtCalibration(path); });
+  return ParseImcPtCalibration(path);
+}
+
+Calibration ParseImcPtCalibration(const std::string& path) {
   Calibration c;
   c.R = ToMatx33(ReadH5Doubles(path, "R", 9), 0, 3);
   const auto T = ReadH5Doubles(path, "T", 3);

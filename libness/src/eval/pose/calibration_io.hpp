@@ -20,8 +20,11 @@ std::vector<double> ReadH5Doubles(const std::string& path,
                                   const std::string& dataset,
                                   size_t count);
 
-// IMC-PT: datasets R (3x3), T (3), K (3x3).
+// IMC-PT: datasets R (3x3), T (3), K (3x3). The reads run in a child process first, so that a
+// crash of libhdf5 on a damaged file is an IoError naming it (see io::CheckReadInChild).
 Calibration ReadImcPtCalibration(const std::string& path);
+// The same reads in this process only (what the fuzz target exercises).
+Calibration ParseImcPtCalibration(const std::string& path);
 // MegaDepth: np.save'd dict (.npy) or np.savez archive (.npz) with 'extrinsics' (4x4 or 3x4
 // world->camera) and 'intrinsics' (3x3).
 Calibration ReadMegaDepthCalibration(const std::string& path);

@@ -152,6 +152,7 @@ std::vector<PosePair> LoadCsv(const std::string& path, const std::string& root, 
   };
   std::vector<PosePair> pairs;
   std::map<std::string, cv::Matx33d> scannet_intrinsics;  // per scene directory
+  std::map<std::string, Calibration> imcpt_calibrations;  // per calibration file
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const auto& row = t.rows[r];
     const int line = t.line_numbers[r];
@@ -163,7 +164,13 @@ std::vector<PosePair> LoadCsv(const std::string& path, const std::string& root, 
     for (int k = 0; k < 2; ++k) {
       const std::string calib = Resolve(root, col(row, k == 0 ? "calib1" : "calib2"));
       if (layout == PoseLayout::kImcPt) {
-        c[k] = Calib(path, line, [&] { return pose_internal::ReadImcPtCalibration(calib); });
+        auto cached = imcpt_calibrations.find(calib);  // one read (and child check) per file
+        if (cached == imcpt_calibrations.end()) {
+          const Calibration read =
+              Calib(path, line, [&] { return pose_internal::ReadImcPtCalibration(calib); });
+          cached = imcpt_calibrations.emplace(calib, read).first;
+        }
+        c[k] = cached->second;
       } else if (layout == PoseLayout::kMegaDepth) {
         c[k] = Calib(path, line, [&] { return pose_internal::ReadMegaDepthCalibration(calib); });
       } else {
