@@ -6,6 +6,8 @@
 
 #include "ness/error.hpp"
 
+#include "host/cl/cl_error.hpp"
+
 namespace ness::host::nn {
 
 TensorView TensorView::Channels(int c0, int count) const {
@@ -79,6 +81,28 @@ Tensor<T>::Tensor(const cl::Context& context, cl::CommandQueue& queue, int n, in
   }
   buffer_ = std::make_shared<DeviceBuffer<T>>(context, count);
   buffer_->Fill(queue, T(0));
+  SetShape(n, c, h, w);
+}
+
+template <typename T>
+Tensor<T> Tensor<T>::Reshaped(cl::CommandQueue& queue, int n, int c, int h, int w) const {
+  const size_t count = BlockedElementCount(n, c, h, w);
+  if (n < 1 || c < 1 || h < 1 || w < 1 || count > elements()) {
+    throw InvalidArgument("Tensor::Reshaped: (" + std::to_string(n) + ", " + std::to_string(c) +
+                          ", " + std::to_string(h) + ", " + std::to_string(w) + ") needs " +
+                          std::to_string(count) + " elements, the storage holds " +
+                          std::to_string(elements()));
+  }
+  Tensor t = *this;
+  NESS_CL_CHECK(queue.enqueueFillBuffer(buffer_->buffer(), T(0), 0, count * sizeof(T)),
+                "clEnqueueFillBuffer",
+                "Tensor::Reshaped");
+  t.SetShape(n, c, h, w);
+  return t;
+}
+
+template <typename T>
+void Tensor<T>::SetShape(int n, int c, int h, int w) {
   view_.buffer = buffer_->buffer();
   view_.offset = 0;
   view_.n = n;

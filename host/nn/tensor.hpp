@@ -93,12 +93,18 @@ class Tensor {
   // dimension is < 1 or the tensor exceeds 2^31 elements (kernels index with int).
   Tensor(const cl::Context& context, cl::CommandQueue& queue, int n, int c, int h, int w);
 
+  // This tensor's storage as a tensor of shape (n, c, h, w), its first BlockedElementCount
+  // elements zero-filled (asynchronously, on `queue`), so the new shape's halo holds 0.
+  // Requires BlockedElementCount(n, c, h, w) <= elements() (throws InvalidArgument).
+  Tensor Reshaped(cl::CommandQueue& queue, int n, int c, int h, int w) const;
+
   const TensorView& view() const { return view_; }
   TensorView Channels(int c0, int count) const { return view_.Channels(c0, count); }
   int n() const { return view_.n; }
   int c() const { return view_.c; }
   int h() const { return view_.h; }
   int w() const { return view_.w; }
+  // Elements of the storage (at least the shape's BlockedElementCount; more after Reshaped).
   size_t elements() const { return buffer_ ? buffer_->size() : 0; }
 
   // Blocking transfers of the logical tensor as plain NCHW (n*c*h*w values).
@@ -109,6 +115,8 @@ class Tensor {
   void UploadRaw(cl::CommandQueue& queue, const std::vector<T>& raw) { buffer_->Write(queue, raw); }
 
  private:
+  void SetShape(int n, int c, int h, int w);
+
   std::shared_ptr<DeviceBuffer<T>> buffer_;
   TensorView view_;
 };

@@ -189,7 +189,8 @@ UNetMemory UNetEngine<T>::memory() const {
   mem.activations = m.pool.bytes() + m.input.elements() * sizeof(T);
   mem.scratch = (m.scratch.size() + m.saved.size()) * sizeof(T) + ctx_.scratch_bytes();
   for (const auto& a : m.argmax) mem.scratch += a.size();
-  mem.peak = std::max(m.peak, mem.total());
+  // The pool may have held more within a pass than it holds now.
+  mem.peak = std::max(m.peak, mem.total() - m.pool.bytes() + m.pool.peak_bytes());
   return mem;
 }
 

@@ -33,6 +33,7 @@ TensorView UNetEngine<T>::Forward(const TensorView& input, bool training) {
   if (m.batch != input.n || m.height != input.h || m.width != input.w) {
     // New size: drop the activations of the old one (pending kernels keep their buffers alive).
     m.pool.Clear();
+    m.first_conv = m.bottleneck = m.output = Tensor<T>();
     m.argmax.clear();
     m.batch = input.n;
     m.height = input.h;
@@ -44,9 +45,12 @@ TensorView UNetEngine<T>::Forward(const TensorView& input, bool training) {
   bn_options.relu = true;
   const auto& down_channels = arch_.down_channels;
   size_t scratch_needed = 0;
-  // Inference frees an activation as soon as the next layer has read it.
-  auto release_if_inference = [&](const Tensor<T>& t) {
-    if (!training) m.pool.Release(t);
+  // Inference frees an activation as soon as the next layer has read it (and drops its own
+  // copy, so that the pool can free the buffer).
+  auto release_if_inference = [&](Tensor<T>& t) {
+    if (training) return;
+    m.pool.Release(t);
+    t = Tensor<T>();
   };
 
   auto conv = [&](const ConvLayer& c, const TensorView& x, const TensorView& out) {
@@ -108,6 +112,7 @@ TensorView UNetEngine<T>::Forward(const TensorView& input, bool training) {
       m.argmax[l] = DeviceBuffer<cl_uchar>(ctx_.rt().context(), argmax_count);
     MaxPool2x2Forward(ctx_, bn_out.view(), m.pooled[l].view(), m.Argmax(l));
     m.pool.Release(bn_out);
+    bn_out = Tensor<T>();
     m.down_conv1[l] = m.Acquire(down_channels[l], l);
     conv(block.conv1, m.pooled[l].view(), m.down_conv1[l].view());
     release_if_inference(m.pooled[l]);
@@ -119,7 +124,7 @@ TensorView UNetEngine<T>::Forward(const TensorView& input, bool training) {
     auto& block = m.up[i];
     const int level = levels - 2 - i;
     const int in = arch_.UpIn(i), cat = in + arch_.UpSkip(i);
-    const Tensor<T>& up_in = i == 0 ? m.bottleneck : m.up_out[i - 1];
+    Tensor<T>& up_in = i == 0 ? m.bottleneck : m.up_out[i - 1];
     m.up_bn[i] = m.Acquire(in, level + 1);
     batchnorm(block.bn, up_in.view(), m.up_bn[i].view());
     release_if_inference(up_in);

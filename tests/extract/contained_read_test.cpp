@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: MIT
 // io::CheckReadInChild (libness/src/io/contained_read): a read that returns or throws passes
 // (the caller's own read reports a throw); a read that dies by a signal or outlives its time is
-// an IoError naming the file; the calling process survives either way.
+// an IoError naming the file; the calling process survives either way. With a file on which
+// libhdf5 1.10 crashes (tests/extract/data/libhdf5_crash.h5, found by the hdf5 fuzz target, a
+// segmentation fault in H5F__accum_read under H5G__stab_lookup): the IMC-PT calibration reader
+// reports it.
 #include "libness/src/io/contained_read.hpp"
 
 #include <gmock/gmock.h>
@@ -10,10 +13,14 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <stdexcept>
 #include <thread>
 
 #include "ness/error.hpp"
+
+#include "libness/src/eval/pose/calibration_io.hpp"
+#include "tests/test_util.hpp"
 
 namespace ness {
 namespace {
@@ -59,6 +66,25 @@ TEST(CheckReadInChild, TheChildsWritesDoNotReachTheParent) {
   int value = 1;
   EXPECT_EQ(MessageOf([&value] { value = 2; }), "");
   EXPECT_EQ(value, 1);
+}
+
+// A copy of the crashing file in the test's scratch folder.
+std::filesystem::path CrashingFile(const std::string& name) {
+  const std::filesystem::path path = test::ScratchDir() / name;
+  std::filesystem::copy_file(test::SourceDir() + "/tests/extract/data/libhdf5_crash.h5",
+                             path,
+                             std::filesystem::copy_options::overwrite_existing);
+  return path;
+}
+
+TEST(LibHdf5Crash, ImcPtCalibrationReportsTheFile) {
+  const auto path = CrashingFile("calibration_00.h5");
+  try {
+    pose_internal::ReadImcPtCalibration(path.string());
+    FAIL() << "reading a calibration file libhdf5 crashes on succeeded";
+  } catch (const IoError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path.string() + ": IMC-PT calibration: damaged file"));
+  }
 }
 
 }  // namespace
