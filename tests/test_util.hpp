@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -26,6 +28,22 @@
 #include "host/runtime.hpp"
 
 namespace ness::test {
+
+// The one finite-difference gradient of the tests: the central difference
+// (f(point + h e_i) - f(point - h e_i)) / 2h, f mapping a whole vector to the scalar loss.
+template <typename F>
+double CentralDifference(F&& f, const std::vector<double>& point, size_t i, double h) {
+  auto plus = point, minus = point;
+  plus[i] += h;
+  minus[i] -= h;
+  return (f(plus) - f(minus)) / (2 * h);
+}
+
+// |fd - analytic| relative to the larger of the two and `floor` (gradients that are exactly 0,
+// such as biases feeding a BatchNorm, give finite differences of pure rounding noise).
+inline double RelativeGradientError(double fd, double analytic, double floor = 1e-4) {
+  return std::abs(fd - analytic) / std::max({std::abs(fd), std::abs(analytic), floor});
+}
 
 // FNV-1a of "Suite.Name", stable across runs and platforms.
 inline uint32_t TestSeed() {

@@ -32,16 +32,12 @@ constexpr double kNmseBackward = 1e-6;
 // Finite differences in double (central, h = 1e-6): mean abs asymmetry (docs/engine.md section 7).
 constexpr double kFiniteDifference = 1e-4;
 
-// The one gradient check of the tests: |central difference of f at `point` along coordinate i
-// (step h) - analytic|. f maps a whole vector to the scalar loss; average these errors and
-// compare with kFiniteDifference.
+// |CentralDifference of f at `point` along coordinate i (step h) - analytic|; average these
+// errors and compare with kFiniteDifference.
 template <typename F>
 double CentralDifferenceError(
     F&& f, const std::vector<double>& point, size_t i, double analytic, double h = 1e-6) {
-  auto plus = point, minus = point;
-  plus[i] += h;
-  minus[i] -= h;
-  return std::abs((f(plus) - f(minus)) / (2 * h) - analytic);
+  return std::abs(CentralDifference(f, point, i, h) - analytic);
 }
 
 // One tensor of a gradient check: the loss as a function of that tensor alone, the tensor's

@@ -92,14 +92,14 @@ TEST(UNetReferenceTest, GradientsMatchFiniteDifferences) {
   for (const auto& [name, g] : grads) {
     for (int s = 0; s < 3; ++s) {
       const size_t i = static_cast<size_t>(any(rng)) % g.size();
-      UNetReference plus(arch, w), minus(arch, w);
-      plus.params[name][i] += h;
-      minus.params[name][i] -= h;
-      Nchw unused;
-      const double fd = (LossOf(plus, prob, &unused) - LossOf(minus, prob, &unused)) / (2 * h);
-      // Floor 1e-4: biases feeding a BatchNorm have an exact zero gradient (FD noise ~1e-10).
-      const double scale = std::max({std::abs(fd), std::abs(g[i]), 1e-4});
-      EXPECT_LT(std::abs(fd - g[i]) / scale, 1e-5)
+      auto loss_of = [&, name = name](const std::vector<double>& tensor) {
+        UNetReference r(arch, w);
+        r.params[name] = tensor;
+        Nchw unused;
+        return LossOf(r, prob, &unused);
+      };
+      const double fd = test::CentralDifference(loss_of, ref.params.at(name), i, h);
+      EXPECT_LT(test::RelativeGradientError(fd, g[i]), 1e-5)
           << name << "[" << i << "] fd " << fd << " analytic " << g[i];
       ++checked;
     }

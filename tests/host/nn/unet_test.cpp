@@ -183,12 +183,8 @@ TEST(UNetEngineTest, DoubleEngineGradientsMatchFiniteDifferences) {
     const size_t off = engine.ParameterOffset(spec.name);
     for (int s = 0; s < 2; ++s) {
       const size_t i = rng() % g.size();
-      std::vector<double> plus = base, minus = base;
-      plus[off + i] += h;
-      minus[off + i] -= h;
-      const double fd = (loss_at(plus) - loss_at(minus)) / (2 * h);
-      const double scale = std::max({std::abs(fd), std::abs(double(g[i])), 1e-4});
-      EXPECT_LT(std::abs(fd - g[i]) / scale, 1e-5)
+      const double fd = test::CentralDifference(loss_at, base, off + i, h);
+      EXPECT_LT(test::RelativeGradientError(fd, g[i]), 1e-5)
           << spec.name << "[" << i << "] fd " << fd << " engine " << g[i];
       ++checked;
     }

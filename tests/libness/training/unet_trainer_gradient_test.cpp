@@ -57,9 +57,7 @@ TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
   const double h = 1e-5;
   for (const Probe& p : probes) {
     const size_t at = trainer.engine().ParameterOffset(p.name) + p.index;
-    auto loss_at = [&](double value) {
-      std::vector<double> q = params;
-      q[at] = value;
+    auto loss_at = [&](const std::vector<double>& q) {
       trainer.engine().SetParameterArray(q);
       BatchTargets t;
       const double loss = trainer.ComputeGradients(batch, seed, &t).loss;
@@ -67,10 +65,9 @@ TEST(UNetTrainerGradient, TrainingLossMatchesFiniteDifferences) {
       EXPECT_EQ(t.mask, base_targets.mask);
       return loss;
     };
-    const double fd = (loss_at(params[at] + h) - loss_at(params[at] - h)) / (2 * h);
+    const double fd = test::CentralDifference(loss_at, params, at, h);
     const double g = grads.tensors.at(p.name).f32.at(p.index);  // float copy of a double
-    const double scale = std::max({std::abs(fd), std::abs(g), 1e-4});
-    EXPECT_LE(std::abs(fd - g) / scale, 2e-3)
+    EXPECT_LE(test::RelativeGradientError(fd, g), 2e-3)
         << p.name << "[" << p.index << "] fd " << fd << " engine " << g;
   }
   // The gradient is not trivially zero.
