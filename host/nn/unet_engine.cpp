@@ -205,13 +205,17 @@ void UNetEngine<T>::ReleaseActivations() {
   m.batch = m.height = m.width = 0;
 }
 
-// The members of this file for the engine's two element types.
+// The members of this file and the header's inline ones (the header declares the
+// instantiations extern) for the engine's two element types.
 #define NESS_UNET_ENGINE(T)                                                              \
   template UNetEngine<T>::UNetEngine(Runtime&, const UNetArch&, uint64_t, KernelTimer*); \
   template UNetEngine<T>::~UNetEngine();                                                 \
   template void UNetEngine<T>::Repack();                                                 \
   template UNetMemory UNetEngine<T>::memory() const;                                     \
-  template void UNetEngine<T>::ReleaseActivations();
+  template void UNetEngine<T>::ReleaseActivations();                                     \
+  template const UNetArch& UNetEngine<T>::arch() const;                                  \
+  template NnContext& UNetEngine<T>::context();                                          \
+  template long long UNetEngine<T>::adam_steps() const;
 NESS_UNET_ENGINE(float)
 NESS_UNET_ENGINE(double)
 #undef NESS_UNET_ENGINE
