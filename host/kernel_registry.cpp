@@ -84,6 +84,7 @@ KernelSource LoadKernelSource(const std::string& name, const std::string& kernel
   const std::string dir = EffectiveDir(kernel_dir);
   source.name = name;
   source.origin = dir.empty() ? "embedded" : dir;
+  source.text = kProgramPrelude;
   std::set<std::string> seen;
   Resolve(name, dir, &seen, &source.text);
   source.sha256 = Sha256Hex(source.text);

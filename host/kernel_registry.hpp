@@ -23,13 +23,21 @@ extern const int kNumEmbeddedKernelFiles;
 
 struct KernelSource {
   std::string name;    // the requested .cl file
-  std::string text;    // with includes resolved
+  std::string text;    // kProgramPrelude, then the file with includes resolved
   std::string sha256;  // of `text`
   std::string origin;  // "embedded" or the directory it was read from
 };
 
 // Names of every embedded program file (*.cl; *.clh headers excluded), sorted.
 std::vector<std::string> ListKernelPrograms();
+
+// The text every program starts with. Clang (PoCL's compiler, and most LLVM-based ones) warns on
+// targets without AVX-512 that the 16-wide vector arguments of its own builtins "change the ABI"
+// (-Wpsabi): about 270 such warnings on an AVX2 CPU, none of them about these kernels, whose
+// calls are all inlined (docs/engine.md section 7). Other compilers ignore an unknown pragma;
+// #line keeps the line numbers of build errors those of the file.
+inline constexpr const char* kProgramPrelude =
+    "#pragma clang diagnostic ignored \"-Wpsabi\"\n#line 1\n";
 
 // The text of one file, includes resolved. kernel_dir empty: $NESS_KERNEL_DIR if set, else the
 // embedded copy. Throws IoError naming the file when it does not exist or cannot be read.

@@ -68,8 +68,7 @@ cl::Program BuildFromSource(const cl::Context& context,
   NESS_CL_CHECK(status, "clCreateProgramWithSource", source.name);
   status = program.build(std::vector<cl::Device>{device}, options.c_str());
   if (status != CL_SUCCESS) {
-    std::string log;
-    program.getBuildInfo(device, CL_PROGRAM_BUILD_LOG, &log);
+    const std::string log = ProgramBuildLog(program, device);
     std::ostringstream message;
     message << "OpenCL error " << ClErrorName(status) << " (" << status
             << ") in clBuildProgram: kernel file " << source.name << " (" << source.origin
@@ -78,6 +77,12 @@ cl::Program BuildFromSource(const cl::Context& context,
     throw BuildError(message.str(), status, source.name, options, log);
   }
   return program;
+}
+
+std::string ProgramBuildLog(const cl::Program& program, const cl::Device& device) {
+  std::string log;
+  program.getBuildInfo(device, CL_PROGRAM_BUILD_LOG, &log);
+  return log;
 }
 
 ProgramCache::ProgramCache(std::string disk_dir) : disk_dir_(std::move(disk_dir)) {}

@@ -76,4 +76,7 @@ cl::Program BuildFromSource(const cl::Context& context,
                             const KernelSource& source,
                             const std::string& options);
 
+// The compiler's build log of `program` for `device` (warnings of a successful build too).
+std::string ProgramBuildLog(const cl::Program& program, const cl::Device& device);
+
 }  // namespace ness::host

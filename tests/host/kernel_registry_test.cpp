@@ -41,7 +41,7 @@ TEST(KernelRegistry, ResolvesIncludesOnceEach) {
   std::ofstream(dir / "a/main.cl")
       << "#include \"a/common.clh\"\n#include \"a/common.clh\"\nint x = ONE;\n";
   const auto source = LoadKernelSource("a/main.cl", dir.string());
-  EXPECT_EQ(source.text, "#define ONE 1\nint x = ONE;\n");
+  EXPECT_EQ(source.text, std::string(kProgramPrelude) + "#define ONE 1\nint x = ONE;\n");
   EXPECT_EQ(source.sha256, Sha256Hex(source.text));
 }
 
