@@ -70,6 +70,8 @@ std::vector<FoundDevice> EnumerateDevices() {
           static_cast<long long>(device.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>());
       f.info.max_alloc_bytes =
           static_cast<long long>(device.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>());
+      f.info.native_float_width =
+          static_cast<int>(device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>());
       found.push_back(std::move(f));
     }
   }

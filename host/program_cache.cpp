@@ -129,6 +129,13 @@ cl::Program ProgramCache::Get(const cl::Context& context,
     if (LoadFromDisk(context, device, key, path, options, &program)) {
       ++stats_.disk_hits;
     } else {
+      // The one line a first run shows while the compiler works (about a minute for all
+      // programs on a 2-core CPU); later runs load the cached binaries.
+      static std::atomic<bool> announced{false};
+      if (!announced.exchange(true)) {
+        Warn("building the OpenCL programs for " + DeviceName(device) + " (first use; cached in " +
+             disk_dir_ + ")");
+      }
       program = BuildFromSource(context, device, source, options);
       ++stats_.compiled;
       StoreToDisk(program, key, path);

@@ -50,7 +50,8 @@ TuneReport RunTune(const TuneOptions& options, const ProgressCallback& progress)
   auto rt = host::Runtime::Create(options.device, cache_dir);
   host::nn::TuneSearchOptions search;
   // The profile the engine would pick, ignoring earlier tuned tiles.
-  search.profile = host::nn::NnTiles::ForDevice(*rt, options.profile).profile;
+  search.profile = host::nn::NnProfileForDevice(rt->info(), options.profile);
+  search.isa = host::nn::NnIsaForDevice(rt->info());
   search.width = options.width;
   search.height = options.height;
   search.repeats = options.repeats;

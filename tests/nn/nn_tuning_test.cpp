@@ -1,14 +1,21 @@
 // SPDX-License-Identifier: MIT
 // host/launch/nn/nn_tuning.hpp: the tuned-tiles JSON store (round trip, several devices, bad
-// files ignored), NnTiles::ForDevice reading it next to the program cache, and a tiny search.
+// files ignored), NnTiles::ForDevice reading it next to the program cache, the per-ISA
+// defaults, the automatic first-use tune, and a tiny search (full and bit-exact).
 #include "host/launch/nn/nn_tuning.hpp"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <utility>
+#include <vector>
 
 #include "ness/error.hpp"
+#include "ness/progress.hpp"
 
 #include "tests/test_util.hpp"
 
@@ -89,7 +96,7 @@ TEST(TunedTiles, ForDeviceReadsTheFileNextToTheProgramCache) {
   ASSERT_TRUE(env == nullptr || *env == '\0') << "test needs NESS_NN_PROFILE unset";
   const auto dir = test::ScratchDir();
   auto rt = host::Runtime::Create(DeviceOptions{}, dir.string());
-  const NnProfile native = NnTiles::ForDevice(*rt).profile;
+  const NnProfile native = host::nn::NnProfileForDevice(rt->info());
   NnTiles tuned = NnTiles::ForProfile(native);
   tuned.conv_owb = 6;
   tuned.gpu_kc = 2;
@@ -100,10 +107,104 @@ TEST(TunedTiles, ForDeviceReadsTheFileNextToTheProgramCache) {
   // Forcing the other profile ignores tiles tuned for this one.
   const NnProfile other = native == NnProfile::kCpu ? NnProfile::kGpu : NnProfile::kCpu;
   got = NnTiles::ForDevice(*rt, host::nn::NnProfileName(other));
+  const auto isa = host::nn::NnIsaForDevice(rt->info());
   EXPECT_EQ(got.profile, other);
-  EXPECT_EQ(got.conv_owb, NnTiles().conv_owb);
-  // A runtime without disk cache reads nothing.
-  EXPECT_EQ(NnTiles::ForDevice(test::TestRuntime()).conv_owb, NnTiles().conv_owb);
+  EXPECT_EQ(got.conv_owb, NnTiles::ForProfile(other, isa).conv_owb);
+  // A runtime without disk cache reads nothing (and does not tune).
+  const NnTiles plain = NnTiles::ForDevice(test::TestRuntime());
+  EXPECT_EQ(plain.conv_owb, NnTiles::ForProfile(native, isa).conv_owb);
+  EXPECT_EQ(plain.wino_tiles, NnTiles::ForProfile(native, isa).wino_tiles);
+}
+
+TEST(NnIsa, ComesFromTheNativeVectorWidthOrTheEnvironment) {
+  using host::nn::NnIsa;
+  const char* env = std::getenv("NESS_NN_ISA");
+  ASSERT_TRUE(env == nullptr || *env == '\0') << "test needs NESS_NN_ISA unset";
+  DeviceInfo d = FakeDevice("A");
+  const std::pair<int, NnIsa> cases[] = {
+      {16, NnIsa::kAvx512}, {8, NnIsa::kAvx2}, {4, NnIsa::kGeneric}, {0, NnIsa::kGeneric}};
+  for (const auto& [width, isa] : cases) {
+    d.native_float_width = width;
+    EXPECT_EQ(host::nn::NnIsaForDevice(d), isa) << width;
+  }
+  ::setenv("NESS_NN_ISA", "AVX2", 1);
+  EXPECT_EQ(host::nn::NnIsaForDevice(d), NnIsa::kAvx2);
+  ::setenv("NESS_NN_ISA", "sse9", 1);
+  EXPECT_THROW(host::nn::NnIsaForDevice(d), InvalidArgument);
+  ::unsetenv("NESS_NN_ISA");
+  // The device itself reports a width (PoCL does).
+  EXPECT_GT(test::TestRuntime().info().native_float_width, 0);
+}
+
+TEST(NnIsa, EveryClassHasValidDefaultsOfItsOwn) {
+  using host::nn::NnIsa;
+  std::string error;
+  for (NnIsa isa : {NnIsa::kGeneric, NnIsa::kAvx2, NnIsa::kAvx512}) {
+    EXPECT_TRUE(NnTiles::ForProfile(NnProfile::kCpu, isa).Check(&error)) << error;
+    NnIsa parsed;
+    ASSERT_TRUE(host::nn::ParseNnIsa(host::nn::NnIsaName(isa), &parsed));
+    EXPECT_EQ(parsed, isa);
+  }
+  EXPECT_EQ(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kAvx512).wino_tiles, NnTiles().wino_tiles);
+  EXPECT_NE(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kAvx2).wino_tiles, NnTiles().wino_tiles);
+  EXPECT_NE(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kGeneric).conv_owb, NnTiles().conv_owb);
+}
+
+TEST(TuneSearch, BitExactRejectsTilesThatChangeTheArithmetic) {
+  // Winograd on the 16-channel layer (wino_min_channels 0) rounds differently from the direct
+  // kernel: within the tolerance of the full search, refused by the bit-exact one.
+  host::nn::TuneSearchOptions options;
+  options.width = 20;
+  options.height = 8;
+  options.repeats = 1;
+  auto refused = [&](const host::nn::TuneSearchResult& r) {
+    for (const std::string& line : r.log)
+      if (line.find("wino_min_channels=0") != std::string::npos &&
+          line.find("rejected") != std::string::npos)
+        return true;
+    return false;
+  };
+  EXPECT_FALSE(refused(host::nn::TuneConvTiles(test::TestRuntime(), options)));
+  options.bit_exact = true;
+  const auto exact = host::nn::TuneConvTiles(test::TestRuntime(), options);
+  EXPECT_TRUE(refused(exact));
+  EXPECT_EQ(exact.best.wino_min_channels, NnTiles().wino_min_channels);
+}
+
+TEST(AutoTune, RunsOnceOnFirstUseStoresItsWinnersAndCanBeTurnedOff) {
+  const char* env = std::getenv("NESS_NN_PROFILE");
+  ASSERT_TRUE(env == nullptr || *env == '\0') << "test needs NESS_NN_PROFILE unset";
+  std::vector<std::string> warnings;
+  SetWarningHandler([&](const std::string& line) { warnings.push_back(line); });
+  const auto dir = test::ScratchDir();
+  const std::string path = host::nn::TunedTilesPath(dir.string());
+  auto rt = host::Runtime::Create(DeviceOptions{}, dir.string());
+  ::setenv("NESS_TUNE", "off", 1);
+  const NnTiles off = NnTiles::ForDevice(*rt);
+  ::unsetenv("NESS_TUNE");
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_EQ(off.wino_tiles,
+            NnTiles::ForProfile(off.profile, host::nn::NnIsaForDevice(rt->info())).wino_tiles);
+
+  const NnTiles first = NnTiles::ForDevice(*rt);
+  ASSERT_TRUE(std::filesystem::exists(path));
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"source\": \"auto\""), std::string::npos) << text;
+  NnTiles stored;
+  ASSERT_TRUE(host::nn::LoadTunedTiles(path, rt->info(), &stored));
+  EXPECT_EQ(host::nn::SearchedTileValues(stored), host::nn::SearchedTileValues(first));
+  const auto tuning_notices = [&] {
+    return std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) {
+      return w.find("tuning the U-Net kernels") != std::string::npos;
+    });
+  };
+  EXPECT_EQ(tuning_notices(), 1);
+  // Later contexts read the stored tiles: no second tune.
+  const NnTiles again = NnTiles::ForDevice(*rt);
+  EXPECT_EQ(host::nn::SearchedTileValues(again), host::nn::SearchedTileValues(first));
+  EXPECT_EQ(tuning_notices(), 1);
+  SetWarningHandler({});
 }
 
 TEST(TuneSearch, FindsValidTilesOnATinyProblem) {

@@ -21,6 +21,9 @@ struct DeviceInfo {
   int compute_units = 0;
   long long global_memory_bytes = 0;
   long long max_alloc_bytes = 0;  // CL_DEVICE_MAX_MEM_ALLOC_SIZE: the largest single buffer
+  // CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT: floats in the widest native vector register (PoCL on
+  // x86: 16 with AVX-512, 8 with AVX2, 4 with SSE); 0 when the driver does not say.
+  int native_float_width = 0;
 };
 
 struct DeviceOptions {

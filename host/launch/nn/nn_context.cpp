@@ -27,18 +27,46 @@ bool ParseNnProfile(const std::string& text, NnProfile* profile) {
   return true;
 }
 
-NnTiles NnTiles::ForProfile(NnProfile profile) {
-  NnTiles tiles;
-  tiles.profile = profile;
-  if (profile == NnProfile::kGpu) {
-    // Many independent work-groups for the row split; the L2 chunk rule is a CPU rule.
-    tiles.bwdw_min_items = 1024;
-    tiles.bwdw_chunk_bytes = 0;
+const char* NnIsaName(NnIsa isa) {
+  switch (isa) {
+    case NnIsa::kAvx512:
+      return "avx512";
+    case NnIsa::kAvx2:
+      return "avx2";
+    case NnIsa::kGeneric:
+      break;
   }
-  return tiles;
+  return "generic";
 }
 
-NnTiles NnTiles::ForDevice(const Runtime& rt, const std::string& profile_override) {
+bool ParseNnIsa(const std::string& text, NnIsa* isa) {
+  std::string lower;
+  for (char ch : text) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (NnIsa candidate : {NnIsa::kGeneric, NnIsa::kAvx2, NnIsa::kAvx512}) {
+    if (lower == NnIsaName(candidate)) {
+      *isa = candidate;
+      return true;
+    }
+  }
+  return false;
+}
+
+NnIsa NnIsaForDevice(const DeviceInfo& device) {
+  const char* env = std::getenv("NESS_NN_ISA");
+  if (env != nullptr && *env != '\0') {
+    NnIsa isa;
+    if (!ParseNnIsa(env, &isa)) {
+      throw InvalidArgument(std::string("$NESS_NN_ISA is '") + env +
+                            "': expected 'generic', 'avx2' or 'avx512'");
+    }
+    return isa;
+  }
+  if (device.native_float_width >= 16) return NnIsa::kAvx512;
+  if (device.native_float_width == 8) return NnIsa::kAvx2;
+  return NnIsa::kGeneric;
+}
+
+NnProfile NnProfileForDevice(const DeviceInfo& device, const std::string& profile_override) {
   std::string text = profile_override;
   std::string source = "profile override";
   if (text.empty()) {
@@ -48,17 +76,54 @@ NnTiles NnTiles::ForDevice(const Runtime& rt, const std::string& profile_overrid
       source = "$NESS_NN_PROFILE";
     }
   }
-  NnProfile profile = rt.info().type == "GPU" ? NnProfile::kGpu : NnProfile::kCpu;
+  NnProfile profile = device.type == "GPU" ? NnProfile::kGpu : NnProfile::kCpu;
   if (!text.empty() && !ParseNnProfile(text, &profile)) {
     throw InvalidArgument(source + " is '" + text + "': expected 'cpu' or 'gpu'");
   }
-  // Tiles stored by `ness tune` for this device, when they are of the chosen profile.
-  NnTiles tuned;
-  if (LoadTunedTiles(TunedTilesPath(rt.cache().disk_dir()), rt.info(), &tuned) &&
-      tuned.profile == profile) {
-    return tuned;
+  return profile;
+}
+
+NnTiles NnTiles::ForProfile(NnProfile profile, NnIsa isa) {
+  NnTiles tiles;
+  tiles.profile = profile;
+  if (profile == NnProfile::kGpu) {
+    // Many independent work-groups for the row split; the L2 chunk rule is a CPU rule.
+    tiles.bwdw_min_items = 1024;
+    tiles.bwdw_chunk_bytes = 0;
+    return tiles;
   }
-  return ForProfile(profile);
+  // The member initialisers are AVX-512's. With 256-bit vectors (half a 16-channel block per
+  // register, half as many registers) `ness tune` on an AVX2 EPYC picks Winograd work-items of 4
+  // tiles and one block (docs/engine.md section 6). The generic class keeps every private
+  // array small.
+  if (isa == NnIsa::kAvx2) {
+    tiles.wino_tiles = 4;
+    tiles.wino_pairs = 0;
+  } else if (isa == NnIsa::kGeneric) {
+    tiles.conv_owb = 4;
+    tiles.wino_tiles = 2;
+    tiles.wino_pairs = 0;
+    tiles.wino_bwdw_tiles = 4;
+    tiles.convt_bwd_owb = 4;
+  }
+  return tiles;
+}
+
+NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
+  const NnProfile profile = NnProfileForDevice(rt.info(), profile_override);
+  // Tiles stored by `ness tune` (or an earlier automatic tune) for this device, when they are
+  // of the chosen profile.
+  const std::string path = TunedTilesPath(rt.cache().disk_dir());
+  NnTiles tuned;
+  if (LoadTunedTiles(path, rt.info(), &tuned) && tuned.profile == profile) return tuned;
+  const NnTiles defaults = ForProfile(profile, NnIsaForDevice(rt.info()));
+  const char* env = std::getenv("NESS_TUNE");
+  const bool auto_tune_off = env != nullptr && std::string(env) == "off";
+  // Only the device's own profile is tuned automatically: an override is an experiment.
+  const NnProfile native = rt.info().type == "GPU" ? NnProfile::kGpu : NnProfile::kCpu;
+  if (path.empty() || auto_tune_off || !profile_override.empty() || profile != native)
+    return defaults;
+  return AutoTuneTiles(rt, defaults, path);
 }
 
 bool NnTiles::Check(std::string* error) const {

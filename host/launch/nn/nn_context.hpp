@@ -26,7 +26,23 @@ const char* NnProfileName(NnProfile profile);  // "cpu" / "gpu"
 // "cpu" / "gpu" (case-insensitive) -> *profile; false for anything else.
 bool ParseNnProfile(const std::string& text, NnProfile* profile);
 
-// Tile sizes, passed to the kernels as -D options. Defaults are those of the CPU profile.
+// The CPU vector class the CPU profile's default tiles are chosen for, from the device's
+// native float vector width (docs/engine.md section 6): 16 lanes kAvx512, 8 lanes kAvx2 (any
+// 256-bit ISA), anything else kGeneric (small register tiles that never spill badly).
+enum class NnIsa { kGeneric, kAvx2, kAvx512 };
+const char* NnIsaName(NnIsa isa);  // "generic" / "avx2" / "avx512"
+// "generic" / "avx2" / "avx512" (case-insensitive) -> *isa; false for anything else.
+bool ParseNnIsa(const std::string& text, NnIsa* isa);
+// $NESS_NN_ISA when set and not empty (throws InvalidArgument for an unknown value), else by
+// device.native_float_width.
+NnIsa NnIsaForDevice(const DeviceInfo& device);
+// `profile_override` ("cpu" / "gpu") if not empty, else $NESS_NN_PROFILE if set and not empty,
+// else kGpu for GPU devices and kCpu otherwise. Throws InvalidArgument for an unknown value,
+// naming where it came from.
+NnProfile NnProfileForDevice(const DeviceInfo& device, const std::string& profile_override = "");
+
+// Tile sizes, passed to the kernels as -D options. The member initialisers are the CPU
+// profile's defaults for AVX-512 (where they were tuned); ForProfile gives those of every class.
 struct NnTiles {
   NnProfile profile = NnProfile::kCpu;
   int conv_owb = 16;  // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
@@ -68,14 +84,15 @@ struct NnTiles {
   int gpu_bwdw_spx = 4;
   int gpu_bwdw_kc = 4;  // 1, 2, 4, 8 or 16
 
-  // The defaults of a profile.
-  static NnTiles ForProfile(NnProfile profile);
-  // The profile for the device: `profile_override` ("cpu" / "gpu") if not empty, else
-  // $NESS_NN_PROFILE if set and not empty, else kGpu for GPU devices and kCpu otherwise.
-  // Then the tiles `ness tune` stored for this device next to the program cache
-  // (nn_tuning.hpp) if they are of that profile, else the profile's defaults. Throws
-  // InvalidArgument for an unknown override (naming where it came from).
-  static NnTiles ForDevice(const Runtime& rt, const std::string& profile_override = "");
+  // The defaults of a profile; `isa` picks the CPU profile's register tiles (ignored by kGpu).
+  static NnTiles ForProfile(NnProfile profile, NnIsa isa = NnIsa::kAvx512);
+  // The tiles for the device: the profile of NnProfileForDevice, then the tiles stored for
+  // this device next to the program cache (nn_tuning.hpp: by `ness tune` or an earlier automatic
+  // tune) if they are of that profile. Without stored tiles, and unless a profile override is
+  // given, the disk cache is off or $NESS_TUNE is "off", a quick automatic tune runs once
+  // (AutoTuneTiles) and stores its winners; otherwise the defaults of the profile and the
+  // device's NnIsa.
+  static NnTiles ForDevice(Runtime& rt, const std::string& profile_override = "");
   bool Check(std::string* error) const;
   // The -D options of the conv3x3 fwd/bwd-data and bwd-weights kernels for this profile.
   std::string ConvOptions() const;
@@ -95,6 +112,9 @@ class NnContext {
  public:
   explicit NnContext(Runtime& rt, KernelTimer* timer = nullptr)
       : rt_(rt), timer_(timer), tiles_(NnTiles::ForDevice(rt)) {}
+  // With given tiles (no lookup, no automatic tune); throws InvalidArgument when tiles.Check
+  // fails.
+  NnContext(Runtime& rt, const NnTiles& tiles) : rt_(rt), timer_(nullptr) { set_tiles(tiles); }
 
   Runtime& rt() { return rt_; }
   cl::CommandQueue& queue() { return rt_.queue(); }

@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -92,7 +95,7 @@ bool LoadTunedTiles(const std::string& path, const DeviceInfo& device, NnTiles* 
         !ParseNnProfile(entry["profile"].get<std::string>(), &profile)) {
       throw IoError(path + ": entry '" + it.key() + "' has no valid \"profile\"");
     }
-    NnTiles loaded = NnTiles::ForProfile(profile);
+    NnTiles loaded = NnTiles::ForProfile(profile, NnIsaForDevice(device));
     for (const Field& f : kFields) {
       if (!entry.contains(f.name)) continue;
       const auto& v = entry[f.name];
@@ -112,7 +115,10 @@ bool LoadTunedTiles(const std::string& path, const DeviceInfo& device, NnTiles* 
   }
 }
 
-void StoreTunedTiles(const std::string& path, const DeviceInfo& device, const NnTiles& tiles) {
+void StoreTunedTiles(const std::string& path,
+                     const DeviceInfo& device,
+                     const NnTiles& tiles,
+                     const std::string& source) {
   if (path.empty()) throw IoError("StoreTunedTiles: no path (is the program cache off?)");
   std::string error;
   if (!tiles.Check(&error)) throw InvalidArgument("StoreTunedTiles: " + error);
@@ -127,6 +133,7 @@ void StoreTunedTiles(const std::string& path, const DeviceInfo& device, const Nn
     doc["devices"] = nlohmann::json::object();
   nlohmann::json entry = nlohmann::json::object();
   entry["profile"] = NnProfileName(tiles.profile);
+  entry["source"] = source;
   for (const Field& f : kFields) entry[f.name] = tiles.*f.member;
   doc["devices"][TunedTilesKey(device)] = entry;
 
@@ -140,6 +147,10 @@ bool TuneSearchOptions::Check(std::string* error) const {
   }
   if (repeats < 1 || repeats > 100) {
     if (error) *error = "TuneSearchOptions: repeats must be in [1, 100]";
+    return false;
+  }
+  if (!(budget_seconds >= 0 && budget_seconds <= 86400)) {
+    if (error) *error = "TuneSearchOptions: budget_seconds must be in [0, 86400]";
     return false;
   }
   return true;
@@ -218,8 +229,16 @@ double RunOnce(NnContext& ctx,
   return ms;
 }
 
-bool Agrees(const Measured& got, const Measured& want) {
+// Outputs within 1e-4 of the reference's largest value, or (bit_exact) equal bit for bit.
+bool Agrees(const Measured& got, const Measured& want, bool bit_exact) {
   for (size_t i = 0; i < want.outputs.size(); ++i) {
+    if (bit_exact) {
+      if (std::memcmp(got.outputs[i].data(),
+                      want.outputs[i].data(),
+                      want.outputs[i].size() * sizeof(float)) != 0)
+        return false;
+      continue;
+    }
     double scale = 0, diff = 0;
     for (size_t e = 0; e < want.outputs[i].size(); ++e) {
       scale = std::max(scale, double(std::abs(want.outputs[i][e])));
@@ -352,9 +371,14 @@ TuneSearchResult TuneConvTiles(Runtime& rt,
   benches.emplace_back(rt, 16, 16, options.height, options.width, rng);
   benches.emplace_back(
       rt, 64, 64, std::max(1, options.height / 4), std::max(1, options.width / 4), rng);
-  NnContext ctx(rt);
-  const NnTiles defaults = NnTiles::ForProfile(options.profile);
-  ctx.set_tiles(defaults);
+  const NnTiles defaults = NnTiles::ForProfile(options.profile, options.isa);
+  NnContext ctx(rt, defaults);
+  const auto start = std::chrono::steady_clock::now();
+  auto over_budget = [&] {
+    return options.budget_seconds > 0 &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+               options.budget_seconds;
+  };
   for (Bench& b : benches) {
     Conv3x3PackForwardWeights(ctx, b.weights.span(), b.c, b.oc, b.wf.span());
     Conv3x3PackBackwardWeights(ctx, b.weights.span(), b.c, b.oc, b.wb.span());
@@ -363,6 +387,7 @@ TuneSearchResult TuneConvTiles(Runtime& rt,
   TuneSearchResult result;
   result.best = defaults;
   for (Stage stage : {kConv, kBwdWeights}) {
+    if (stage == kBwdWeights && options.conv_stage_only) break;
     const char* what = stage == kConv ? "fwd+bwd-data" : "bwd-weights";
     // Entry 0 is the current best (the defaults at first). Each one runs once to build, warm
     // up and check its outputs; then all are timed round-robin, `repeats` rounds, keeping each
@@ -375,6 +400,11 @@ TuneSearchResult TuneConvTiles(Runtime& rt,
     std::vector<double> best_ms(list.size(), std::numeric_limits<double>::infinity());
     std::vector<bool> ok(list.size(), true);
     for (size_t i = 0; i < list.size(); ++i) {
+      if (i > 0 && over_budget()) {  // the rest are not built: out of time
+        ok.resize(i);
+        list.resize(i);
+        break;
+      }
       if (i > 0) ++result.candidates;
       try {
         ctx.set_tiles(list[i]);
@@ -382,7 +412,7 @@ TuneSearchResult TuneConvTiles(Runtime& rt,
         RunOnce(ctx, benches, stage, &m.outputs);
         if (i == 0) {
           reference[0] = m;
-        } else if (!Agrees(m, reference[0])) {
+        } else if (!Agrees(m, reference[0], options.bit_exact)) {
           ok[i] = false;
           ++result.rejected;
           say(result,
@@ -418,6 +448,33 @@ TuneSearchResult TuneConvTiles(Runtime& rt,
     result.best = list[win];
   }
   return result;
+}
+
+NnTiles AutoTuneTiles(Runtime& rt, const NnTiles& defaults, const std::string& path) {
+  static std::mutex mutex;
+  static std::set<std::string> tried;  // device keys tuned (or failed) in this process
+  std::lock_guard<std::mutex> lock(mutex);
+  const DeviceInfo& device = rt.info();
+  NnTiles stored;
+  if (LoadTunedTiles(path, device, &stored) && stored.profile == defaults.profile) return stored;
+  if (!tried.insert(TunedTilesKey(device)).second) return defaults;
+  try {
+    Warn("tuning the U-Net kernels for " + device.name +
+         " (once, a few seconds; NESS_TUNE=off skips it, `ness tune` searches longer)");
+    TuneSearchOptions options;
+    options.profile = defaults.profile;
+    options.isa = NnIsaForDevice(device);
+    options.repeats = 2;
+    options.bit_exact = true;
+    options.conv_stage_only = true;
+    options.budget_seconds = 4;
+    const TuneSearchResult result = TuneConvTiles(rt, options);
+    StoreTunedTiles(path, device, result.best, "auto");
+    return result.best;
+  } catch (const std::exception& e) {
+    Warn(std::string("automatic tune failed, using the default tiles: ") + e.what());
+  }
+  return defaults;
 }
 
 }  // namespace ness::host::nn

@@ -26,8 +26,12 @@ std::string TunedTilesKey(const DeviceInfo& device);
 // The stored tiles of `device` into *tiles. False (tiles untouched) when the file or the entry
 // is missing, unreadable or invalid.
 bool LoadTunedTiles(const std::string& path, const DeviceInfo& device, NnTiles* tiles);
-// Adds or replaces the entry of `device`, keeping the others. Throws IoError naming the path.
-void StoreTunedTiles(const std::string& path, const DeviceInfo& device, const NnTiles& tiles);
+// Adds or replaces the entry of `device`, keeping the others; `source` ("ness tune" or "auto")
+// is stored with it. Throws IoError naming the path.
+void StoreTunedTiles(const std::string& path,
+                     const DeviceInfo& device,
+                     const NnTiles& tiles,
+                     const std::string& source = "ness tune");
 
 // "name=value" of every tile size the search varies for tiles.profile, fwd/bwd-data stage
 // first (what `ness tune` reports as the winners).
@@ -35,9 +39,20 @@ std::vector<std::string> SearchedTileValues(const NnTiles& tiles);
 
 struct TuneSearchOptions {
   NnProfile profile = NnProfile::kCpu;
+  NnIsa isa = NnIsa::kAvx512;  // the CPU class whose defaults start the search
   int width = 320;  // full-resolution layer size; the second layer runs at width/4 x height/4
   int height = 240;
   int repeats = 3;  // best of this many timed runs per candidate
+  // Keep only candidates whose outputs equal the defaults' bit for bit (tiles that change only
+  // the work split, not the arithmetic), so that the winners never change a result.
+  bool bit_exact = false;
+  // Only the fwd/bwd-data stage (the tiles inference uses); the bwd-weights tiles stay the
+  // defaults. Those tiles decide how many outputs a work-item computes, never the order of a
+  // sum, so a bit-exact winner is bit-exact on every layer shape.
+  bool conv_stage_only = false;
+  // Seconds after which no further candidate is built and checked (the ones already built are
+  // still timed); 0: no limit. Building dominates on a fresh program cache.
+  double budget_seconds = 0;
   bool Check(std::string* error) const;
 };
 
@@ -58,5 +73,12 @@ struct TuneSearchResult {
 TuneSearchResult TuneConvTiles(Runtime& rt,
                                const TuneSearchOptions& options,
                                const std::function<void(const std::string&)>& progress = {});
+
+// The automatic first-use tune of NnTiles::ForDevice: once per process and device (guarded by a
+// mutex; the file is read again under it), a bit-exact search of the fwd/bwd-data stage from
+// `defaults` over the U-Net's layer shapes, bounded by a few seconds, whose winners are stored in
+// `path` with "source": "auto" (a later `ness tune` replaces them). One notice goes to Warn when it
+// starts. Any failure is a Warn and returns `defaults`; never throws.
+NnTiles AutoTuneTiles(Runtime& rt, const NnTiles& defaults, const std::string& path);
 
 }  // namespace ness::host::nn
