@@ -21,6 +21,11 @@ ness_add_test(NAME libness/matching_test SRCS libness/matching_test.cpp)
 add_test(NAME cli/devices_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ness_cli>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/devices_cli_test.cmake)
 set_tests_properties(cli/devices_cli_test PROPERTIES LABELS device)
+add_test(NAME cli/first_run_cli_test COMMAND ${CMAKE_COMMAND} -DNESS=$<TARGET_FILE:ness_cli>
+         -DIMAGE=${PROJECT_SOURCE_DIR}/data/images/building.jpg
+         -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli/first_run_cli_test
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/first_run_cli_test.cmake)
+set_tests_properties(cli/first_run_cli_test PROPERTIES LABELS device)
 # Hostile options and files for the commands other than `ness extract` (Debian's python3, which
 # has numpy).
 find_program(NESS_CLI_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
