@@ -360,6 +360,17 @@ void RunExtract(const ExtractArgs& args) {
       s.seconds,
       rate,
       writer_options.output.c_str());
+  // Where the time went (ExtractionTimes): decoding overlaps the device; `waiting` is the
+  // time the device sat idle for want of a decoded image.
+  std::printf(
+      "time: detect %.2f s, describe %.2f s, write %.2f s, waiting for decoded images %.2f s; "
+      "decode %.2f s on %d thread(s), overlapped\n",
+      s.times.detect,
+      s.times.describe,
+      s.times.write,
+      s.times.wait,
+      s.times.decode,
+      options.threads);
   std::fflush(stdout);
   if (!s.output_error.empty()) {
     const int left = s.total - s.written - s.skipped - s.failed;

@@ -25,8 +25,13 @@ namespace {
 
 struct Decoded {
   cv::Mat image;
-  std::string error;  // "<path>: reason" when decoding failed
+  std::string error;   // "<path>: reason" when decoding failed
+  double seconds = 0;  // spent reading and decoding it
 };
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 class DecodeQueue {
  public:
@@ -83,6 +88,7 @@ class DecodeQueue {
         index = next_++;
       }
       Decoded d;
+      const auto t0 = std::chrono::steady_clock::now();
       try {
         d.image = LoadImage(jobs_[index]->path, load_);
       } catch (const Error& e) {
@@ -90,6 +96,7 @@ class DecodeQueue {
       } catch (const std::exception& e) {
         d.error = jobs_[index]->path + ": " + e.what();
       }
+      d.seconds = SecondsSince(t0);
       {
         std::lock_guard<std::mutex> lock(mutex_);
         ready_[index] = std::move(d);
@@ -225,7 +232,10 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       report();
       continue;
     }
+    auto t0 = std::chrono::steady_clock::now();
     Decoded decoded = queue.Take(static_cast<size_t>(job_of[i]));
+    summary.times.wait += SecondsSince(t0);
+    summary.times.decode += decoded.seconds;
     if (!decoded.error.empty()) {
       fail(decoded.error);
       report();
@@ -233,7 +243,9 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
     }
     bool writing = false;  // an IoError while writing means the outputs cannot take more
     try {
+      t0 = std::chrono::steady_clock::now();
       Detection detection = callbacks.detect(decoded.image, keep_maps);
+      summary.times.detect += SecondsSince(t0);
       ImageFeatures features;
       features.name = entry.name;
       features.width = decoded.image.cols;
@@ -242,8 +254,11 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       for (const auto& k : features.keypoints) {
         if (!std::isnan(k.stability)) features.has_stability = true;
       }
+      t0 = std::chrono::steady_clock::now();
       if (callbacks.describe) callbacks.describe(decoded.image, &features);
+      summary.times.describe += SecondsSince(t0);
       writing = true;
+      t0 = std::chrono::steady_clock::now();
       if (keep_maps) {
         if (detection.score_map.empty()) {
           throw InvalidArgument("the detector returned no score map for --save-maps");
@@ -258,6 +273,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                  DrawKeypoints(decoded.image, features.keypoints));
       }
       writer.Write(features);
+      summary.times.write += SecondsSince(t0);
       ++summary.written;
       ++since_checkpoint;
       summary.keypoints += static_cast<long long>(features.keypoints.size());
@@ -276,7 +292,9 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       fail(entry.path + ": OpenCV error: " + e.what());
     }
     report();
+    t0 = std::chrono::steady_clock::now();
     maybe_checkpoint();  // a failing checkpoint (disk full) throws: the run cannot go on safely
+    summary.times.write += SecondsSince(t0);
   }
   summary.seconds = elapsed();
   return summary;

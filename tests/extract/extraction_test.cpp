@@ -8,10 +8,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "ness/error.hpp"
 
@@ -107,6 +109,31 @@ TEST(ExtractionTest, OrderAndResultsDoNotDependOnThreads) {
       }
     }
   }
+}
+
+TEST(ExtractionTest, TimesSplitTheRunIntoItsParts) {
+  // Callbacks that sleep known times: each part gets at least its sleeps; a detector slower than
+  // decoding leaves the calling thread (nearly) never waiting after the first image.
+  const fs::path dir = test::ScratchDir();
+  const auto images = MakeCollection(dir, 6);
+  ExtractionCallbacks cb;
+  cb.detect = [](const cv::Mat& m, bool keep) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(40));
+    return BrightestPixels(m, keep);
+  };
+  cb.describe = [](const cv::Mat&, ImageFeatures*) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  };
+  MemoryWriter writer;
+  const auto s = RunExtraction(images, writer, {}, cb);
+  ASSERT_EQ(s.written, 6);
+  EXPECT_GE(s.times.detect, 6 * 0.040);
+  EXPECT_GE(s.times.describe, 6 * 0.010);
+  EXPECT_LT(s.times.describe, s.times.detect);
+  EXPECT_GT(s.times.decode, 0);
+  EXPECT_GE(s.times.wait, 0);
+  EXPECT_GE(s.times.write, 0);
+  EXPECT_LE(s.times.wait + s.times.detect + s.times.describe + s.times.write, s.seconds);
 }
 
 TEST(ExtractionTest, ErrorsAreReportedAndTheRestIsProcessed) {

@@ -71,6 +71,18 @@ struct ExtractionCallbacks {
   const std::atomic<bool>* cancel = nullptr;
 };
 
+// Where a run's time went, in seconds. decode is summed over the decoder threads (it overlaps
+// the rest); the other parts run on the calling thread: wait is its time blocked on a decoded
+// image (0 when decoding keeps ahead of the device), detect, describe and write (score maps,
+// drawings, the writer and its checkpoints) are its work per image.
+struct ExtractionTimes {
+  double decode = 0;
+  double wait = 0;
+  double detect = 0;
+  double describe = 0;
+  double write = 0;
+};
+
 struct ExtractionSummary {
   int total = 0;    // entries given
   int written = 0;  // features written
@@ -83,6 +95,7 @@ struct ExtractionSummary {
   double seconds = 0;
   long long keypoints = 0;  // over the written images
   int checkpoints = 0;      // writer.Checkpoint() calls
+  ExtractionTimes times;
   std::vector<std::string> errors;
   // Temporary files of ended runs removed from the score-map and drawing folders.
   std::vector<std::string> stale_files_removed;
