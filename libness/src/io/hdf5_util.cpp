@@ -13,17 +13,22 @@ namespace ness::io {
 
 namespace {
 
-// Collects "a/b.jpg" for every group holding a `keypoints` dataset.
-herr_t CollectImageGroup(hid_t, const char* name, const H5O_info_t* info, void* data) {
+struct GroupsHolding {
+  std::string leaf;
+  std::set<std::string> groups;
+};
+
+// Collects "a/b.jpg" for every group holding a dataset named `leaf`.
+herr_t CollectGroup(hid_t, const char* name, const H5O_info_t* info, void* data) {
   if (info->type != H5O_TYPE_DATASET) return 0;
+  auto* out = static_cast<GroupsHolding*>(data);
   const std::string path = name;
-  const std::string leaf = "keypoints";
-  if (path == leaf) return 0;  // a dataset at the root is no image group
+  const std::string& leaf = out->leaf;
+  if (path == leaf) return 0;  // a dataset at the root is in no group
   if (path.size() > leaf.size() + 1 &&
       path.compare(path.size() - leaf.size(), leaf.size(), leaf) == 0 &&
       path[path.size() - leaf.size() - 1] == '/') {
-    static_cast<std::set<std::string>*>(data)->insert(
-        path.substr(0, path.size() - leaf.size() - 1));
+    out->groups.insert(path.substr(0, path.size() - leaf.size() - 1));
   }
   return 0;
 }
@@ -50,13 +55,20 @@ hid_t Hdf5NativeType(const std::string& descr) {
   return H5T_NATIVE_UINT8;
 }
 
-std::set<std::string> Hdf5ImageGroups(hid_t file, const std::string& path) {
-  std::set<std::string> names;
-  if (H5Ovisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, CollectImageGroup, &names) < 0) {
-    throw IoError(path +
-                  ": cannot list the images of the HDF5 file (a damaged file?): " + Hdf5Reason());
+std::set<std::string> Hdf5GroupsHolding(hid_t file,
+                                        const std::string& path,
+                                        const std::string& leaf,
+                                        const std::string& what) {
+  GroupsHolding found{leaf, {}};
+  if (H5Ovisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, CollectGroup, &found) < 0) {
+    throw IoError(path + ": cannot list the " + what +
+                  " of the HDF5 file (a damaged file?): " + Hdf5Reason());
   }
-  return names;
+  return found.groups;
+}
+
+std::set<std::string> Hdf5ImageGroups(hid_t file, const std::string& path) {
+  return Hdf5GroupsHolding(file, path, "keypoints", "images");
 }
 
 std::optional<std::string> ReadStringAttribute(hid_t object, const std::string& name) {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Small helpers on the HDF5 C API for the feature writer: dtypes, string attributes, the image
-// groups of a file, and the reason of the last HDF5 failure (its error stack, which HDF5 would
-// otherwise print to stderr). Internal to libness.
+// Small helpers on the HDF5 C API for the feature and matches files: dtypes, string attributes, the
+// image groups of a file, and the reason of the last HDF5 failure (its error stack, which HDF5
+// would otherwise print to stderr). Internal to libness.
 #pragma once
 
 #include <hdf5.h>
@@ -16,6 +16,12 @@ namespace ness::io {
 hid_t Hdf5FileType(const std::string& descr);
 hid_t Hdf5NativeType(const std::string& descr);
 
+// "a/b" for every group of `file` holding a dataset named `leaf` ("matches0"). Throws IoError
+// "<path>: cannot list the <what> of the HDF5 file ..." when the file cannot be walked.
+std::set<std::string> Hdf5GroupsHolding(hid_t file,
+                                        const std::string& path,
+                                        const std::string& leaf,
+                                        const std::string& what);
 // "a/b.jpg" for every group of `file` holding a `keypoints` dataset. Throws IoError naming
 // `path` when the file cannot be walked (a damaged object header or link table): a resumed
 // file must list every image it holds.
