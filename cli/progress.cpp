@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: MIT
-// Terminal progress bar / periodic progress lines for `ness extract`.
+// Terminal progress bar / periodic progress lines for `ness extract` and `ness match`.
 #include "cli/progress.hpp"
 
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "ness/error.hpp"
 
@@ -42,8 +43,13 @@ ProgressReporter::Mode ProgressReporter::ParseMode(const std::string& name) {
   throw InvalidArgument("unknown progress mode '" + name + "' (valid: auto, bar, lines, none)");
 }
 
-ProgressReporter::ProgressReporter(Mode mode, int total, double line_interval_s)
-    : mode_(mode), total_(total), interval_(line_interval_s) {
+ProgressReporter::ProgressReporter(
+    Mode mode, int total, double line_interval_s, std::string unit, std::string command)
+    : mode_(mode),
+      total_(total),
+      interval_(line_interval_s),
+      unit_(std::move(unit)),
+      command_(std::move(command)) {
   if (mode_ == Mode::kAuto) mode_ = ::isatty(STDERR_FILENO) ? Mode::kBar : Mode::kLines;
 }
 
@@ -58,15 +64,17 @@ std::string ProgressReporter::Text(int done, int failed, double seconds, bool ba
     head = "[" + std::string(static_cast<size_t>(filled), '#') +
            std::string(static_cast<size_t>(kWidth - filled), '.') + "] ";
   } else {
-    head = "ness extract: ";
+    head = command_ + ": ";
   }
   std::snprintf(buf,
                 sizeof(buf),
-                "%d/%d images%s, %.2f images/s, elapsed %s, ETA %s",
+                "%d/%d %s%s, %.2f %s/s, elapsed %s, ETA %s",
                 done,
                 total_,
+                unit_.c_str(),
                 failed ? (", " + std::to_string(failed) + " failed").c_str() : "",
                 rate,
+                unit_.c_str(),
                 Clock(seconds).c_str(),
                 Clock(eta).c_str());
   return head + buf;

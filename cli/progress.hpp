@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Progress of `ness extract` on stderr: a redrawn bar (done/total, images/s, ETA) when stderr
-// is a terminal, plain lines every few seconds otherwise. Error lines are printed between.
+// Progress of `ness extract` and `ness match` on stderr: a redrawn bar (done/total, items/s,
+// ETA) when stderr is a terminal, plain lines every few seconds otherwise. Error lines are
+// printed between.
 #pragma once
 
 #include <chrono>
@@ -17,7 +18,12 @@ ProgressCallback StderrProgress(bool quiet, const std::string& prefix = "");
 class ProgressReporter {
  public:
   enum class Mode { kAuto, kBar, kLines, kNone };
-  ProgressReporter(Mode mode, int total, double line_interval_s = 5.0);
+  // `unit` names what is counted ("images", "pairs"); `command` starts the plain lines.
+  ProgressReporter(Mode mode,
+                   int total,
+                   double line_interval_s = 5.0,
+                   std::string unit = "images",
+                   std::string command = "ness extract");
 
   // After each image: redraws the bar (at most 10 times a second) or prints a line when
   // line_interval_s passed since the last one.
@@ -35,6 +41,8 @@ class ProgressReporter {
   Mode mode_;
   int total_;
   double interval_;
+  std::string unit_;
+  std::string command_;
   double last_print_ = -1e9;
   bool bar_drawn_ = false;
 };
