@@ -1,0 +1,46 @@
+// SPDX-License-Identifier: MIT
+// Reads an hloc-layout features file (ness/feature_io.hpp, hdf5): the image groups, and per
+// image its `keypoints` N x 2 and `descriptors` D x N (any float or integer dtype, converted to
+// float). Not thread-safe (libhdf5 is not): one thread reads. Internal to libness.
+#pragma once
+
+#include <hdf5.h>
+
+#include <opencv2/core.hpp>
+#include <set>
+#include <string>
+
+#include "libness/src/io/hdf5_handle.hpp"
+
+namespace ness::io {
+
+struct StoredFeatures {
+  cv::Mat keypoints;    // N x 2 CV_32F (x, y), hloc's convention
+  cv::Mat descriptors;  // N x D CV_32F (transposed from the file's D x N)
+};
+
+class Hdf5FeatureReader {
+ public:
+  // Opens `path` read-only and lists its images, after the same listing ran in a child process
+  // (CheckReadInChild). Throws IoError naming the file.
+  explicit Hdf5FeatureReader(const std::string& path);
+
+  const std::string& path() const { return path_; }
+  // "a/b.jpg" per image group.
+  const std::set<std::string>& images() const { return images_; }
+
+  // The number of keypoints and the descriptor length D of `name` without reading them.
+  // Throws IoError "<path>: image '<name>' has no descriptors ..." when it has none, and for
+  // shapes other than keypoints N x 2 and descriptors D x N.
+  void DescriptorShape(const std::string& name, long long* num_keypoints, long long* dim) const;
+  // The keypoints and descriptors of `name`. Throws IoError as DescriptorShape, or when a read
+  // fails.
+  StoredFeatures Read(const std::string& name) const;
+
+ private:
+  std::string path_;
+  Hdf5Handle file_;
+  std::set<std::string> images_;
+};
+
+}  // namespace ness::io
