@@ -3,8 +3,9 @@
 # views of `ness make-benchmark homography` (exact homographies) extracted with shi-tomasi +
 # RootSIFT, matched and read back as hloc reads matches (tests/match/hloc_matches.py): the
 # layout and dtypes, a known answer (an image against itself and against a copy), matches that
-# agree with the true homography under --verify homography, the pair generators, thread
-# independence, resume without recomputation, Ctrl-C, and clear errors for bad inputs.
+# agree with the true homography under --verify homography, --mutual / --ratio and their
+# recorded settings, the pair generators, thread independence, resume without recomputation,
+# Ctrl-C, and clear errors for bad inputs (a damaged features file included).
 # Usage: match_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR (the harness:
 # tests/cli/cli_harness.py).
 import os
@@ -20,7 +21,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "cli"))
 sys.path.insert(0, HERE)
-from cli_harness import BUILDING, ENV, NESS, SCRATCH, check, error_of, fresh, run_ness, \
+from cli_harness import BUILDING, ENV, NESS, SCRATCH, SRC, check, error_of, fresh, run_ness, \
     run_tests  # noqa: E402
 from hloc_matches import get_features, get_matches, layout_problems, names_to_pair, \
     pair_groups  # noqa: E402
@@ -140,6 +141,29 @@ def test_viewpoint_matches_agree_with_the_homography():
         check((m >= 0).sum() >= 100, f"fundamental {key}: {(m >= 0).sum()} inliers")
 
 
+def test_mutual_and_ratio_options():
+    pairs = write_pairs("one_pair.txt", ["v/1.ppm v/2.ppm"])
+    key = names_to_pair("v/1.ppm", "v/2.ppm")
+    got = {}
+    for name, args in (("nn", ["--ratio", "none", "--no-mutual"]),
+                       ("mutual", ["--ratio", "none"]),
+                       ("ratio", ["--ratio", "0.8"])):
+        out = os.path.join(SCRATCH, f"rule_{name}.h5")
+        match("--pairs", pairs, "--output", out, *args)
+        got[name] = pair_groups(out)[key][0]
+        with h5py.File(out, "r") as f:
+            attrs = {k: v.decode() if isinstance(v, bytes) else str(v) for k, v in f.attrs.items()}
+        print(f"   {name}: {(got[name] >= 0).sum()} matches, settings {attrs}")
+        check(attrs.get("mutual") == ("off" if name == "nn" else "on") and
+              attrs.get("ratio") == ("0.8" if name == "ratio" else "none"),
+              f"{name}: the settings are recorded: {attrs}")
+    check(np.all(got["nn"] >= 0), "no mutual check, no ratio: every keypoint has its neighbour")
+    for strict, loose in (("mutual", "nn"), ("ratio", "mutual")):
+        kept = got[strict] >= 0
+        check(np.all(got[strict][kept] == got[loose][kept]) and
+              kept.sum() < (got[loose] >= 0).sum(), f"{strict} keeps a subset of {loose}")
+
+
 def test_exhaustive_and_sequential_pairs():
     out = os.path.join(SCRATCH, "exhaustive.h5")
     match("--exhaustive", "--output", out)
@@ -250,6 +274,12 @@ def test_bad_inputs_are_clear_errors():
     notes = write_pairs("not_hdf5.h5", ["not an hdf5 file"])
     p = run_ness(["match", "--features", notes, "--exhaustive", "--output", out], 1)
     check("not_hdf5.h5" in error_of(p), f"a non-HDF5 features file is named: {error_of(p)}")
+    # A damaged file (one that crashes libhdf5's group lookup in-process): an error naming it.
+    damaged = os.path.join(SCRATCH, "damaged.h5")
+    shutil.copy(os.path.join(SRC, "tests", "extract", "data", "libhdf5_crash.h5"), damaged)
+    p = run_ness(["match", "--features", damaged, "--pairs", write_pairs("ab.txt", ["a b"]),
+                  "--output", out], 1)
+    check(damaged in error_of(p), f"a damaged features file is named: {error_of(p)}")
     p = match("--exhaustive", "--output", FEATURES, expect=1)
     check("the output is the features file" in error_of(p), f"output = features: {error_of(p)}")
     p = match("--output", out, expect=1)
@@ -270,6 +300,7 @@ if __name__ == "__main__":
     run_tests("match_cli_test", [
         test_self_and_copy_known_answer,
         test_viewpoint_matches_agree_with_the_homography,
+        test_mutual_and_ratio_options,
         test_exhaustive_and_sequential_pairs,
         test_threads_give_identical_contents,
         test_resume_completes_without_recomputing,

@@ -3,7 +3,7 @@
 // written with the hdf5 FeatureWriter: hloc's pair key, the pairs file and its errors, the
 // exhaustive / sequential generators, option checks, a known answer (image 1 holds image 0's
 // descriptors permuted), hloc's dtypes read back with the HDF5 C API, repeated pairs, thread
-// independence and resume.
+// independence, checkpoints and resume.
 #include "ness/match_features.hpp"
 
 #include <gmock/gmock.h>
@@ -285,7 +285,11 @@ TEST(MatchFeaturesTest, ThreadCountDoesNotChangeTheOutputAndResumeSkipsStoredPai
   o.verify = GeometricVerification::kHomography;
   o.threads = 1;
   o.output = (dir / "one.h5").string();
-  EXPECT_EQ(MatchFeatures(pairs, o).written, 15);
+  o.checkpoint_seconds = 1e-9;  // a checkpoint after every batch but the last (8 pairs each)
+  const auto first = MatchFeatures(pairs, o);
+  EXPECT_EQ(first.written, 15);
+  EXPECT_EQ(first.checkpoints, 1);
+  o.checkpoint_seconds = 120;
   o.threads = 3;
   o.output = (dir / "three.h5").string();
   MatchFeatures(pairs, o);

@@ -13,8 +13,8 @@ namespace ness::io {
 
 namespace {
 
-// The dimensions of the dataset `name` of `group`; empty when it is absent. Throws IoError for
-// a dataset that is not numeric.
+// The dimensions of the dataset "<image>/<name>" of `file`; empty when it is absent. Throws
+// IoError for a dataset that is not numeric.
 std::vector<hsize_t> Dims(hid_t file,
                           const std::string& path,
                           const std::string& image,
@@ -61,9 +61,20 @@ Hdf5FeatureReader::Hdf5FeatureReader(const std::string& path) : path_(path) {
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw IoError(path + ": cannot read the features file (missing, or not an HDF5 file)");
   }
+  // The listing and the lookups of every image's datasets first run in a child process: a
+  // damaged file can crash libhdf5 (docs/reliability.md, Fuzzing).
   CheckReadInChild(path, "the features file", [&] {
     const Hdf5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-    if (file.valid()) Hdf5ImageGroups(file.get(), path);
+    if (!file.valid()) return;
+    for (const auto& image : Hdf5ImageGroups(file.get(), path)) {
+      for (const char* name : {"keypoints", "descriptors"}) {
+        try {
+          Dims(file.get(), path, image, name, nullptr);
+        } catch (const IoError&) {
+          // reported by the in-process read
+        }
+      }
+    }
   });
   file_ = Hdf5Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!file_.valid()) throw IoError(path + ": cannot open the features file: " + Hdf5Reason());

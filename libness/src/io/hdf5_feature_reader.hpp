@@ -21,8 +21,8 @@ struct StoredFeatures {
 
 class Hdf5FeatureReader {
  public:
-  // Opens `path` read-only and lists its images, after the same listing ran in a child process
-  // (CheckReadInChild). Throws IoError naming the file.
+  // Opens `path` read-only and lists its images, after the listing and the lookup of every
+  // image's datasets ran in a child process (CheckReadInChild). Throws IoError naming the file.
   explicit Hdf5FeatureReader(const std::string& path);
 
   const std::string& path() const { return path_; }
