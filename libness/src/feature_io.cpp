@@ -40,6 +40,11 @@ bool FeatureWriterOptions::Check(std::string* error) const {
     if (error) *error = "Invalid FeatureWriterOptions::output = ''. Violated constraint: non-empty";
     return false;
   }
+  std::string shard_error;
+  if (!shard.Check(&shard_error)) {
+    if (error) *error = "Invalid FeatureWriterOptions::shard: " + shard_error;
+    return false;
+  }
   return true;
 }
 

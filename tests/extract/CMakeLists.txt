@@ -12,6 +12,7 @@ set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
              "NESS_TEST_PYTHON=${NESS_TEST_PYTHON}")
 ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)
 ness_add_test(NAME extract/contained_read_test SRCS contained_read_test.cpp)
+ness_add_test(NAME extract/shard_test SRCS shard_test.cpp)
 
 # End to end: the ness binary on the bundled image, outputs read back with h5py / numpy.
 add_test(NAME extract/extract_cli_test

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ness/keypoint.hpp"
+#include "ness/shard.hpp"
 
 namespace ness {
 
@@ -61,7 +62,8 @@ struct ImageFeatures {
 //  npz:    a directory; "<output>/<name>.npz" per image with the hdf5 group's arrays (same
 //          shapes, dtypes and coordinate convention), stored uncompressed.
 //  colmap and npz record the settings in "<output>/ness_settings.json".
-// Every writer holds an advisory lock on "<output>.lock" (a second writer of the same output
+// Every writer holds an advisory lock on "<output>.lock" (per shard for colmap / npz, see
+// FeatureWriterOptions::shard; a second writer of the same output
 // is refused with IoError naming the holder's PID) and removes, when it starts, temporary
 // files of its output left by processes that no longer run (a run killed with SIGKILL).
 struct FeatureWriterOptions {
@@ -77,6 +79,12 @@ struct FeatureWriterOptions {
   // one side only differs too): with resume, else InvalidArgument naming the first differing
   // setting; colmap/npz also refuse other settings without resume (the folder would mix them).
   std::map<std::string, std::string> attributes;
+  // The shard of the collection this writer writes (ness/shard.hpp). hdf5: unused (each shard
+  // writes its own file, named by the caller with ShardedOutputPath). colmap / npz: every shard
+  // writes into the same folder, each under its own lock "<output>.<K>-of-<N>.lock", so that
+  // the shards of one folder run side by side (their images, and so their files, are
+  // disjoint; `attributes` must then not name the shard, the folder's settings file is shared).
+  ShardSpec shard;
 
   bool Check(std::string* error) const;
 };

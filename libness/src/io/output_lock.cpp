@@ -20,13 +20,14 @@
 
 namespace ness::io {
 
-std::string OutputLock::PathFor(const std::string& output) {
+std::string OutputLock::PathFor(const std::string& output, const std::string& tag) {
   std::string base = output;
   while (base.size() > 1 && base.back() == '/') base.pop_back();
-  return base + ".lock";
+  return base + tag + ".lock";
 }
 
-OutputLock::OutputLock(const std::string& output) : path_(PathFor(output)) {
+OutputLock::OutputLock(const std::string& output, const std::string& tag)
+    : path_(PathFor(output, tag)) {
   CreateParentDirectories(path_);
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);

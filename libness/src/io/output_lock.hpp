@@ -11,13 +11,14 @@ namespace ness::io {
 
 class OutputLock {
  public:
-  // "<output>.lock" (trailing '/' of a directory output dropped).
-  static std::string PathFor(const std::string& output);
+  // "<output><tag>.lock" (trailing '/' of a directory output dropped; `tag` tells apart
+  // writers of one output that may run side by side, the shards of a folder: ".1-of-3").
+  static std::string PathFor(const std::string& output, const std::string& tag = "");
 
   // Creates the lock file's folder when needed and takes the lock without waiting. Throws
   // IoError "<output> is being written by another process (pid N, lock file <path>); wait for
   // it to finish or choose another output" when another process (or writer) holds it.
-  explicit OutputLock(const std::string& output);
+  explicit OutputLock(const std::string& output, const std::string& tag = "");
   ~OutputLock();
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;

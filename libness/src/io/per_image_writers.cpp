@@ -2,8 +2,8 @@
 // Per-image-file writers: COLMAP feature-import text ("<dir>/<name>.txt") and NumPy
 // ("<dir>/<name>.npz"). Each file is written atomically, so an interrupted run leaves only
 // complete files behind; "<dir>/ness_settings.json" records the settings (checked by
-// --resume), "<dir>.lock" keeps a second writer out, and temporary files of ended runs are
-// removed.
+// --resume), "<dir>.lock" ("<dir>.<K>-of-<N>.lock" for a shard) keeps a second writer out, and
+// temporary files of ended runs are removed.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -41,7 +41,12 @@ class PerImageWriter : public FeatureWriter {
       throw IoError(out + ": exists and is not a directory (--format " + ToString(options_.format) +
                     " writes one file per image into a directory)");
     }
-    lock_ = std::make_unique<OutputLock>(out);
+    // One lock per shard: the shards of a folder write disjoint files side by side.
+    const ShardSpec& shard = options_.shard;
+    lock_ = std::make_unique<OutputLock>(
+        out,
+        shard.sharded() ? "." + std::to_string(shard.index) + "-of-" + std::to_string(shard.count)
+                        : "");
     stale_ = RemoveStaleTempFiles(out, true);
     // The settings the folder's files were made with: with --resume they must be this run's;
     // without it, files of other settings would stay beside the new ones, so that is refused
