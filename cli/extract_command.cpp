@@ -20,6 +20,7 @@
 #include "ness/feature_io.hpp"
 #include "ness/image_input.hpp"
 #include "ness/ness_model.hpp"
+#include "ness/shard.hpp"
 #include "ness/stability.hpp"
 #include "ness/version.hpp"
 
@@ -56,6 +57,7 @@ struct ExtractArgs {
   std::string subpixel_method = "newton";
   long long max_pixels = 0;
   std::string progress = "auto";
+  std::string shard;  // "K/N"; empty: every image
   std::vector<std::string> inputs;
   DeviceOptions device;
 };
@@ -165,6 +167,7 @@ void RunExtract(const ExtractArgs& args) {
     throw InvalidArgument("--max-pixels = " + std::to_string(args.max_pixels) +
                           " must be >= 0 (0: the device limit)");
   }
+  const ShardSpec shard = args.shard.empty() ? ShardSpec{} : ParseShard(args.shard, "--shard");
   const FeatureFormat format = ParseFeatureFormat(args.format);
   const DescriptorKind descriptor_kind = ParseDescriptorKind(
       args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
@@ -208,12 +211,27 @@ void RunExtract(const ExtractArgs& args) {
 
   ImageEnumerationOptions enumeration;
   enumeration.root = args.root;
-  const std::vector<ImageEntry> images = EnumerateImages(args.inputs, enumeration);
-  if (images.empty()) throw InvalidArgument("no images found in the inputs given");
+  const std::vector<ImageEntry> all_images = EnumerateImages(args.inputs, enumeration);
+  if (all_images.empty()) throw InvalidArgument("no images found in the inputs given");
+  // --shard K/N: the images whose name hashes to K (docs/extraction.md, section Sharding). An
+  // empty shard is no error: its (empty) output still tells `ness merge` the shard ran.
+  const std::vector<ImageEntry> images = SelectShard(all_images, shard);
+  if (shard.sharded()) {
+    std::fprintf(stderr,
+                 "ness extract: shard %s: %zu of the %zu image(s)\n",
+                 ToString(shard).c_str(),
+                 images.size(),
+                 all_images.size());
+  }
 
   FeatureWriterOptions writer_options;
   writer_options.format = format;
   writer_options.output = args.output.empty() ? DefaultOutput(format) : args.output;
+  // hdf5: one file per shard, "features.1-of-3.h5"; colmap / npz: the shards share the folder.
+  if (format == FeatureFormat::kHdf5) {
+    writer_options.output = ShardedOutputPath(writer_options.output, shard);
+  }
+  writer_options.shard = shard;
   writer_options.resume = args.resume;
   // The settings that shape the keypoints, recorded in the output and compared by --resume.
   const bool stability_detector =
@@ -241,6 +259,9 @@ void RunExtract(const ExtractArgs& args) {
     settings["stability_saliency_threshold"] =
         Decimal(detector_options.stability_saliency_threshold);
   }
+  // The shard of an hdf5 output (`ness merge` compares every other setting); a colmap / npz
+  // folder is shared by the shards, so its settings file cannot name one.
+  if (shard.sharded() && format == FeatureFormat::kHdf5) settings["shard"] = ToString(shard);
   if (args.with_stability || stability_detector) {
     settings["stability_num_homographies"] =
         std::to_string(detector_options.stability.num_homographies);
@@ -453,6 +474,11 @@ void RegisterExtractCommand(CLI::App& app) {
                 "refuse images with more pixels than this, >= 0 (default 0: the device limit)");
   c->add_option("--progress", args->progress, "auto|bar|lines|none (auto: bar on a terminal)")
       ->capture_default_str();
+  c->add_option("--shard",
+                args->shard,
+                "K/N: only the images whose name hashes to K of N (0 <= K < N); hdf5 writes "
+                "<output stem>.K-of-N.h5 (join them with `ness merge`), colmap / npz write "
+                "into the one folder (docs/extraction.md)");
   AddDeviceOptions(c, &args->device);
   c->add_option("inputs", args->inputs, "image files, directories and list files (.txt/.lst)")
       ->required();
