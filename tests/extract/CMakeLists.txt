@@ -13,6 +13,7 @@ set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
 ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)
 ness_add_test(NAME extract/contained_read_test SRCS contained_read_test.cpp)
 ness_add_test(NAME extract/shard_test SRCS shard_test.cpp)
+ness_add_test(NAME extract/feature_merge_test SRCS feature_merge_test.cpp LIBS hdf5::hdf5)
 
 # End to end: the ness binary on the bundled image, outputs read back with h5py / numpy.
 add_test(NAME extract/extract_cli_test
