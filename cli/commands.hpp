@@ -82,6 +82,8 @@ TunedParams ReadTunedParams(const std::string& path);
 void RegisterDevicesCommand(CLI::App& app);
 void RegisterSelfCheckCommand(CLI::App& app);
 void RegisterExtractCommand(CLI::App& app);
+// `ness merge` (cli/merge_command.cpp).
+void RegisterMergeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 // `ness eval homography`, `ness make-benchmark homography`, `ness report` (cli/eval_homography.cpp,
 // cli/make_benchmark_homography.cpp, cli/report_command.cpp).

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   ness::cli::RegisterDevicesCommand(app);
   ness::cli::RegisterSelfCheckCommand(app);
   ness::cli::RegisterExtractCommand(app);
+  ness::cli::RegisterMergeCommand(app);
   ness::cli::RegisterTrainCommand(app);
   ness::cli::RegisterEvalHomographyCommand(app);
   ness::cli::RegisterMakeBenchmarkHomographyCommand(app);

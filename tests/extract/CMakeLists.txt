@@ -29,6 +29,17 @@ if(NESS_ENABLE_ASAN)
                "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
 endif()
 
+# `ness extract --shard K/N` and `ness merge` end to end (shi-tomasi on small images).
+add_test(NAME extract/shard_cli_test
+         COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/shard_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/shard_scratch)
+set_tests_properties(extract/shard_cli_test PROPERTIES LABELS device TIMEOUT 600)
+if(NESS_ENABLE_ASAN)
+  # As extract/extract_cli_test.
+  set_property(TEST extract/shard_cli_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
+
 # Hostile inputs and options: clear errors (rc 1) instead of crashes, hangs or data loss.
 add_test(NAME extract/extract_reliability_cli_test
          COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/extract_reliability_cli_test.py
