@@ -207,6 +207,7 @@ void RunExtract(const ExtractArgs& args) {
   options.draw_dir = args.draw;
   options.checkpoint_images = args.checkpoint_every;
   options.checkpoint_seconds = args.checkpoint_seconds;
+  options.shared_output_folders = shard.sharded();
   util::ThrowIfInvalid(options);
 
   ImageEnumerationOptions enumeration;

@@ -102,9 +102,11 @@ bool ParseTempName(const std::string& filename, std::string* base, long* pid) {
   return true;
 }
 
-std::vector<std::string> RemoveStaleTempFiles(const std::string& dir,
-                                              bool recursive,
-                                              const std::string& base) {
+std::vector<std::string> RemoveStaleTempFiles(
+    const std::string& dir,
+    bool recursive,
+    const std::string& base,
+    const std::function<bool(const std::string& relative)>& owned) {
   std::vector<std::string> removed;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return removed;
@@ -115,6 +117,10 @@ std::vector<std::string> RemoveStaleTempFiles(const std::string& dir,
     long pid = 0;
     if (!ParseTempName(e.path().filename().string(), &name_base, &pid)) return;
     if (!base.empty() && name_base != base) return;
+    if (owned) {
+      const fs::path relative = e.path().parent_path().lexically_relative(dir) / name_base;
+      if (!owned(relative.lexically_normal().generic_string())) return;
+    }
     // kill(pid, 0) fails with ESRCH only when no such process exists.
     if (pid <= 0 || pid == ::getpid() || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH)
       return;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,9 +36,14 @@ bool ParseTempName(const std::string& filename, std::string* base, long* pid);
 
 // Removes the temporary files in `dir` (and below, when recursive) whose writer process no
 // longer runs (its PID is gone), such as those of a run killed with SIGKILL; with `base`
-// non-empty only those of "<base>.tmp.*". Returns the paths removed. Never throws.
-std::vector<std::string> RemoveStaleTempFiles(const std::string& dir,
-                                              bool recursive,
-                                              const std::string& base = "");
+// non-empty only those of "<base>.tmp.*"; with `owned` set only those whose file-to-be, as a
+// '/'-separated path relative to `dir` ("sub/a.jpg.npz"), it accepts (a writer sharing the
+// folder with writers on other machines, whose PIDs mean nothing here, removes only its own).
+// Returns the paths removed. Never throws.
+std::vector<std::string> RemoveStaleTempFiles(
+    const std::string& dir,
+    bool recursive,
+    const std::string& base = "",
+    const std::function<bool(const std::string& relative)>& owned = {});
 
 }  // namespace ness::io

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <condition_variable>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <system_error>
 #include <thread>
 
@@ -181,9 +183,21 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       jobs.push_back(&e);
     }
   }
+  // Shared folders: only the files of this run's images, relative to their folder.
+  std::function<bool(const std::string&)> owned;
+  std::set<std::string> own_files;
+  if (options.shared_output_folders) {
+    for (const auto& e : images) {
+      if (e.name.empty()) continue;
+      own_files.insert(e.name + ".npy");
+      own_files.insert(e.name + ".ness.npy");
+      own_files.insert(std::filesystem::path(e.name).replace_extension(".png").generic_string());
+    }
+    owned = [&own_files](const std::string& relative) { return own_files.count(relative) > 0; };
+  }
   for (const std::string& dir : {options.save_maps_dir, options.draw_dir}) {
     if (dir.empty()) continue;
-    for (auto& f : io::RemoveStaleTempFiles(dir, true)) {
+    for (auto& f : io::RemoveStaleTempFiles(dir, true, "", owned)) {
       summary.stale_files_removed.push_back(std::move(f));
     }
   }

@@ -7,6 +7,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -194,6 +196,46 @@ TEST(ExtractionTest, SavesMapsAndDrawings) {
   EXPECT_EQ(drawn.rows, 9);
   EXPECT_EQ(writer.written[0].keypoints[0].x, 5.5f);
   EXPECT_EQ(writer.written[0].keypoints[0].y, 4.5f);
+}
+
+// The PID of a process that has ended (a child that exited at once).
+long EndedPid() {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return child;
+}
+
+TEST(ExtractionTest, ASharedFolderLosesOnlyTheRunsOwnStaleFiles) {
+  const fs::path dir = test::ScratchDir();
+  fs::create_directories(dir / "in" / "sub");
+  cv::imwrite((dir / "in" / "sub" / "x.pgm").string(), cv::Mat(9, 11, CV_8UC1, cv::Scalar(7)));
+  const auto images = EnumerateImages({(dir / "in").string()});
+  const std::string pid = std::to_string(EndedPid());
+  // Left by ended runs: of this run's image, and of an image another shard (on another
+  // machine, where the PID may be alive) writes.
+  const std::vector<fs::path> own = {dir / "maps" / "sub" / ("x.pgm.npy.tmp." + pid + ".0"),
+                                     dir / "draw" / "sub" / ("x.png.tmp." + pid + ".0")};
+  const std::vector<fs::path> other = {dir / "maps" / "sub" / ("y.pgm.npy.tmp." + pid + ".0"),
+                                       dir / "draw" / ("z.png.tmp." + pid + ".0")};
+  for (const auto& p : own) test::WriteFile(p, "x");
+  for (const auto& p : other) test::WriteFile(p, "x");
+  ExtractionOptions options;
+  options.save_maps_dir = (dir / "maps").string();
+  options.draw_dir = (dir / "draw").string();
+  options.shared_output_folders = true;
+  ExtractionCallbacks cb;
+  cb.detect = BrightestPixels;
+  MemoryWriter writer;
+  auto s = RunExtraction(images, writer, options, cb);
+  EXPECT_EQ(s.stale_files_removed.size(), 2u);
+  for (const auto& p : own) EXPECT_FALSE(fs::exists(p)) << p;
+  for (const auto& p : other) EXPECT_TRUE(fs::exists(p)) << p;
+  options.shared_output_folders = false;  // a folder of its own: every stale file goes
+  s = RunExtraction(images, writer, options, cb);
+  EXPECT_EQ(s.stale_files_removed.size(), 2u);
+  for (const auto& p : other) EXPECT_FALSE(fs::exists(p)) << p;
 }
 
 // The InvalidArgument message of RunExtraction, or "" when it runs.

@@ -7,6 +7,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -135,6 +137,34 @@ TEST(ShardTest, PerImageWritersOfOneFolderLockPerShard) {
   options.shard = {2, 2};
   EXPECT_THAT(test::ErrorOf<InvalidArgument>([&] { FeatureWriter::Create(options); }),
               HasSubstr("FeatureWriterOptions::shard"));
+}
+
+TEST(ShardTest, APerImageShardRemovesOnlyItsOwnStaleFiles) {
+  const fs::path dir = test::ScratchDir();
+  const pid_t child = ::fork();  // a process that has ended: its temporary files are stale
+  if (child == 0) ::_exit(0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  const std::string tmp = ".tmp." + std::to_string(child) + ".0";
+  ASSERT_EQ(ShardOf("a.jpg", 3), 2);
+  ASSERT_EQ(ShardOf("sub/B.JPG", 3), 0);
+  ASSERT_EQ(ShardOf("sub/noise.ppm", 3), 1);
+  const fs::path npz = dir / "npz";
+  for (const std::string name : {"a.jpg", "sub/B.JPG", "sub/noise.ppm"}) {
+    test::WriteFile(npz / (name + ".npz" + tmp), "x");
+  }
+  FeatureWriterOptions options;
+  options.format = FeatureFormat::kNpz;
+  options.output = npz.string();
+  options.shard = {0, 3};
+  // Shards 1 and 2 may be running on other machines, where that PID means another process.
+  EXPECT_EQ(FeatureWriter::Create(options)->stale_files_removed(),
+            std::vector<std::string>{(npz / "sub" / ("B.JPG.npz" + tmp)).string()});
+  EXPECT_TRUE(fs::exists(npz / ("a.jpg.npz" + tmp)));
+  EXPECT_TRUE(fs::exists(npz / "sub" / ("noise.ppm.npz" + tmp)));
+  options.shard = {};  // unsharded: the folder is its own, every stale file goes
+  EXPECT_EQ(FeatureWriter::Create(options)->stale_files_removed().size(), 2u);
+  EXPECT_FALSE(fs::exists(npz / ("a.jpg.npz" + tmp)));
 }
 
 }  // namespace

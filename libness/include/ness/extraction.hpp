@@ -46,6 +46,11 @@ struct ExtractionOptions {
   // checkpoints cost at most about 5 % of the run however large the output grows.
   int checkpoint_images = 500;
   double checkpoint_seconds = 120;
+  // The run is one shard of a collection (ness/shard.hpp) whose other shards may write into the
+  // same save_maps_dir / draw_dir, from other machines: of the temporary files left there by
+  // ended runs, only those of this run's images are removed (another machine's PIDs mean
+  // nothing here). Otherwise every one whose process is gone.
+  bool shared_output_folders = false;
 
   bool Check(std::string* error) const;
 };

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -47,7 +48,20 @@ class PerImageWriter : public FeatureWriter {
         out,
         shard.sharded() ? "." + std::to_string(shard.index) + "-of-" + std::to_string(shard.count)
                         : "");
-    stale_ = RemoveStaleTempFiles(out, true);
+    // A shard removes only the temporary files of its own images: the folder's other shards may
+    // run on other machines, whose PIDs mean nothing here (docs/extraction.md, Sharding).
+    std::function<bool(const std::string&)> owned;
+    if (shard.sharded()) {
+      owned = [this, shard](const std::string& relative) {
+        const bool feature_file =
+            relative.size() > suffix_.size() &&
+            relative.compare(relative.size() - suffix_.size(), suffix_.size(), suffix_) == 0;
+        const std::string name =
+            feature_file ? relative.substr(0, relative.size() - suffix_.size()) : relative;
+        return ShardOf(name, shard.count) == shard.index;
+      };
+    }
+    stale_ = RemoveStaleTempFiles(out, true, "", owned);
     // The settings the folder's files were made with: with --resume they must be this run's;
     // without it, files of other settings would stay beside the new ones, so that is refused
     // too (the folder is never emptied by us).
