@@ -229,7 +229,10 @@ void RunExtract(const ExtractArgs& args) {
   writer_options.format = format;
   writer_options.output = args.output.empty() ? DefaultOutput(format) : args.output;
   // hdf5: one file per shard, "features.1-of-3.h5"; colmap / npz: the shards share the folder.
-  if (format == FeatureFormat::kHdf5) {
+  // (A directory is left as it is, for the writer's "is a directory" error.)
+  std::error_code dir_ec;
+  if (format == FeatureFormat::kHdf5 &&
+      !std::filesystem::is_directory(writer_options.output, dir_ec)) {
     writer_options.output = ShardedOutputPath(writer_options.output, shard);
   }
   writer_options.shard = shard;

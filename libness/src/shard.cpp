@@ -97,8 +97,8 @@ std::vector<ImageEntry> SelectShard(const std::vector<ImageEntry>& images, const
 }
 
 std::string ShardedOutputPath(const std::string& output, const ShardSpec& shard) {
-  if (!shard.sharded()) return output;
   const std::filesystem::path path(output);
+  if (!shard.sharded() || path.filename().empty()) return output;
   const std::string tag = "." + std::to_string(shard.index) + "-of-" + std::to_string(shard.count);
   std::filesystem::path renamed = path.parent_path();
   renamed /= path.stem().string() + tag + path.extension().string();

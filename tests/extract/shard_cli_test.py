@@ -158,6 +158,9 @@ def test_bad_shards():
         e = error_of(p)
         check(f"--shard = '{value}': " in e and reason in e, f"--shard {value}: {e}")
     check(not glob.glob(os.path.join(os.path.dirname(out), "*")), "nothing written")
+    # An hdf5 --output that is a directory stays an error, sharded or not.
+    p = extract("--shard", "0/2", "-o", os.path.dirname(out), images, expect=1)
+    check("is a directory" in error_of(p), error_of(p))
 
 
 def test_merge_refusals():

@@ -105,6 +105,7 @@ TEST(ShardTest, OutputNamesCarryTheShardAndBack) {
   EXPECT_EQ(ShardedOutputPath("out/run.v2.h5", {0, 12}), "out/run.v2.0-of-12.h5");
   EXPECT_EQ(ShardedOutputPath("out/feats", {2, 3}), "out/feats.2-of-3");
   EXPECT_EQ(ShardedOutputPath("features.h5", {0, 1}), "features.h5");
+  EXPECT_EQ(ShardedOutputPath("out/", {1, 3}), "out/");
   for (const std::string path : {"features.1-of-3.h5", "out/run.v2.1-of-3.h5", "feats.1-of-3"}) {
     const auto s = ShardFromPath(path);
     ASSERT_TRUE(s.has_value()) << path;

@@ -46,7 +46,8 @@ int ShardOf(const std::string& name, int count);
 std::vector<ImageEntry> SelectShard(const std::vector<ImageEntry>& images, const ShardSpec& shard);
 
 // The output of one shard: "<stem>.<K>-of-<N><extension>" ("features.h5", 1/3 ->
-// "features.1-of-3.h5"; "out/feats" -> "out/feats.1-of-3"); unchanged when !shard.sharded().
+// "features.1-of-3.h5"; "out/feats" -> "out/feats.1-of-3"); unchanged when !shard.sharded()
+// or `output` names no file ("out/").
 std::string ShardedOutputPath(const std::string& output, const ShardSpec& shard);
 // The inverse on a file name: the shard a "<stem>.<K>-of-<N>.<ext>" path names, nullopt when
 // it names none (or an invalid one).
