@@ -4,7 +4,7 @@
 // an image in two inputs or nested in another's group, shards of other splits, a shard given
 // twice, missing shards and images in the wrong shard are refused; the output is never an
 // input and is replaced only by a complete merge; missing, non-HDF5, settings-less and damaged
-// inputs are errors naming the file.
+// inputs (one that crashes libhdf5's H5Ocopy among them) are errors naming the file.
 #include "ness/feature_merge.hpp"
 
 #include <gmock/gmock.h>
@@ -321,6 +321,19 @@ TEST(FeatureMergeTest, BadInputsAreErrorsNamingTheFile) {
   });
   EXPECT_THAT(m, HasSubstr((dir / "crash.h5").string() + ": "));
   EXPECT_EQ(test::ReadFile(dir / "m.h5"), "previous");
+  // A shard whose image groups libhdf5 1.10 crashes on when it copies them (H5Ocopy, in
+  // H5T_close_real under H5O_copy_header_map; a shard of this test with bytes changed at random,
+  // tests/extract/data/libhdf5_copy_crash.h5): its listing and settings read fine, the trial
+  // copy in the child process crashes, so the merge never makes that copy itself.
+  fs::copy_file(test::SourceDir() + "/tests/extract/data/libhdf5_copy_crash.h5",
+                dir / "copy_crash.0-of-3.h5");
+  test::ExpectIoErrorWith(
+      [&] { Merge({(dir / "copy_crash.0-of-3.h5").string()}, dir / "m.h5", true); },
+      {(dir / "copy_crash.0-of-3.h5").string() +
+           ": ness merge: damaged file: the reader crashed on it (signal 11",
+       "Segmentation fault"});
+  EXPECT_EQ(test::ReadFile(dir / "m.h5"), "previous");
+  EXPECT_EQ(TempFiles(dir), 0);
   // A complete merge replaces it.
   EXPECT_EQ(Merge(shards, dir / "m.h5").images, static_cast<long long>(kNames.size()));
   EXPECT_EQ(Read(dir / "m.h5").datasets.size(), kNames.size() * 5);

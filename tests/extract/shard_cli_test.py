@@ -206,6 +206,12 @@ def test_merge_refusals():
     shutil.copy(os.path.join(SRC, "tests", "extract", "data", "libhdf5_crash.h5"), crash)
     p = merge("-o", merged, s[0], crash, expect=1)
     check(error_of(p).startswith(f"ness: error: {crash}: "), error_of(p))
+    # One whose image groups crash libhdf5's H5Ocopy (tests/extract/feature_merge_test).
+    copy_crash = os.path.join(out, "copy_crash.h5")
+    shutil.copy(os.path.join(SRC, "tests", "extract", "data", "libhdf5_copy_crash.h5"), copy_crash)
+    p = merge("-o", merged, copy_crash, expect=1)
+    check(f"{copy_crash}: ness merge: damaged file: the reader crashed" in error_of(p),
+          error_of(p))
     p = merge("-o", merged, os.path.join(out, "absent.h5"), expect=1)
     check("absent.h5: no such file" in error_of(p), error_of(p))
 
