@@ -2,14 +2,16 @@
 // MergeFeatureFiles (ness/feature_merge.hpp): three shards written by the hdf5 writer merge into
 // the file one writer of every image makes (arrays, names, settings); inputs of other settings,
 // an image in two inputs or nested in another's group, shards of other splits, a shard given
-// twice, missing shards and images in the wrong shard are refused; the output is never an
-// input and is replaced only by a complete merge; missing, non-HDF5, settings-less and damaged
-// inputs (one that crashes libhdf5's H5Ocopy among them) are errors naming the file.
+// twice, missing shards, images in the wrong shard and a shard still being written are refused;
+// the output is never an input and is replaced only by a complete merge; missing, non-HDF5,
+// settings-less and damaged inputs (one that crashes libhdf5's H5Ocopy among them) are errors
+// naming the file.
 #include "ness/feature_merge.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <map>
@@ -287,6 +289,26 @@ TEST(FeatureMergeTest, ShardsMustBeOneCompleteSplit) {
   test::ExpectIoErrorWith(
       [&] { Merge({(dir / "r.2-of-3.h5").string()}, dir / "m.h5"); },
       {(dir / "r.2-of-3.h5").string(), "its name says shard 2/3", "records shard 0/3"});
+}
+
+TEST(FeatureMergeTest, AShardStillBeingWrittenIsRefused) {
+  const fs::path dir = test::ScratchDir();
+  const auto shards = WriteShards(dir);
+  FeatureWriterOptions options;
+  options.output = shards[1];
+  options.resume = true;
+  options.attributes = kSettings;
+  options.attributes["shard"] = "1/3";
+  {
+    auto running = FeatureWriter::Create(options);  // holds "<shard>.lock"
+    test::ExpectIoErrorWith([&] { Merge(shards, dir / "m.h5"); },
+                            {shards[1] + " is being written by another process (pid " +
+                                 std::to_string(::getpid()) + ", lock file " + shards[1] + ".lock)",
+                             "has finished"});
+    EXPECT_FALSE(fs::exists(dir / "m.h5"));
+  }
+  EXPECT_EQ(Merge(shards, dir / "m.h5").images, static_cast<long long>(kNames.size()));
+  EXPECT_FALSE(fs::exists(shards[1] + ".lock")) << "the probe left a lock file";
 }
 
 TEST(FeatureMergeTest, BadInputsAreErrorsNamingTheFile) {

@@ -45,7 +45,8 @@ struct FeatureMergeSummary {
 //    names listed, the first 10 and a count); shards of different N, a shard given twice, a
 //    missing shard (unless allow_missing_shards), an image in a shard its name does not hash
 //    to (ness/shard.hpp);
-//  - IoError naming the file: an input missing, unreadable, not HDF5, recording no settings
+//  - IoError naming the file: an input being written (by `ness extract`: its lock
+//    "<input>.lock" is held), missing, unreadable, not HDF5, recording no settings
 //    (not written by `ness extract`), or damaged (its reads run in a child process first, so
 //    that a crash of libhdf5 becomes this error: docs/reliability.md, section Fuzzing); the
 //    output cannot be written or is being written by another process (its lock

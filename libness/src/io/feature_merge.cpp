@@ -256,6 +256,12 @@ FeatureMergeSummary MergeFeatureFiles(const FeatureMergeOptions& options,
   std::vector<io::MergeInput> inputs;
   inputs.reserve(options.inputs.size());
   for (const auto& path : options.inputs) {
+    // A shard still being written holds only the images up to its last checkpoint.
+    if (const auto holder = io::OutputLock::Holder(path)) {
+      throw IoError(path + " is being written by another process (" + *holder + ", lock file " +
+                    io::OutputLock::PathFor(path) +
+                    "); merge when that run (a shard still running?) has finished");
+    }
     inputs.push_back(io::ReadMergeInput(path));
     if (progress) {
       const auto& in = inputs.back();

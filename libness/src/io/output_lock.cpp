@@ -65,6 +65,26 @@ OutputLock::OutputLock(const std::string& output, const std::string& tag)
   throw IoError(output + ": cannot lock " + path_ + " (it keeps being replaced)");
 }
 
+std::optional<std::string> OutputLock::Holder(const std::string& output, const std::string& tag) {
+  const std::string path = PathFor(output, tag);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return std::nullopt;  // no lock file: no writer
+  std::optional<std::string> holder;
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (errno == EWOULDBLOCK) {
+      char text[32] = {0};
+      const ssize_t n = ::pread(fd, text, sizeof text - 1, 0);
+      std::string pid = n > 0 ? std::string(text, static_cast<size_t>(n)) : "";
+      while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+      holder = pid.empty() ? std::string("pid unknown") : "pid " + pid;
+    }
+  } else {
+    ::flock(fd, LOCK_UN);
+  }
+  ::close(fd);
+  return holder;
+}
+
 OutputLock::~OutputLock() {
   if (fd_ < 0) return;
   ::unlink(path_.c_str());

@@ -5,6 +5,7 @@
 // holder's PID (for that message) and is removed on release. Internal to libness.
 #pragma once
 
+#include <optional>
 #include <string>
 
 namespace ness::io {
@@ -19,6 +20,9 @@ class OutputLock {
   // IoError "<output> is being written by another process (pid N, lock file <path>); wait for
   // it to finish or choose another output" when another process (or writer) holds it.
   explicit OutputLock(const std::string& output, const std::string& tag = "");
+  // Whether a writer holds the lock of `output` now (its lock file exists and is locked), without
+  // creating anything: "pid N" (or "pid unknown") of the holder, nullopt when none does.
+  static std::optional<std::string> Holder(const std::string& output, const std::string& tag = "");
   ~OutputLock();
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;
