@@ -12,6 +12,8 @@ set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
              "NESS_TEST_PYTHON=${NESS_TEST_PYTHON}")
 ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)
 ness_add_test(NAME extract/contained_read_test SRCS contained_read_test.cpp)
+ness_add_test(NAME extract/shard_test SRCS shard_test.cpp)
+ness_add_test(NAME extract/feature_merge_test SRCS feature_merge_test.cpp LIBS hdf5::hdf5)
 
 # End to end: the ness binary on the bundled image, outputs read back with h5py / numpy.
 add_test(NAME extract/extract_cli_test
@@ -24,6 +26,17 @@ if(NESS_ENABLE_ASAN)
   # 1. Address and UB checks stay on for the binary; leak checks of the same library code run in
   # extract/extraction_test and the other GoogleTest executables.
   set_property(TEST extract/extract_cli_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
+
+# `ness extract --shard K/N` and `ness merge` end to end (shi-tomasi on small images).
+add_test(NAME extract/shard_cli_test
+         COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/shard_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/shard_scratch)
+set_tests_properties(extract/shard_cli_test PROPERTIES LABELS device TIMEOUT 600)
+if(NESS_ENABLE_ASAN)
+  # As extract/extract_cli_test.
+  set_property(TEST extract/shard_cli_test APPEND PROPERTY ENVIRONMENT
                "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
 endif()
 

@@ -2,11 +2,12 @@
 // Per-image-file writers: COLMAP feature-import text ("<dir>/<name>.txt") and NumPy
 // ("<dir>/<name>.npz"). Each file is written atomically, so an interrupted run leaves only
 // complete files behind; "<dir>/ness_settings.json" records the settings (checked by
-// --resume), "<dir>.lock" keeps a second writer out, and temporary files of ended runs are
-// removed.
+// --resume), "<dir>.lock" ("<dir>.<K>-of-<N>.lock" for a shard) keeps a second writer out, and
+// temporary files of ended runs are removed.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -41,8 +42,26 @@ class PerImageWriter : public FeatureWriter {
       throw IoError(out + ": exists and is not a directory (--format " + ToString(options_.format) +
                     " writes one file per image into a directory)");
     }
-    lock_ = std::make_unique<OutputLock>(out);
-    stale_ = RemoveStaleTempFiles(out, true);
+    // One lock per shard: the shards of a folder write disjoint files side by side.
+    const ShardSpec& shard = options_.shard;
+    lock_ = std::make_unique<OutputLock>(
+        out,
+        shard.sharded() ? "." + std::to_string(shard.index) + "-of-" + std::to_string(shard.count)
+                        : "");
+    // A shard removes only the temporary files of its own images: the folder's other shards may
+    // run on other machines, whose PIDs mean nothing here (docs/extraction.md, Sharding).
+    std::function<bool(const std::string&)> owned;
+    if (shard.sharded()) {
+      owned = [this, shard](const std::string& relative) {
+        const bool feature_file =
+            relative.size() > suffix_.size() &&
+            relative.compare(relative.size() - suffix_.size(), suffix_.size(), suffix_) == 0;
+        const std::string name =
+            feature_file ? relative.substr(0, relative.size() - suffix_.size()) : relative;
+        return ShardOf(name, shard.count) == shard.index;
+      };
+    }
+    stale_ = RemoveStaleTempFiles(out, true, "", owned);
     // The settings the folder's files were made with: with --resume they must be this run's;
     // without it, files of other settings would stay beside the new ones, so that is refused
     // too (the folder is never emptied by us).
