@@ -2,7 +2,8 @@
 # The NeSS U-Net of docs/algorithm.md section 6 built in PyTorch with the authors' module structure
 # (so that state_dict names are exactly unet.down_layers.<i>..., unet.up_layers.<i>.up_conv...),
 # the masked keypoint loss of docs/algorithm.md section 7, and a dependency-free safetensors reader/writer (numpy).
-# Used by the C++ cross-check test and the benchmark comparison; never by the library.
+# Used by the C++ cross-check test, the benchmark comparison and the ONNX export
+# (scripts/export_onnx.py); never by the library.
 import json
 import os
 import struct
@@ -135,7 +136,8 @@ def write_safetensors(path, tensors):
 
 
 def load_net(path):
-    state = read_safetensors(path)
+    """A model or a `ness train` checkpoint (its "train.*" tensors are dropped, as NessModel does)."""
+    state = {k: v for k, v in read_safetensors(path).items() if not k.startswith("train.")}
     cin, down, up = arch_from_state(state)
     net = NessNet(cin, down, up)
     net.load_state_dict(state, strict=True)  # names and shapes must be PyTorch's own
