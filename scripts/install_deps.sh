@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages that ness needs to build, test and run its main command.
-# Idempotent: does nothing (and needs no root) when every package is already installed.
+# Installs the Debian 12 packages that ness needs to build, test and run its main command, then
+# the onnxruntime venv of the ONNX export test (scripts/setup_onnx_venv.sh, from PyPI: Debian 12
+# has no ONNX runtime). Idempotent: does nothing (and needs no root) when all are present.
 # Usage: scripts/install_deps.sh [--with-dev-tools]
 set -euo pipefail
 
@@ -15,6 +16,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-format
   python3-torch  # tests/python: the PyTorch cross-check of the U-Net (test-only)
+  python3-venv  # scripts/setup_onnx_venv.sh (the ONNX export test)
   clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer, ASan and UBSan of clang
 )
 if [[ "${1:-}" == "--with-dev-tools" ]]; then
@@ -28,8 +30,10 @@ for p in "${packages[@]}"; do
   fi
 done
 
+onnx_venv() { "$(dirname "$0")/setup_onnx_venv.sh"; }
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install_deps: all ${#packages[@]} packages present"
+  onnx_venv
   exit 0
 fi
 
@@ -46,4 +50,5 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+onnx_venv
 echo "install_deps: done"

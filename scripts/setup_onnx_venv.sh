@@ -6,7 +6,7 @@
 # graph; docs/engine.md, section on the ONNX export). About 200 MB.
 # Usage: scripts/setup_onnx_venv.sh [VENV_DIR]   (default: build/onnx-venv). Idempotent.
 set -euo pipefail
-venv="${1:-$(dirname "$0")/../build/onnx-venv}"
+venv="${1:-$(cd "$(dirname "$0")/.." && pwd)/build/onnx-venv}"
 check='import numpy, onnxruntime, openvino; print(f"onnxruntime {onnxruntime.__version__}, openvino {openvino.__version__}")'
 if [[ -x "$venv/bin/python" ]] && versions=$("$venv/bin/python" -c "$check" 2>/dev/null); then
   echo "setup_onnx_venv: $venv ready ($versions)"
