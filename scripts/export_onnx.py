@@ -58,14 +58,18 @@ def run_onnx(path, x, check_python):
     if check_python is None:
         try:
             import onnxruntime as ort
-            session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
-            return session.run(["ness"], {"image": x})[0], f"onnxruntime {ort.__version__}"
         except ImportError:
             venv = os.path.normpath(os.path.join(HERE, "..", "build", "onnx-venv", "bin", "python"))
             if not os.path.exists(venv):
                 return None, ("onnxruntime is not importable and build/onnx-venv does not exist "
                               "(scripts/setup_onnx_venv.sh)")
             check_python = venv
+        else:
+            try:
+                session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
+                return session.run(["ness"], {"image": x})[0], f"onnxruntime {ort.__version__}"
+            except Exception as e:  # onnxruntime raises its own exception types
+                sys.exit(f"export_onnx: onnxruntime cannot run the exported graph {path}: {e}")
     with tempfile.TemporaryDirectory() as d:
         src, dst = os.path.join(d, "x.npy"), os.path.join(d, "y.npy")
         np.save(src, x)
