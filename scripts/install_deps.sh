@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages that ness needs to build, test and run its main command, then
-# the onnxruntime venv of the ONNX export test (scripts/setup_onnx_venv.sh, from PyPI: Debian 12
-# has no ONNX runtime). Idempotent: does nothing (and needs no root) when all are present.
+# Installs the Debian 12 packages that ness needs to build, test and run its main command.
+# Idempotent: does nothing (and needs no root) when all are present.
 # Usage: scripts/install_deps.sh [--with-dev-tools]
 set -euo pipefail
 
@@ -30,10 +29,8 @@ for p in "${packages[@]}"; do
   fi
 done
 
-onnx_venv() { "$(dirname "$0")/setup_onnx_venv.sh"; }
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install_deps: all ${#packages[@]} packages present"
-  onnx_venv
   exit 0
 fi
 
@@ -50,5 +47,4 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
-onnx_venv
 echo "install_deps: done"

@@ -11,6 +11,8 @@ if [[ "${1:-}" == "--sanitizers" ]]; then mode=sanitizers; shift; fi
 [[ "${1:-}" == "--" ]] && shift
 
 scripts/install_deps.sh
+# The onnxruntime venv of tests/python/onnx_export_test (from PyPI: Debian 12 has no ONNX runtime).
+scripts/setup_onnx_venv.sh
 # Test data from Debian packages (graf1 -> graf3 of opencv-doc) for tests/eval.
 [[ -f data/debian/root/usr/share/doc/opencv-doc/examples/data/graf1.png ]] ||
   scripts/fetch_photos.sh --opencv-doc-only

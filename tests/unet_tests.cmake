@@ -15,7 +15,7 @@ ness_add_test(NAME libness/ness_model_test SRCS libness/ness_model_test.cpp ${UN
 ness_add_test(NAME libness/shipped_model_test SRCS libness/shipped_model_test.cpp LABELS device)
 # The ONNX export (docs/engine.md section 8) on graf1.png against the engine's map and PyTorch:
 # Debian's python3-torch exports, onnxruntime of NESS_ONNX_PYTHON runs the graph (Debian 12 has
-# no ONNX runtime; scripts/install_deps.sh makes build/onnx-venv with scripts/setup_onnx_venv.sh).
+# no ONNX runtime; scripts/run_tests.sh makes build/onnx-venv with scripts/setup_onnx_venv.sh).
 set(NESS_ONNX_PYTHON "${PROJECT_SOURCE_DIR}/build/onnx-venv/bin/python" CACHE FILEPATH
     "Python with onnxruntime for the ONNX export test")
 add_test(NAME python/onnx_export_test
