@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 # The ONNX export (scripts/export_onnx.py, docs/engine.md section 8) checked on a real photo:
 # the shipped model is exported with this interpreter (Debian's python3-torch), the graph is run
-# with onnxruntime from ONNX_PYTHON (Debian 12 has nothing that runs ONNX; scripts/install_deps.sh
+# with onnxruntime from ONNX_PYTHON (Debian 12 has nothing that runs ONNX; scripts/run_tests.sh
 # makes build/onnx-venv), and its NeSS map of graf1.png (Debian opencv-doc, decoded exactly by
 # tests/python/png_read.py, fed as NessModel feeds it) must match both the C++ engine's map
 # (`ness extract --save-maps`, the .ness.npy file) and the PyTorch module's: relative error
@@ -45,7 +45,7 @@ def main():
         sys.exit(f"FAIL: {photo} missing (scripts/fetch_photos.sh --opencv-doc-only fetches it)")
     if not os.access(onnx_python, os.X_OK):
         sys.exit(f"FAIL: {onnx_python}: no Python with onnxruntime (scripts/setup_onnx_venv.sh, "
-                 "which scripts/install_deps.sh runs, makes it)")
+                 "which scripts/run_tests.sh runs, makes it)")
     shutil.rmtree(scratch, ignore_errors=True)
     os.makedirs(scratch)
     onnx = os.path.join(scratch, "ness-st.onnx")
