@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 // `ness extract`: keypoints (and descriptors) for image files, directories and list files,
-// written as hloc HDF5, COLMAP text or npz; optional score maps and drawings; resumable.
-// Ctrl-C stops after the current image and commits what is done (rerun with --resume).
+// written as hloc HDF5, COLMAP text, a COLMAP database or npz; optional score maps and drawings;
+// resumable. Ctrl-C stops after the current image and commits what is done (rerun with --resume).
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -56,6 +58,9 @@ struct ExtractArgs {
   std::string subpixel_method = "newton";
   long long max_pixels = 0;
   std::string progress = "auto";
+  std::string camera_model;   // "" = ColmapCameraOptions' default
+  std::string camera_params;  // "f,cx,cy,..."; "" = from each image's size
+  bool single_camera = false;
   std::vector<std::string> inputs;
   DeviceOptions device;
 };
@@ -148,8 +153,52 @@ std::string DefaultOutput(FeatureFormat format) {
       return "features_colmap";
     case FeatureFormat::kNpz:
       return "features_npz";
+    case FeatureFormat::kColmapDb:
+      return "database.db";
   }
   return "features";
+}
+
+// --camera-params: comma-separated finite numbers.
+std::vector<double> ParseCameraParams(const std::string& text) {
+  std::vector<double> params;
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t comma = std::min(text.find(',', begin), text.size());
+    const std::string field = text.substr(begin, comma - begin);
+    char* end = nullptr;
+    const double v = std::strtod(field.c_str(), &end);
+    if (field.empty() || *end != '\0' || !std::isfinite(v)) {
+      throw InvalidArgument("--camera-params = '" + text + "': '" + field +
+                            "' is not a finite number (give 'f,cx,cy,...' in COLMAP's order)");
+    }
+    params.push_back(v);
+    begin = comma + 1;
+  }
+  return params;
+}
+
+// --camera-model, --camera-params, --single-camera (colmap-db only).
+ColmapCameraOptions CameraOptionsOf(const ExtractArgs& args, FeatureFormat format) {
+  ColmapCameraOptions camera;
+  const bool given =
+      !args.camera_model.empty() || !args.camera_params.empty() || args.single_camera;
+  if (format != FeatureFormat::kColmapDb) {
+    if (given) {
+      throw InvalidArgument(
+          "--camera-model, --camera-params and --single-camera apply to --format colmap-db only");
+    }
+    return camera;
+  }
+  if (!args.camera_model.empty()) camera.model = args.camera_model;
+  if (!args.camera_params.empty()) camera.params = ParseCameraParams(args.camera_params);
+  camera.single_camera = args.single_camera;
+  std::string error;
+  if (!camera.Check(&error)) {
+    throw InvalidArgument("--camera-model = '" + camera.model + "', --camera-params = '" +
+                          args.camera_params + "': " + error);
+  }
+  return camera;
 }
 
 void RunExtract(const ExtractArgs& args) {
@@ -166,14 +215,15 @@ void RunExtract(const ExtractArgs& args) {
                           " must be >= 0 (0: the device limit)");
   }
   const FeatureFormat format = ParseFeatureFormat(args.format);
-  const DescriptorKind descriptor_kind = ParseDescriptorKind(
-      args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
-                              : args.descriptor);
-  if (format == FeatureFormat::kColmap && descriptor_kind == DescriptorKind::kNone) {
-    throw InvalidArgument(
-        "--format colmap needs --descriptor sift or rootsift (COLMAP's feature importer reads "
-        "128-D uint8 descriptors)");
+  const bool colmap = format == FeatureFormat::kColmap || format == FeatureFormat::kColmapDb;
+  const DescriptorKind descriptor_kind =
+      ParseDescriptorKind(args.descriptor.empty() ? (colmap ? "sift" : "none") : args.descriptor);
+  if (colmap && descriptor_kind == DescriptorKind::kNone) {
+    throw InvalidArgument("--format " + ToString(format) +
+                          " needs --descriptor sift or rootsift (COLMAP reads 128-D uint8 "
+                          "descriptors)");
   }
+  const ColmapCameraOptions camera = CameraOptionsOf(args, format);
   DetectorOptions detector_options;
   detector_options.kind = ParseDetectorKind(args.detector);
   detector_options.num_keypoints = args.num_keypoints;
@@ -215,6 +265,7 @@ void RunExtract(const ExtractArgs& args) {
   writer_options.format = format;
   writer_options.output = args.output.empty() ? DefaultOutput(format) : args.output;
   writer_options.resume = args.resume;
+  writer_options.camera = camera;
   // The settings that shape the keypoints, recorded in the output and compared by --resume.
   const bool stability_detector =
       detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
@@ -240,6 +291,21 @@ void RunExtract(const ExtractArgs& args) {
   if (stability_detector) {
     settings["stability_saliency_threshold"] =
         Decimal(detector_options.stability_saliency_threshold);
+  }
+  if (format == FeatureFormat::kColmapDb) {
+    // The cameras are part of the database: --resume must make the same ones.
+    settings["camera_model"] = camera.model;
+    std::string params = "from the image size";
+    if (!camera.params.empty()) {
+      params.clear();
+      for (double p : camera.params) {
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%.17g", p);
+        params += (params.empty() ? "" : ",") + std::string(buf);
+      }
+    }
+    settings["camera_params"] = params;
+    settings["single_camera"] = camera.single_camera ? "on" : "off";
   }
   if (args.with_stability || stability_detector) {
     settings["stability_num_homographies"] =
@@ -410,16 +476,29 @@ void RegisterExtractCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--descriptor",
                 args->descriptor,
-                "none|sift|rootsift (default: sift for --format colmap, none otherwise)");
+                "none|sift|rootsift (default: sift for --format colmap / colmap-db, none "
+                "otherwise)");
   c->add_option("--descriptor-size",
                 args->descriptor_size,
                 "cv::KeyPoint::size for SIFT in pixels, in (0, 1024] (the patch is 6x this)")
       ->capture_default_str();
-  c->add_option("--format", args->format, "hdf5 (hloc layout)|colmap|npz")->capture_default_str();
+  c->add_option("--format",
+                args->format,
+                "hdf5 (hloc layout)|colmap (text files)|colmap-db (a COLMAP 3.8 database)|npz")
+      ->capture_default_str();
   c->add_option("--output,-o",
                 args->output,
-                "hdf5 file, or directory for colmap/npz (default: features.h5, "
-                "features_colmap/, features_npz/)");
+                "hdf5 or colmap-db file, or directory for colmap/npz (default: features.h5, "
+                "database.db, features_colmap/, features_npz/)");
+  c->add_option("--camera-model",
+                args->camera_model,
+                "colmap-db: SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV (default "
+                "SIMPLE_RADIAL)");
+  c->add_option("--camera-params",
+                args->camera_params,
+                "colmap-db: the model's parameters 'f,cx,cy,...' in COLMAP's order, pixels "
+                "(default: focal 1.2 x max(width, height), principal point at the centre)");
+  c->add_flag("--single-camera", args->single_camera, "colmap-db: one camera for all images");
   c->add_option("--root",
                 args->root,
                 "image names are paths relative to DIR; list files are read relative to it");

@@ -25,7 +25,7 @@ target_include_directories(ness PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ness
   PUBLIC opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d
   PRIVATE OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
-          nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG)
+          nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG SQLite::SQLite3)
 
 # ness_eval: the evaluation protocols, benchmark makers and reports over the core API.
 add_library(ness_eval SHARED ${NESS_EVAL_SOURCES})

@@ -12,6 +12,7 @@
 #include "base/io/atomic_file.hpp"
 #include "base/util/check_options.hpp"
 #include "base/util/enum_names.hpp"
+#include "libness/src/io/colmap_db.hpp"
 #include "libness/src/io/npy.hpp"
 #include "libness/src/io/writers.hpp"
 
@@ -23,6 +24,7 @@ constexpr util::EnumName<FeatureFormat> kFormatNames[] = {
     {FeatureFormat::kHdf5, "hdf5"},
     {FeatureFormat::kColmap, "colmap"},
     {FeatureFormat::kNpz, "npz"},
+    {FeatureFormat::kColmapDb, "colmap-db"},
 };
 
 }  // namespace
@@ -35,11 +37,38 @@ FeatureFormat ParseFeatureFormat(const std::string& name) {
                         "' (valid: " + util::NameList(kFormatNames) + ")");
 }
 
+bool ColmapCameraOptions::Check(std::string* error) const {
+  const int count = io::ColmapCameraParamCount(model);
+  if (count < 0) {
+    if (error) {
+      *error = "Invalid ColmapCameraOptions::model = '" + model +
+               "'. Violated constraint: one of " + io::ColmapCameraModelNames();
+    }
+    return false;
+  }
+  if (!params.empty() && static_cast<int>(params.size()) != count) {
+    if (error) {
+      *error = "Invalid ColmapCameraOptions::params: " + std::to_string(params.size()) +
+               " value(s) for " + model + ". Violated constraint: " + model + " takes " +
+               std::to_string(count) + " (" + io::ColmapCameraParamNames(model) + ")";
+    }
+    return false;
+  }
+  for (double p : params) {
+    if (!std::isfinite(p)) {
+      if (error) *error = "Invalid ColmapCameraOptions::params. Violated constraint: finite";
+      return false;
+    }
+  }
+  return true;
+}
+
 bool FeatureWriterOptions::Check(std::string* error) const {
   if (output.empty()) {
     if (error) *error = "Invalid FeatureWriterOptions::output = ''. Violated constraint: non-empty";
     return false;
   }
+  if (format == FeatureFormat::kColmapDb && !camera.Check(error)) return false;
   return true;
 }
 
@@ -52,6 +81,8 @@ std::unique_ptr<FeatureWriter> FeatureWriter::Create(const FeatureWriterOptions&
       return io::CreateColmapWriter(options);
     case FeatureFormat::kNpz:
       return io::CreateNpzWriter(options);
+    case FeatureFormat::kColmapDb:
+      return io::CreateColmapDbWriter(options);
   }
   throw InvalidArgument("unknown feature format");
 }

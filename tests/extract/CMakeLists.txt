@@ -10,6 +10,8 @@ ness_add_test(NAME extract/image_input_test SRCS image_input_test.cpp)
 ness_add_test(NAME extract/feature_io_test SRCS feature_io_test.cpp LIBS hdf5::hdf5)
 set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
              "NESS_TEST_PYTHON=${NESS_TEST_PYTHON}")
+ness_add_test(NAME extract/colmap_db_writer_test SRCS colmap_db_writer_test.cpp
+              LIBS SQLite::SQLite3)
 ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)
 ness_add_test(NAME extract/contained_read_test SRCS contained_read_test.cpp)
 

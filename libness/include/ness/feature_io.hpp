@@ -16,9 +16,9 @@
 
 namespace ness {
 
-enum class FeatureFormat { kHdf5, kColmap, kNpz };
+enum class FeatureFormat { kHdf5, kColmap, kNpz, kColmapDb };
 
-// "hdf5", "colmap", "npz".
+// "hdf5", "colmap", "npz", "colmap-db".
 std::string ToString(FeatureFormat format);
 // Inverse of ToString; throws InvalidArgument listing the valid names.
 FeatureFormat ParseFeatureFormat(const std::string& name);
@@ -60,10 +60,34 @@ struct ImageFeatures {
 //          Needs 128-D descriptors.
 //  npz:    a directory; "<output>/<name>.npz" per image with the hdf5 group's arrays (same
 //          shapes, dtypes and coordinate convention), stored uncompressed.
+//  colmap-db: one COLMAP database file (SQLite, COLMAP 3.8's schema; docs/matching.md, section
+//          "COLMAP database"): per image a row of `images` (name), `cameras` (see
+//          ColmapCameraOptions), `keypoints` N x 6 float32 (x, y, a11, a12, a21, a22: COLMAP's
+//          convention as the colmap format, the affine shape scale * identity, upright) and
+//          `descriptors` N x 128 uint8 (the colmap format's conversion). Written through a
+//          working copy "<output>.tmp.*" (a copy of <output> when resuming), checkpointed and
+//          committed as the hdf5 file; an existing <output> is replaced without resume. The
+//          settings are the rows of the table `ness_settings` (key, value).
 //  colmap and npz record the settings in "<output>/ness_settings.json".
 // Every writer holds an advisory lock on "<output>.lock" (a second writer of the same output
 // is refused with IoError naming the holder's PID) and removes, when it starts, temporary
 // files of its output left by processes that no longer run (a run killed with SIGKILL).
+// The cameras of the colmap-db format.
+struct ColmapCameraOptions {
+  // SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL or OPENCV (COLMAP's names).
+  std::string model = "SIMPLE_RADIAL";
+  // COLMAP's parameters of `model` in its order (SIMPLE_PINHOLE 3: f, cx, cy; PINHOLE 4: fx, fy,
+  // cx, cy; SIMPLE_RADIAL 4: f, cx, cy, k; RADIAL 5: f, cx, cy, k1, k2; OPENCV 8: fx, fy, cx,
+  // cy, k1, k2, p1, p2), pixels; finite. Empty: from each image's size as COLMAP's
+  // feature_extractor does (focal 1.2 * max(width, height), principal point at the centre, no
+  // distortion; prior_focal_length 0); given: prior_focal_length 1.
+  std::vector<double> params;
+  // One camera for every image (they must then have one size), else one per image.
+  bool single_camera = false;
+
+  bool Check(std::string* error) const;
+};
+
 struct FeatureWriterOptions {
   FeatureFormat format = FeatureFormat::kHdf5;
   std::string output;  // file (hdf5) or directory (colmap, npz)
@@ -77,6 +101,8 @@ struct FeatureWriterOptions {
   // one side only differs too): with resume, else InvalidArgument naming the first differing
   // setting; colmap/npz also refuse other settings without resume (the folder would mix them).
   std::map<std::string, std::string> attributes;
+  // colmap-db only.
+  ColmapCameraOptions camera;
 
   bool Check(std::string* error) const;
 };

@@ -19,6 +19,7 @@
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
+#include "libness/src/io/colmap_descriptors.hpp"
 #include "libness/src/io/feature_arrays.hpp"
 #include "libness/src/io/npz.hpp"
 #include "libness/src/io/output_lock.hpp"
@@ -151,34 +152,17 @@ class ColmapWriter : public PerImageWriter {
 
  private:
   std::vector<uint8_t> Encode(const ImageFeatures& f) const override {
+    const std::vector<uint8_t> descriptors = ColmapDescriptorBytes(f);
     const int n = static_cast<int>(f.keypoints.size());
-    if (f.descriptors.empty() || f.descriptors.cols != 128 || f.descriptors.rows != n ||
-        f.descriptors.type() != CV_32FC1) {
-      throw InvalidArgument("image '" + f.name +
-                            "': the COLMAP format needs N x 128 float descriptors (use "
-                            "--descriptor sift or rootsift)");
-    }
-    float scale;
-    if (f.descriptor_kind == "sift") {
-      scale = 1.0f;  // OpenCV SIFT already holds integers in [0, 255]
-    } else if (f.descriptor_kind == "rootsift") {
-      scale = 512.0f;  // COLMAP's FeatureDescriptorsToUnsignedByte factor
-    } else {
-      throw InvalidArgument("image '" + f.name + "': no uint8 conversion for descriptor kind '" +
-                            f.descriptor_kind + "' (COLMAP format supports sift, rootsift)");
-    }
     std::string out = std::to_string(n) + " 128\n";
     char buf[64];
     for (int i = 0; i < n; ++i) {
       const Keypoint& k = f.keypoints[static_cast<size_t>(i)];
       std::snprintf(buf, sizeof(buf), "%.9g %.9g %.9g 0", k.x, k.y, f.keypoint_scale);
       out += buf;
-      const float* d = f.descriptors.ptr<float>(i);
       for (int j = 0; j < 128; ++j) {
-        const float v = std::round(d[j] * scale);
-        const int u = std::isfinite(v) ? static_cast<int>(std::min(255.0f, std::max(0.0f, v))) : 0;
         out += ' ';
-        out += std::to_string(u);
+        out += std::to_string(descriptors[static_cast<size_t>(i) * 128 + j]);
       }
       out += '\n';
     }

@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: MIT
-// The three FeatureWriter implementations, created by FeatureWriter::Create. Internal.
+// The four FeatureWriter implementations, created by FeatureWriter::Create. Internal.
 #pragma once
 
 #include <memory>
 
 #include "ness/feature_io.hpp"
+
+#include "libness/src/io/colmap_db_writer.hpp"  // CreateColmapDbWriter
 
 namespace ness::io {
 
