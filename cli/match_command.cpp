@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `ness match`: matches the features of an hloc-layout HDF5 file (`ness extract`) for a pairs
-// file, all pairs or sequential pairs, and writes hloc's matches layout (docs/matching.md).
+// file, all pairs or sequential pairs, and writes hloc's matches layout; or those of a COLMAP
+// database (`ness extract --format colmap-db`) into its matches tables (docs/matching.md).
 // Resumable; Ctrl-C stops after the current batch of pairs and commits what is done.
 #include <atomic>
 #include <csignal>
@@ -22,6 +23,7 @@ namespace {
 
 struct MatchArgs {
   std::string features;
+  std::string database;
   std::string pairs;
   bool exhaustive = false;
   int sequential = 0;
@@ -68,16 +70,25 @@ std::vector<ImagePair> PairsOf(const MatchArgs& args) {
     throw InvalidArgument("give exactly one of --pairs FILE, --exhaustive, --sequential N");
   }
   if (!args.pairs.empty()) return ReadPairsFile(args.pairs);
-  const std::vector<std::string> names = ListFeatureImages(args.features);
+  const std::vector<std::string> names =
+      args.database.empty() ? ListFeatureImages(args.features) : ListDatabaseImages(args.database);
   if (args.exhaustive) return ExhaustivePairs(names);
   RequireRange("--sequential", args.sequential, 1, 1e9);
   return SequentialPairs(names, args.sequential);
 }
 
 void RunMatch(const MatchArgs& args) {
+  if (args.database.empty() && (args.features.empty() || args.output.empty())) {
+    throw InvalidArgument("give --features FILE and --output FILE, or --database FILE");
+  }
+  if (!args.database.empty() && (!args.features.empty() || !args.output.empty())) {
+    throw InvalidArgument(
+        "--database is both the features and the output: give no --features / --output");
+  }
   MatchFeaturesOptions options;
   options.features = args.features;
   options.output = args.output;
+  options.database = args.database;
   ParseRatio(args.ratio, &options.match);
   options.match.mutual = args.mutual;
   options.verify = ParseGeometricVerification(args.verify);
@@ -129,7 +140,7 @@ void RunMatch(const MatchArgs& args) {
       s.skipped,
       s.duplicates,
       s.seconds,
-      options.output.c_str());
+      options.database.empty() ? options.output.c_str() : options.database.c_str());
   std::fflush(stdout);
   if (s.cancelled) {
     const int left = s.total - s.written - s.skipped;
@@ -147,17 +158,20 @@ void RegisterMatchCommand(CLI::App& app) {
   auto args = std::make_shared<MatchArgs>();
   CLI::App* c = app.add_subcommand(
       "match",
-      "Match the descriptors of an hloc HDF5 features file (ness extract) for image pairs; "
-      "writes hloc's matches layout");
-  c->add_option("--features", args->features, "the features file (ness extract --format hdf5)")
-      ->required();
+      "Match the descriptors of an hloc HDF5 features file (ness extract) for image pairs and "
+      "write hloc's matches layout, or those of a COLMAP database into it");
+  c->add_option("--features", args->features, "the features file (ness extract --format hdf5)");
+  c->add_option("--database",
+                args->database,
+                "instead of --features / --output: a COLMAP database (ness extract --format "
+                "colmap-db), read and written (matches, two_view_geometries with --verify)");
   c->add_option("--pairs",
                 args->pairs,
                 "pairs file: one 'name0 name1' per line (hloc's format; '#' comments)");
   c->add_flag("--exhaustive", args->exhaustive, "every pair of the features file's images");
   c->add_option(
       "--sequential", args->sequential, "each image with the next N in sorted name order, N >= 1");
-  c->add_option("--output,-o", args->output, "the matches file to write (HDF5)")->required();
+  c->add_option("--output,-o", args->output, "the matches file to write (HDF5)");
   c->add_option(
        "--ratio", args->ratio, "two-sided Lowe ratio R > 0, or none (docs/evaluation.md section 2)")
       ->capture_default_str();

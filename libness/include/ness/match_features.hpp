@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // Matching the features of an hloc-layout HDF5 file (`ness extract --format hdf5`) for a list of
-// image pairs, written in hloc's matches layout (docs/matching.md): the pair list (a pairs text
-// file, all pairs, or each image with the next N), descriptor matching with ness::MatchDescriptors
-// (mutual nearest neighbours, two-sided Lowe ratio), optional geometric verification (OpenCV
-// USAC), on worker threads, resumable, the output written through a working file.
+// image pairs, written in hloc's matches layout, or those of a COLMAP database (`ness extract
+// --format colmap-db`), written into its matches tables (docs/matching.md): the pair list (a pairs
+// text file, all pairs, or each image with the next N), descriptor matching with
+// ness::MatchDescriptors (mutual nearest neighbours, two-sided Lowe ratio), optional geometric
+// verification (OpenCV USAC), on worker threads, resumable, the output written through a working
+// file.
 #pragma once
 
 #include <atomic>
@@ -45,6 +47,10 @@ std::vector<ImagePair> SequentialPairs(std::vector<std::string> names, int windo
 // HDF5 (a file on which libhdf5 crashes is refused too: io::CheckReadInChild).
 std::vector<std::string> ListFeatureImages(const std::string& features);
 
+// The images of a COLMAP database that have keypoints and descriptors, sorted. Throws IoError
+// naming the file when it is missing or not a COLMAP database.
+std::vector<std::string> ListDatabaseImages(const std::string& database);
+
 enum class GeometricVerification { kNone, kFundamental, kHomography };
 
 // "none", "fundamental", "homography".
@@ -57,6 +63,13 @@ struct MatchFeaturesOptions {
   // float or integer dtype) and the matches file to write; they must be different files.
   std::string features;
   std::string output;
+  // Instead of features and output (which must then be empty): a COLMAP database
+  // (docs/matching.md, section "COLMAP database") read for its images' keypoints and uint8
+  // descriptors and written: per pair `matches` (uint32 rows x 2, every descriptor match) and,
+  // with verification, `two_view_geometries` (the inliers; config UNCALIBRATED = 3 with F for a
+  // fundamental matrix, PLANAR = 4 with H for a homography, DEGENERATE = 1 without inliers).
+  // Without resume its matches and two_view_geometries are replaced.
+  std::string database;
   // The matching rule (ness/matching.hpp). Defaults here: the two-sided Lowe ratio 0.8 (hloc's
   // and COLMAP's usual value for SIFT) and the mutual check. match.num_threads is not used:
   // pairs are matched in parallel, each on one thread.

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // ness::MatchFeatures (ness/match_features.hpp): the pairs are checked against the features
-// file, then matched in batches: the calling thread reads the batch's images (libhdf5 is not
-// thread-safe), worker threads match its pairs, and the calling thread writes the results in
-// pair order, so the output does not depend on the thread count.
+// (an HDF5 file or a COLMAP database: io::FeatureSource), then matched in batches: the calling
+// thread reads the batch's images (libhdf5 and the database connection are not shared), worker
+// threads match its pairs, and the calling thread writes the results in pair order (a
+// MatchSink), so the output does not depend on the thread count.
 #include "ness/match_features.hpp"
 
 #include <algorithm>
@@ -24,6 +25,8 @@
 #include "base/util/parallel_for.hpp"
 #include "libness/src/io/hdf5_feature_reader.hpp"
 #include "libness/src/io/hdf5_matches_writer.hpp"
+#include "libness/src/match/colmap_db_matches.hpp"
+#include "libness/src/match/match_sink.hpp"
 #include "libness/src/match/pair_matching.hpp"
 
 namespace ness {
@@ -72,21 +75,26 @@ std::string Where(const ImagePair& p) { return p.source.empty() ? "pair" : p.sou
 
 // The distinct pairs of `pairs` (a repeat or a reversed repeat dropped, *duplicates counted),
 // each naming images of `reader`. Throws InvalidArgument for an unknown image or two pairs
-// with one key.
+// with one key (MatchPairKey: hloc's file names pairs so; a database by ids, where
+// `hloc_keys` is false).
 std::vector<ImagePair> DistinctPairs(const std::vector<ImagePair>& pairs,
-                                     const io::Hdf5FeatureReader& reader,
+                                     const io::FeatureSource& reader,
+                                     bool hloc_keys,
                                      int* duplicates) {
+  auto key_of = [&](const std::string& a, const std::string& b) {
+    return hloc_keys ? MatchPairKey(a, b) : a + '\n' + b;
+  };
   std::map<std::string, const ImagePair*> by_key;
   std::vector<ImagePair> out;
   for (const ImagePair& p : pairs) {
     for (const std::string* name : {&p.name0, &p.name1}) {
       if (!reader.images().count(*name)) {
-        throw InvalidArgument(Where(p) + ": image '" + *name + "' is not in the features file " +
-                              reader.path());
+        throw InvalidArgument(Where(p) + ": image '" + *name + "' is not in the features " +
+                              (hloc_keys ? "file " : "of the database ") + reader.path());
       }
     }
-    const std::string key = MatchPairKey(p.name0, p.name1);
-    const std::string reverse = MatchPairKey(p.name1, p.name0);
+    const std::string key = key_of(p.name0, p.name1);
+    const std::string reverse = key_of(p.name1, p.name0);
     const ImagePair* seen = nullptr;
     if (auto it = by_key.find(key); it != by_key.end()) seen = it->second;
     if (auto it = by_key.find(reverse); !seen && it != by_key.end()) seen = it->second;
@@ -109,7 +117,7 @@ std::vector<ImagePair> DistinctPairs(const std::vector<ImagePair>& pairs,
 }
 
 // Every image of `pairs` has descriptors, of one length within each pair.
-void CheckDescriptors(const std::vector<ImagePair>& pairs, const io::Hdf5FeatureReader& reader) {
+void CheckDescriptors(const std::vector<ImagePair>& pairs, const io::FeatureSource& reader) {
   std::map<std::string, long long> dims;
   auto dim_of = [&](const std::string& name) {
     auto it = dims.find(name);
@@ -128,6 +136,28 @@ void CheckDescriptors(const std::vector<ImagePair>& pairs, const io::Hdf5Feature
     }
   }
 }
+
+// hloc's matches file as a MatchSink.
+class Hdf5Sink : public match_internal::MatchSink {
+ public:
+  Hdf5Sink(const std::string& output, bool resume, const io::Settings& settings)
+      : writer_(output, resume, settings) {}
+  bool Contains(const ImagePair& p) const override {
+    return writer_.Contains(MatchPairKey(p.name0, p.name1)) ||
+           writer_.Contains(MatchPairKey(p.name1, p.name0));
+  }
+  void Write(const ImagePair& p, const match_internal::PairResult& r) override {
+    writer_.Write(MatchPairKey(p.name0, p.name1), r.matches0, r.scores0);
+  }
+  void Checkpoint() override { writer_.Checkpoint(); }
+  void Commit() override { writer_.Commit(); }
+  std::vector<std::string> stale_files_removed() const override {
+    return writer_.stale_files_removed();
+  }
+
+ private:
+  io::Hdf5MatchesWriter writer_;
+};
 
 void CheckNotFeatures(const MatchFeaturesOptions& options) {
   std::error_code ec;
@@ -157,8 +187,13 @@ bool MatchFeaturesOptions::Check(std::string* error) const {
     }
     return false;
   };
-  if (features.empty()) return fail("features", "''", "non-empty");
-  if (output.empty()) return fail("output", "''", "non-empty");
+  if (!database.empty()) {
+    if (!features.empty()) return fail("features", "'" + features + "'", "empty with a database");
+    if (!output.empty()) return fail("output", "'" + output + "'", "empty with a database");
+  } else {
+    if (features.empty()) return fail("features", "''", "non-empty (or a database)");
+    if (output.empty()) return fail("output", "''", "non-empty (or a database)");
+  }
   std::string match_error;
   if (!match.Check(&match_error)) {
     if (error) *error = "Invalid MatchFeaturesOptions::match: " + match_error;
@@ -187,23 +222,26 @@ std::vector<std::string> ListFeatureImages(const std::string& features) {
   return {reader.images().begin(), reader.images().end()};
 }
 
-MatchFeaturesSummary MatchFeatures(const std::vector<ImagePair>& pairs,
-                                   const MatchFeaturesOptions& options,
-                                   const MatchFeaturesCallbacks& callbacks) {
-  util::ThrowIfInvalid(options);
-  const auto start = Clock::now();
-  CheckNotFeatures(options);
-  const io::Hdf5FeatureReader reader(options.features);
-  MatchFeaturesSummary summary;
-  const std::vector<ImagePair> distinct = DistinctPairs(pairs, reader, &summary.duplicates);
-  summary.total = static_cast<int>(distinct.size());
+std::vector<std::string> ListDatabaseImages(const std::string& database) {
+  return match_internal::ListColmapDbImages(database);
+}
 
-  io::Hdf5MatchesWriter writer(options.output, options.resume, SettingsOf(options));
+namespace {
+
+// The pairs of `distinct` that `sink` lacks, matched from `reader` and written to `sink`.
+void MatchPairs(const std::vector<ImagePair>& distinct,
+                const MatchFeaturesOptions& options,
+                const MatchFeaturesCallbacks& callbacks,
+                const io::FeatureSource& reader,
+                match_internal::MatchSink& writer,
+                Clock::time_point start,
+                MatchFeaturesSummary* summary_out) {
+  MatchFeaturesSummary& summary = *summary_out;
+  summary.total = static_cast<int>(distinct.size());
   summary.stale_files_removed = writer.stale_files_removed();
   std::vector<ImagePair> todo;
   for (const ImagePair& p : distinct) {
-    if (writer.Contains(MatchPairKey(p.name0, p.name1)) ||
-        writer.Contains(MatchPairKey(p.name1, p.name0))) {
+    if (writer.Contains(p)) {
       ++summary.skipped;
     } else {
       todo.push_back(p);
@@ -245,7 +283,7 @@ MatchFeaturesSummary MatchFeatures(const std::vector<ImagePair>& pairs,
     });
     for (size_t k = 0; k < results.size(); ++k) {
       const ImagePair& p = todo[begin + k];
-      writer.Write(MatchPairKey(p.name0, p.name1), results[k].matches0, results[k].scores0);
+      writer.Write(p, results[k]);
       summary.matches += results[k].num_matches;
       ++summary.written;
     }
@@ -261,6 +299,27 @@ MatchFeaturesSummary MatchFeatures(const std::vector<ImagePair>& pairs,
     }
   }
   writer.Commit();
+}
+
+}  // namespace
+
+MatchFeaturesSummary MatchFeatures(const std::vector<ImagePair>& pairs,
+                                   const MatchFeaturesOptions& options,
+                                   const MatchFeaturesCallbacks& callbacks) {
+  util::ThrowIfInvalid(options);
+  const auto start = Clock::now();
+  MatchFeaturesSummary summary;
+  if (!options.database.empty()) {
+    match_internal::ColmapDbMatches db(options, SettingsOf(options));
+    const std::vector<ImagePair> distinct = DistinctPairs(pairs, db, false, &summary.duplicates);
+    MatchPairs(distinct, options, callbacks, db, db, start, &summary);
+  } else {
+    CheckNotFeatures(options);
+    const io::Hdf5FeatureReader reader(options.features);
+    const std::vector<ImagePair> distinct = DistinctPairs(pairs, reader, true, &summary.duplicates);
+    Hdf5Sink writer(options.output, options.resume, SettingsOf(options));
+    MatchPairs(distinct, options, callbacks, reader, writer, start, &summary);
+  }
   summary.seconds = SecondsSince(start);
   return summary;
 }

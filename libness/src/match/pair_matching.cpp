@@ -33,7 +33,9 @@ int MinimalSample(GeometricVerification verification) {
 
 std::vector<int> VerifyMatches(const std::vector<cv::Point2f>& points0,
                                const std::vector<cv::Point2f>& points1,
-                               const MatchFeaturesOptions& options) {
+                               const MatchFeaturesOptions& options,
+                               cv::Mat* model_out) {
+  if (model_out) model_out->release();
   const int n = static_cast<int>(points0.size());
   std::vector<int> kept;
   if (options.verify == GeometricVerification::kNone) {
@@ -64,6 +66,7 @@ std::vector<int> VerifyMatches(const std::vector<cv::Point2f>& points0,
     return kept;  // a degenerate configuration: no model, no verified match
   }
   if (model.empty() || mask.empty() || static_cast<int>(mask.total()) != n) return kept;
+  if (model_out && model.rows == 3 && model.cols == 3) model.convertTo(*model_out, CV_64F);
   for (int i = 0; i < n; ++i) {
     if (mask.at<uchar>(i)) kept.push_back(i);
   }
@@ -82,10 +85,11 @@ PairResult MatchPair(const io::StoredFeatures& f0,
   const std::vector<Match> matches = MatchDescriptors(f0.descriptors, f1.descriptors, match);
   std::vector<cv::Point2f> p0, p1;
   for (const Match& m : matches) {
+    r.candidates.emplace_back(m.index1, m.index2);
     p0.emplace_back(f0.keypoints.at<float>(m.index1, 0), f0.keypoints.at<float>(m.index1, 1));
     p1.emplace_back(f1.keypoints.at<float>(m.index2, 0), f1.keypoints.at<float>(m.index2, 1));
   }
-  for (int k : VerifyMatches(p0, p1, options)) {
+  for (int k : VerifyMatches(p0, p1, options, &r.model)) {
     const Match& m = matches[k];
     r.matches0[m.index1] = m.index2;
     r.scores0[m.index1] =
