@@ -509,14 +509,15 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
   c->add_flag("--resume", args->resume, "skip images already in the output");
-  c->add_option("--checkpoint-every",
-                args->checkpoint_every,
-                "hdf5: copy the output into place every N images, so that a hard stop keeps "
-                "them (0: off; at most ~5 % of the time; see --checkpoint-seconds)")
+  c->add_option(
+       "--checkpoint-every",
+       args->checkpoint_every,
+       "hdf5, colmap-db: copy the output into place every N images, so that a hard stop keeps "
+       "them (0: off; at most ~5 % of the time; see --checkpoint-seconds)")
       ->capture_default_str();
   c->add_option("--checkpoint-seconds",
                 args->checkpoint_seconds,
-                "hdf5: ... or every T seconds, whichever comes first (0: off)")
+                "hdf5, colmap-db: ... or every T seconds, whichever comes first (0: off)")
       ->capture_default_str();
   c->add_flag("--accept-corrupt",
               args->accept_corrupt,

@@ -228,8 +228,10 @@ ColmapDbWorkingFile::ColmapDbWorkingFile(const std::string& output, bool copy_ex
   }
   try {
     db_ = std::make_unique<SqliteDb>(tmp_, false, output_);
-    // One file, no journal left beside the working copy after a commit.
-    db_->Exec("PRAGMA journal_mode = DELETE; PRAGMA foreign_keys = ON;");
+    // The rollback journal in memory: no journal file beside the working copy. A crash can
+    // only damage the working copy, which is then a stale temporary file; <output> changes
+    // only by a copy of a committed working copy or by the final rename.
+    db_->Exec("PRAGMA journal_mode = MEMORY; PRAGMA foreign_keys = ON;");
     if (copied_) {
       // A file SQLite does not recognise fails here, on its first read.
       db_->Exec("SELECT count(*) FROM sqlite_master");
@@ -273,7 +275,6 @@ void ColmapDbWorkingFile::Abandon() {
   if (!db_) return;
   db_.reset();  // closing without COMMIT rolls the transaction back
   std::remove(tmp_.c_str());
-  std::remove((tmp_ + "-journal").c_str());
 }
 
 }  // namespace ness::io

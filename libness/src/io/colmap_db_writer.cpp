@@ -59,6 +59,7 @@ class ColmapDbWriter : public FeatureWriter {
       keypoints.insert(keypoints.end(), {k.x, k.y, f.keypoint_scale, 0.0f, 0.0f, f.keypoint_scale});
     }
     SqliteDb* db = file_->db();
+    const int64_t single_camera = single_camera_;  // a rolled-back camera is not kept
     db->Exec("SAVEPOINT ness_image");
     try {
       const int64_t image_id = ImageRow(db, f);
@@ -77,6 +78,7 @@ class ColmapDbWriter : public FeatureWriter {
       }
       db->Exec("RELEASE ness_image");
     } catch (...) {
+      single_camera_ = single_camera;
       db->Exec("ROLLBACK TO ness_image; RELEASE ness_image");
       throw;
     }

@@ -123,9 +123,12 @@ io::StoredFeatures ColmapDbMatches::Read(const std::string& name) const {
     f.keypoints.at<float>(i, 0) = values[static_cast<size_t>(i) * cols];
     f.keypoints.at<float>(i, 1) = values[static_cast<size_t>(i) * cols + 1];
   }
-  cv::Mat(static_cast<int>(n), static_cast<int>(d), CV_8U, const_cast<uint8_t*>(desc.data()))
-      .convertTo(f.descriptors, CV_32F);
-  if (n == 0) f.descriptors = cv::Mat(0, static_cast<int>(d), CV_32F);
+  if (n == 0) {
+    f.descriptors = cv::Mat(0, static_cast<int>(d), CV_32F);
+  } else {
+    cv::Mat(static_cast<int>(n), static_cast<int>(d), CV_8U, const_cast<uint8_t*>(desc.data()))
+        .convertTo(f.descriptors, CV_32F);
+  }
   return f;
 }
 
