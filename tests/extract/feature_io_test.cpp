@@ -126,9 +126,13 @@ std::vector<float> ReadHdf5Floats(hid_t file, const std::string& path, std::vect
 }
 
 TEST(FeatureIoTest, FormatNamesRoundTrip) {
-  for (auto f : {FeatureFormat::kHdf5, FeatureFormat::kColmap, FeatureFormat::kNpz}) {
+  for (auto f : {FeatureFormat::kHdf5,
+                 FeatureFormat::kColmap,
+                 FeatureFormat::kNpz,
+                 FeatureFormat::kColmapDb}) {
     EXPECT_EQ(ParseFeatureFormat(ToString(f)), f);
   }
+  EXPECT_EQ(ToString(FeatureFormat::kColmapDb), "colmap-db");
   EXPECT_THROW(ParseFeatureFormat("h5"), InvalidArgument);
 }
 
