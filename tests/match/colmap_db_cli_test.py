@@ -4,7 +4,8 @@
 # with `ness match --database ... --exhaustive --verify fundamental`, then Debian's COLMAP 3.8
 # (`colmap mapper`, headless, CPU) registers every view and `colmap model_converter` gives a
 # model with a sane number of points. Also the tables read with Python's sqlite3 (pair_id,
-# blob sizes, cameras), --resume adding only new images, a second run without --resume
+# blob sizes, cameras), --pairs by image name, --resume adding only new images (and skipping
+# matched pairs), a second run without --resume
 # replacing the database, and clear errors for bad --camera-params / --camera-model.
 # Usage: colmap_db_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR (tests/cli/cli_harness.py).
 import glob
@@ -183,6 +184,23 @@ def test_resume_adds_only_new_images():
     p = run_ness(["match", "--progress", "none", "--database", db, "--sequential", "1",
                   "--resume", "--ratio", "0.7"], expect=1)
     check("ratio" in error_of(p), error_of(p))
+    # --pairs names images as the database does; without --resume the old matches go.
+    pairs = os.path.join(d, "pairs.txt")
+    with open(pairs, "w") as f:
+        f.write(f"# two pairs, one reversed\n{names[5]} {names[0]}\n{names[1]} {names[2]}\n")
+    p = run_ness(["match", "--progress", "none", "--database", db, "--pairs", pairs])
+    check("matched 2 of 2 pairs" in p.stdout, p.stdout)
+    ids = dict(rows(db, "SELECT name, image_id FROM images"))
+    got = sorted(r[0] for r in rows(db, "SELECT pair_id FROM matches"))
+    want = sorted(min(ids[a], ids[b]) * MAX_ID + max(ids[a], ids[b])
+                  for a, b in ((names[5], names[0]), (names[1], names[2])))
+    check(got == want, f"--pairs: pair ids {got} != {want}")
+    with open(pairs, "a") as f:
+        f.write("nowhere.png view_000.png\n")
+    p = run_ness(["match", "--progress", "none", "--database", db, "--pairs", pairs], expect=1)
+    check("pairs.txt:4: image 'nowhere.png'" in error_of(p), error_of(p))
+    check(sorted(r[0] for r in rows(db, "SELECT pair_id FROM matches")) == want,
+          "a refused match leaves the database unchanged")
     # Without --resume the database is replaced: only this run's images.
     run_ness([*EXTRACT, "--format", "colmap-db", "--output", db, first[0]], timeout=None)
     check([n for _, n in rows(db, "SELECT image_id, name FROM images")] == [names[0]],
