@@ -5,8 +5,8 @@
 # (`colmap mapper`, headless, CPU) registers every view and `colmap model_converter` gives a
 # model with a sane number of points. Also the tables read with Python's sqlite3 (pair_id,
 # blob sizes, cameras), --pairs by image name, --resume adding only new images (and skipping
-# matched pairs), a second run without --resume
-# replacing the database, and clear errors for bad --camera-params / --camera-model.
+# matched pairs), a second run without --resume replacing the database, and clear errors for
+# bad --camera-params / --camera-model.
 # Usage: colmap_db_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR (tests/cli/cli_harness.py).
 import glob
 import os
