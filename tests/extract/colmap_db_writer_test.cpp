@@ -2,9 +2,12 @@
 // The colmap-db feature writer (libness/src/io/colmap_db_writer.cpp), read back with the SQLite C
 // API: COLMAP 3.8's tables and column types, keypoint and descriptor blobs, cameras (default,
 // given, single), pair ids, resume adding only new images and refusing other settings, a run
-// without resume replacing the database, and no output before Commit.
+// without resume replacing the database, no output before Commit, and a hard stop keeping the
+// last checkpoint.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -242,6 +245,27 @@ TEST(ColmapDbWriter, ResumeAddsOnlyNewImagesAndReplacesOtherwise) {
   }
   EXPECT_EQ(Query(db, "SELECT image_id, name FROM images"),
             (std::vector<std::vector<std::string>>{{"1", "z.jpg"}}));
+}
+
+TEST(ColmapDbWriter, HardStopKeepsTheCheckpointAndResumeRemovesTheStaleCopy) {
+  const std::string db = (test::ScratchDir() / "database.db").string();
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto w = FeatureWriter::Create(Options(db));
+    w->Write(MakeFeatures("a.jpg", 3));
+    w->Checkpoint();
+    w->Write(MakeFeatures("b.jpg", 3));
+    _exit(0);  // as SIGKILL: no destructor, no Commit; the working copy stays behind
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_EQ(Query(db, "SELECT name FROM images"),
+            (std::vector<std::vector<std::string>>{{"a.jpg"}}));
+  auto w = FeatureWriter::Create(Options(db, true));
+  EXPECT_EQ(w->stale_files_removed().size(), 1u) << "the dead run's working copy";
+  EXPECT_TRUE(w->Contains("a.jpg"));
+  EXPECT_FALSE(w->Contains("b.jpg"));
 }
 
 TEST(ColmapDbWriter, RefusesWhatIsNotADatabaseAndASecondWriter) {
