@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 // `ness extract`: keypoints (and descriptors) for image files, directories and list files,
-// written as hloc HDF5, COLMAP text or npz; optional score maps and drawings; resumable.
-// Ctrl-C stops after the current image and commits what is done (rerun with --resume).
+// written as hloc HDF5, COLMAP text, a COLMAP database or npz; optional score maps and drawings;
+// resumable. Ctrl-C stops after the current image and commits what is done (rerun with --resume).
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -57,7 +59,10 @@ struct ExtractArgs {
   std::string subpixel_method = "newton";
   long long max_pixels = 0;
   std::string progress = "auto";
-  std::string shard;  // "K/N"; empty: every image
+  std::string shard;          // "K/N"; empty: every image
+  std::string camera_model;   // "" = ColmapCameraOptions' default
+  std::string camera_params;  // "f,cx,cy,..."; "" = from each image's size
+  bool single_camera = false;
   std::vector<std::string> inputs;
   DeviceOptions device;
 };
@@ -150,8 +155,52 @@ std::string DefaultOutput(FeatureFormat format) {
       return "features_colmap";
     case FeatureFormat::kNpz:
       return "features_npz";
+    case FeatureFormat::kColmapDb:
+      return "database.db";
   }
   return "features";
+}
+
+// --camera-params: comma-separated finite numbers.
+std::vector<double> ParseCameraParams(const std::string& text) {
+  std::vector<double> params;
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t comma = std::min(text.find(',', begin), text.size());
+    const std::string field = text.substr(begin, comma - begin);
+    char* end = nullptr;
+    const double v = std::strtod(field.c_str(), &end);
+    if (field.empty() || *end != '\0' || !std::isfinite(v)) {
+      throw InvalidArgument("--camera-params = '" + text + "': '" + field +
+                            "' is not a finite number (give 'f,cx,cy,...' in COLMAP's order)");
+    }
+    params.push_back(v);
+    begin = comma + 1;
+  }
+  return params;
+}
+
+// --camera-model, --camera-params, --single-camera (colmap-db only).
+ColmapCameraOptions CameraOptionsOf(const ExtractArgs& args, FeatureFormat format) {
+  ColmapCameraOptions camera;
+  const bool given =
+      !args.camera_model.empty() || !args.camera_params.empty() || args.single_camera;
+  if (format != FeatureFormat::kColmapDb) {
+    if (given) {
+      throw InvalidArgument(
+          "--camera-model, --camera-params and --single-camera apply to --format colmap-db only");
+    }
+    return camera;
+  }
+  if (!args.camera_model.empty()) camera.model = args.camera_model;
+  if (!args.camera_params.empty()) camera.params = ParseCameraParams(args.camera_params);
+  camera.single_camera = args.single_camera;
+  std::string error;
+  if (!camera.Check(&error)) {
+    throw InvalidArgument("--camera-model = '" + camera.model + "', --camera-params = '" +
+                          args.camera_params + "': " + error);
+  }
+  return camera;
 }
 
 void RunExtract(const ExtractArgs& args) {
@@ -169,13 +218,19 @@ void RunExtract(const ExtractArgs& args) {
   }
   const ShardSpec shard = args.shard.empty() ? ShardSpec{} : ParseShard(args.shard, "--shard");
   const FeatureFormat format = ParseFeatureFormat(args.format);
-  const DescriptorKind descriptor_kind = ParseDescriptorKind(
-      args.descriptor.empty() ? (format == FeatureFormat::kColmap ? "sift" : "none")
-                              : args.descriptor);
-  if (format == FeatureFormat::kColmap && descriptor_kind == DescriptorKind::kNone) {
+  const bool colmap = format == FeatureFormat::kColmap || format == FeatureFormat::kColmapDb;
+  const DescriptorKind descriptor_kind =
+      ParseDescriptorKind(args.descriptor.empty() ? (colmap ? "sift" : "none") : args.descriptor);
+  if (colmap && descriptor_kind == DescriptorKind::kNone) {
+    throw InvalidArgument("--format " + ToString(format) +
+                          " needs --descriptor sift or rootsift (COLMAP reads 128-D uint8 "
+                          "descriptors)");
+  }
+  const ColmapCameraOptions camera = CameraOptionsOf(args, format);
+  if (shard.sharded() && format == FeatureFormat::kColmapDb) {
     throw InvalidArgument(
-        "--format colmap needs --descriptor sift or rootsift (COLMAP's feature importer reads "
-        "128-D uint8 descriptors)");
+        "--shard with --format colmap-db: a COLMAP database is one file that shards cannot share; "
+        "extract the shards as hdf5, or run one process per database (docs/extraction.md)");
   }
   DetectorOptions detector_options;
   detector_options.kind = ParseDetectorKind(args.detector);
@@ -237,6 +292,7 @@ void RunExtract(const ExtractArgs& args) {
   }
   writer_options.shard = shard;
   writer_options.resume = args.resume;
+  writer_options.camera = camera;
   // The settings that shape the keypoints, recorded in the output and compared by --resume.
   const bool stability_detector =
       detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
@@ -266,6 +322,21 @@ void RunExtract(const ExtractArgs& args) {
   // The shard of an hdf5 output (`ness merge` compares every other setting); a colmap / npz
   // folder is shared by the shards, so its settings file cannot name one.
   if (shard.sharded() && format == FeatureFormat::kHdf5) settings["shard"] = ToString(shard);
+  if (format == FeatureFormat::kColmapDb) {
+    // The cameras are part of the database: --resume must make the same ones.
+    settings["camera_model"] = camera.model;
+    std::string params = "from the image size";
+    if (!camera.params.empty()) {
+      params.clear();
+      for (double p : camera.params) {
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%.17g", p);
+        params += (params.empty() ? "" : ",") + std::string(buf);
+      }
+    }
+    settings["camera_params"] = params;
+    settings["single_camera"] = camera.single_camera ? "on" : "off";
+  }
   if (args.with_stability || stability_detector) {
     settings["stability_num_homographies"] =
         std::to_string(detector_options.stability.num_homographies);
@@ -435,16 +506,29 @@ void RegisterExtractCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--descriptor",
                 args->descriptor,
-                "none|sift|rootsift (default: sift for --format colmap, none otherwise)");
+                "none|sift|rootsift (default: sift for --format colmap / colmap-db, none "
+                "otherwise)");
   c->add_option("--descriptor-size",
                 args->descriptor_size,
                 "cv::KeyPoint::size for SIFT in pixels, in (0, 1024] (the patch is 6x this)")
       ->capture_default_str();
-  c->add_option("--format", args->format, "hdf5 (hloc layout)|colmap|npz")->capture_default_str();
+  c->add_option("--format",
+                args->format,
+                "hdf5 (hloc layout)|colmap (text files)|colmap-db (a COLMAP 3.8 database)|npz")
+      ->capture_default_str();
   c->add_option("--output,-o",
                 args->output,
-                "hdf5 file, or directory for colmap/npz (default: features.h5, "
-                "features_colmap/, features_npz/)");
+                "hdf5 or colmap-db file, or directory for colmap/npz (default: features.h5, "
+                "database.db, features_colmap/, features_npz/)");
+  c->add_option("--camera-model",
+                args->camera_model,
+                "colmap-db: SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV (default "
+                "SIMPLE_RADIAL)");
+  c->add_option("--camera-params",
+                args->camera_params,
+                "colmap-db: the model's parameters 'f,cx,cy,...' in COLMAP's order, pixels "
+                "(default: focal 1.2 x max(width, height), principal point at the centre)");
+  c->add_flag("--single-camera", args->single_camera, "colmap-db: one camera for all images");
   c->add_option("--root",
                 args->root,
                 "image names are paths relative to DIR; list files are read relative to it");
@@ -455,14 +539,15 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--draw", args->draw, "write DIR/<name>.png with the keypoints drawn");
   c->add_flag("--with-stability", args->with_stability, "also compute the stability score");
   c->add_flag("--resume", args->resume, "skip images already in the output");
-  c->add_option("--checkpoint-every",
-                args->checkpoint_every,
-                "hdf5: copy the output into place every N images, so that a hard stop keeps "
-                "them (0: off; at most ~5 % of the time; see --checkpoint-seconds)")
+  c->add_option(
+       "--checkpoint-every",
+       args->checkpoint_every,
+       "hdf5, colmap-db: copy the output into place every N images, so that a hard stop keeps "
+       "them (0: off; at most ~5 % of the time; see --checkpoint-seconds)")
       ->capture_default_str();
   c->add_option("--checkpoint-seconds",
                 args->checkpoint_seconds,
-                "hdf5: ... or every T seconds, whichever comes first (0: off)")
+                "hdf5, colmap-db: ... or every T seconds, whichever comes first (0: off)")
       ->capture_default_str();
   c->add_flag("--accept-corrupt",
               args->accept_corrupt,
