@@ -161,6 +161,11 @@ def test_bad_shards():
     # An hdf5 --output that is a directory stays an error, sharded or not.
     p = extract("--shard", "0/2", "-o", os.path.dirname(out), images, expect=1)
     check("is a directory" in error_of(p), error_of(p))
+    # A COLMAP database is one file: sharding it is refused before anything is written.
+    db = os.path.join(os.path.dirname(out), "database.db")
+    p = extract("--shard", "0/2", "--format", "colmap-db", "-o", db, images, expect=1)
+    check("--shard with --format colmap-db" in error_of(p), error_of(p))
+    check(not os.path.exists(db), "no database written")
 
 
 def test_merge_refusals():
