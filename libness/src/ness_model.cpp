@@ -105,10 +105,21 @@ class NessModelImpl : public NessModel {
       Tile(rgb, 0, 0, h, w, 0, 0, rgb.rows, rgb.cols, &map);
       return map;
     }
-    for (int ty = 0; ty < h; ty += tile_interior_) {
-      for (int tx = 0; tx < w; tx += tile_interior_) {
-        const int y0 = std::max(0, ty - halo), y1 = std::min(h, ty + tile_interior_ + halo);
-        const int x0 = std::max(0, tx - halo), x1 = std::min(w, tx + tile_interior_ + halo);
+    // Per axis: uncut when it fits one tile, else the fewest interiors of at most tile_interior_
+    // pixels, of equal size on the m grid (a 1920 x 1088 image: two tiles of 1088 x 1088 side
+    // by side, not four with two thin ones below). Fewer pixels are computed twice, the largest
+    // tile is unchanged, and tiles of one shape reuse the tensor pool's buffers as they are.
+    auto step = [&](int extent) {
+      if (extent <= span) return extent;
+      const int n = (extent + tile_interior_ - 1) / tile_interior_;
+      return ((extent + n - 1) / n + m - 1) / m * m;
+    };
+    const int step_y = step(h);
+    const int step_x = step(w);
+    for (int ty = 0; ty < h; ty += step_y) {
+      for (int tx = 0; tx < w; tx += step_x) {
+        const int y0 = std::max(0, ty - halo), y1 = std::min(h, ty + step_y + halo);
+        const int x0 = std::max(0, tx - halo), x1 = std::min(w, tx + step_x + halo);
         Tile(rgb,
              y0,
              x0,
@@ -116,8 +127,8 @@ class NessModelImpl : public NessModel {
              x1 - x0,
              ty,
              tx,
-             std::min(rgb.rows, ty + tile_interior_),
-             std::min(rgb.cols, tx + tile_interior_),
+             std::min(rgb.rows, ty + step_y),
+             std::min(rgb.cols, tx + step_x),
              &map);
       }
     }
