@@ -45,6 +45,19 @@ def error_of(p):
     return lines[-1] if lines else p.stderr
 
 
+def h5_groups(path):
+    """{image name: {dataset: array}} of an hdf5 feature output (groups holding `keypoints`)."""
+    import h5py  # only the tests that read hdf5 outputs need it
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset) and name.endswith("/keypoints"):
+                g = f[name.rsplit("/", 1)[0]]
+                out[g.name[1:]] = {k: v[()] for k, v in g.items()}
+        f.visititems(visit)
+    return out
+
+
 def fresh(name):
     """An empty folder SCRATCH/name."""
     d = os.path.join(SCRATCH, name)

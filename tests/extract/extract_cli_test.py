@@ -18,23 +18,12 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
-from cli_harness import BUILDING, ENV, NESS, SCRATCH, SRC, check, fresh, run_ness, run_tests, \
-    write_ppm  # noqa: E402
+from cli_harness import BUILDING, ENV, NESS, SCRATCH, SRC, check, fresh, h5_groups, run_ness, \
+    run_tests, write_ppm  # noqa: E402
 
 
 def run(*args, expect=0):
     return run_ness(["extract", "--progress", "lines", *args], expect, timeout=None)
-
-
-def h5_groups(path):
-    out = {}
-    with h5py.File(path, "r") as f:
-        def visit(name, obj):
-            if isinstance(obj, h5py.Dataset) and name.endswith("/keypoints"):
-                g = f[name.rsplit("/", 1)[0]]
-                out[g.name[1:]] = {k: v[()] for k, v in g.items()}
-        f.visititems(visit)
-    return out
 
 
 def png_size(path):

@@ -16,8 +16,8 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
-from cli_harness import BUILDING, ENV, NESS, SRC, check, error_of, fresh, run_ness, run_tests, \
-    write_ppm  # noqa: E402
+from cli_harness import BUILDING, ENV, NESS, SRC, check, error_of, fresh, h5_groups, run_ness, \
+    run_tests, write_ppm  # noqa: E402
 
 def fast(detector="shi-tomasi", k="128"):
     return ["--detector", detector, "-k", k, "--progress", "none"]
@@ -29,18 +29,6 @@ def extract(*args, expect=0, detector="shi-tomasi", k="128"):
 
 def merge(*args, expect=0):
     return run_ness(["merge", *args], expect)
-
-
-def h5_groups(path):
-    """{image name: {dataset: array}} of an hdf5 output."""
-    out = {}
-    with h5py.File(path, "r") as f:
-        def visit(name, obj):
-            if isinstance(obj, h5py.Dataset) and name.endswith("/keypoints"):
-                g = f[name.rsplit("/", 1)[0]]
-                out[g.name[1:]] = {k: v[()] for k, v in g.items()}
-        f.visititems(visit)
-    return out
 
 
 def h5_attrs(path):
