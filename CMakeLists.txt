@@ -10,6 +10,9 @@ option(NESS_ENABLE_ASAN "Build with AddressSanitizer" OFF)
 option(NESS_ENABLE_UBSAN "Build with UndefinedBehaviorSanitizer" OFF)
 option(NESS_CLANG_TIDY "Run clang-tidy while compiling" OFF)
 option(NESS_FUZZ "Build only the libFuzzer targets of the parsers (clang; fuzz/, scripts/fuzz.sh)" OFF)
+set(NESS_MPI AUTO CACHE STRING
+  "Data-parallel training over MPI (mpirun -np R ness train): AUTO (when found), ON or OFF")
+set_property(CACHE NESS_MPI PROPERTY STRINGS AUTO ON OFF)
 option(NESS_KERNELS_FROM_DISK "Default the kernel directory to this source tree's kernels/ (kernel development)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

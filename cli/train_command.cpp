@@ -103,7 +103,7 @@ void RegisterTrainCommand(CLI::App& app) {
     sigaction(SIGTERM, &sa, nullptr);
     const TrainingSummary s = Train(
         args->options, [] { return g_stop_signal != 0; }, MakeHomographyValidation(args->options));
-    std::printf("%s", s.Summary().c_str());
+    if (s.rank == 0) std::printf("%s", s.Summary().c_str());
     std::fflush(stdout);
     if (s.interrupted) {
       const int signal = g_stop_signal != 0 ? static_cast<int>(g_stop_signal) : SIGINT;

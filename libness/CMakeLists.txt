@@ -27,6 +27,22 @@ target_link_libraries(ness
   PRIVATE OpenCL::OpenCL ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads hdf5::hdf5 flann::flann_cpp
           nlohmann_json::nlohmann_json ZLIB::ZLIB JPEG::JPEG SQLite::SQLite3)
 
+# Data-parallel training over MPI (libness/src/training/mpi_world.cpp, docs/training.md): Debian's
+# libopenmpi-dev, used when found (NESS_MPI AUTO) or required (ON). NESS_HAVE_MPI tells tests.
+set(NESS_HAVE_MPI OFF)
+if(NOT NESS_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS C QUIET)
+  if(MPI_C_FOUND)
+    set(NESS_HAVE_MPI ON)
+    target_link_libraries(ness PRIVATE MPI::MPI_C)
+    target_compile_definitions(ness PRIVATE NESS_HAVE_MPI)
+  elseif(NESS_MPI STREQUAL "ON")
+    message(FATAL_ERROR "NESS_MPI=ON but no MPI was found: apt-get install libopenmpi-dev")
+  endif()
+endif()
+set(NESS_HAVE_MPI ${NESS_HAVE_MPI} PARENT_SCOPE)
+message(STATUS "ness: data-parallel training over MPI: ${NESS_HAVE_MPI}")
+
 # ness_eval: the evaluation protocols, benchmark makers and reports over the core API.
 add_library(ness_eval SHARED ${NESS_EVAL_SOURCES})
 add_library(Ness::ness_eval ALIAS ness_eval)

@@ -10,6 +10,7 @@ packages=(
   pocl-opencl-icd
   libopencv-dev libeigen3-dev libflann-dev libopengv-dev
   libhdf5-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libjpeg-dev libsqlite3-dev
+  libopenmpi-dev openmpi-bin  # mpirun -np R ness train (docs/training.md), built when present
   colmap  # ness eval sfm and its tests run the real COLMAP (headless, CPU)
   python3-h5py python3-numpy
   libgtest-dev libgmock-dev googletest libbenchmark-dev

@@ -24,7 +24,7 @@ if [[ $mode == release ]]; then
 else
   build=build-asan
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNESS_WERROR=ON -DNESS_ENABLE_ASAN=ON \
-    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
+    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF -DNESS_MPI=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
   export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan_suppressions.txt}
@@ -34,6 +34,9 @@ else
   # both runs, and ctest's output shows both. (nn/elementwise_test, which hits it 9 times in 10,
   # runs without leak checks: tests/nn/CMakeLists.txt.)
   retry=(--repeat until-pass:2)
+  # Without MPI here (Open MPI's own allocations would fill LeakSanitizer's report): the engine's
+  # data-parallel exchange is covered by host/nn/unet_data_parallel_test (ranks as threads), and
+  # libness/training/no_mpi_cli_test checks the refusal of a build without MPI.
 fi
 cmake --build "$build" -j"$jobs"
 # Tests never depend on a program cache left by an earlier run.

@@ -6,6 +6,9 @@ ness_add_test(NAME host/nn/unet_arch_test SRCS host/nn/unet_arch_test.cpp)
 set(UNET_REF ${CMAKE_CURRENT_SOURCE_DIR}/reference/unet_reference.cpp)
 ness_add_test(NAME host/nn/unet_reference_test SRCS host/nn/unet_reference_test.cpp ${UNET_REF})
 ness_add_test(NAME host/nn/unet_test SRCS host/nn/unet_test.cpp ${UNET_REF} LABELS device)
+ness_add_test(NAME host/nn/unet_data_parallel_test SRCS host/nn/unet_data_parallel_test.cpp
+              LIBS Threads::Threads
+              LABELS device)
 # The PyTorch cross-check: NESS_TORCH_PYTHON is a Python with torch (Debian python3-torch).
 set(NESS_TORCH_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with PyTorch for the cross-check")
 ness_add_test(NAME host/nn/unet_torch_test SRCS host/nn/unet_torch_test.cpp LABELS device torch)

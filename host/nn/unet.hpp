@@ -15,6 +15,7 @@
 
 #include "host/launch/nn/adam.hpp"
 #include "host/launch/nn/nn_context.hpp"
+#include "host/nn/collective.hpp"
 #include "host/nn/safetensors.hpp"
 #include "host/nn/tensor_pool.hpp"
 #include "host/nn/unet_arch.hpp"
@@ -98,6 +99,17 @@ class UNetEngine {
                        const std::vector<T>& mask,
                        int keypoints_per_image,
                        const AdamOptions& options);
+
+  // Data-parallel training (docs/training.md, section "Data-parallel training"): every rank's
+  // engine holds the same weights and gets its slice of each batch (consecutive images, in rank
+  // order). Training forwards and backwards then take the BatchNorm statistics of the whole
+  // batch (bit for bit the single-process ones), the loss divides by the whole batch's image
+  // count (LossAndBackward's L is this rank's share: the ranks' L sum to the batch's), and
+  // AdamUpdate first sums the ranks' gradients in rank order, so the ranks stay identical.
+  // Inference forwards exchange nothing. nullptr (the default): one process. The collective must
+  // outlive its use here.
+  void SetCollective(Collective* ranks);
+  Collective* collective() const;
 
   long long adam_steps() const { return adam_steps_; }
   // Adam state for training checkpoints: the first and second moments in the parameter-array

@@ -45,8 +45,14 @@ void UNetEngine<T>::Backward(const TensorView& d_output) {
                      const TensorView& dy,
                      const TensorView& dx,
                      bool accumulate) {
-    BatchNormBackward(
-        ctx_, x, dy, m.BatchNorm(l, BatchNormScratchCount(x)), dx, bn_options, accumulate);
+    BatchNormBackward(ctx_,
+                      x,
+                      dy,
+                      m.BatchNorm(l, BatchNormScratchCount(x)),
+                      dx,
+                      bn_options,
+                      accumulate,
+                      m.Gather(ctx_));
   };
 
   // Through the clamp.

@@ -12,7 +12,9 @@
 
 #include "ness/error.hpp"
 
+#include "host/cl/opencl.hpp"
 #include "host/launch/nn/batchnorm.hpp"
+#include "host/nn/collective.hpp"
 #include "host/nn/unet.hpp"
 
 namespace ness::host::nn::unet_internal {
@@ -83,6 +85,8 @@ struct UNetEngine<T>::Impl {
   DeviceArray<T> keypoints, targets, mask, values, dvalues, loss;
   std::vector<DeviceBuffer<cl_uchar>> argmax;  // per down block l >= 1
   Tensor<T> input;                             // owned input of Run / TrainStep
+  Collective* collective = nullptr;            // data-parallel ranks (SetCollective), or none
+  DeviceArray<T> gathered;                     // every rank's BatchNorm row partials
 
   // Activations of the last Forward (training keeps all of them), by block: down block 0's
   // first convolution; per down block l >= 1 the pooled input and the first convolution's
@@ -143,6 +147,28 @@ struct UNetEngine<T>::Impl {
     if (input.n() != n || input.h() != h || input.w() != w)
       input = Tensor<T>(ctx.rt().context(), ctx.queue(), n, arch.in_channels, h, w);
     input.Upload(ctx.queue(), nchw);
+  }
+  // The BatchNorm exchange of a data-parallel run (empty without a collective): downloads this
+  // rank's row partials, gathers every rank's in rank order and uploads them.
+  BatchNormGather Gather(NnContext& ctx) {
+    if (!collective) return {};
+    return [this, &ctx](const SpanView& local, size_t per_image, int* images) {
+      std::vector<T> mine(local.count);
+      NESS_CL_CHECK(ctx.queue().enqueueReadBuffer(local.buffer,
+                                                  CL_TRUE,
+                                                  local.offset * sizeof(T),
+                                                  local.count * sizeof(T),
+                                                  mine.data()),
+                    "clEnqueueReadBuffer",
+                    "BatchNorm partials");
+      const std::vector<T> all = GatherValues(*collective, mine.data(), mine.size());
+      if (per_image == 0 || all.size() % per_image != 0)
+        throw CollectiveError("UNetEngine: the ranks' BatchNorm partials are of different shapes");
+      *images = static_cast<int>(all.size() / per_image);
+      if (gathered.size() < all.size()) gathered = DeviceArray<T>(ctx.rt().context(), all.size());
+      gathered.buffer().Write(ctx.queue(), all);
+      return gathered.Span(0, all.size());
+    };
   }
   // A pooled tensor of `channels` at `level` (resolution 1/2^level) for the current batch.
   Tensor<T> Acquire(int channels, int level) {

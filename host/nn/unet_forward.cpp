@@ -64,7 +64,7 @@ TensorView UNetEngine<T>::Forward(const TensorView& input, bool training) {
       const size_t need = BatchNormScratchCount(x);
       if (m.scratch.size() < need) m.scratch = DeviceArray<T>(ctx_.rt().context(), need);
       scratch_needed = std::max(scratch_needed, need);
-      BatchNormTrainForward(ctx_, x, m.BatchNorm(l, need), out, bn_options);
+      BatchNormTrainForward(ctx_, x, m.BatchNorm(l, need), out, bn_options, m.Gather(ctx_));
       ++l.batches_tracked;
     } else {
       BatchNormInferenceForward(ctx_, x, m.BatchNorm(l, 0), out, bn_options);

@@ -42,7 +42,18 @@ SpanView UNetEngine<T>::LossAndBackward(const std::vector<T>& keypoints,
   SampleBilinear(ctx_, m.output.view(), m.keypoints.span(), keypoints_per_image, m.values.span());
   const MaskedLossSpans loss{
       m.values.span(), m.targets.span(), m.mask.span(), m.loss.span(), m.dvalues.span()};
-  MaskedRegressionLoss(ctx_, loss, m.batch, keypoints_per_image);
+  int counted_all = 0;
+  if (m.collective) {
+    int counted = 0;
+    for (int n = 0; n < m.batch; ++n) {
+      bool any = false;
+      for (int k = 0; k < keypoints_per_image; ++k)
+        any = any || mask[size_t(n) * keypoints_per_image + k] > T(0);
+      counted += any;
+    }
+    counted_all = SumOverRanks(*m.collective, counted);
+  }
+  MaskedRegressionLoss(ctx_, loss, m.batch, keypoints_per_image, counted_all);
   Tensor<T> dmap = m.pool.Acquire(m.batch, 1, m.height, m.width);
   SampleBilinearTranspose(
       ctx_, m.dvalues.span(), m.keypoints.span(), keypoints_per_image, dmap.view());
@@ -54,6 +65,12 @@ SpanView UNetEngine<T>::LossAndBackward(const std::vector<T>& keypoints,
 template <typename T>
 void UNetEngine<T>::AdamUpdate(const AdamOptions& options) {
   Impl& m = *impl_;
+  if (m.collective && m.collective->size() > 1) {
+    // The whole batch's gradient: the ranks' shares summed in rank order (docs/training.md).
+    std::vector<T> mine(m.grads.size());
+    m.grads.buffer().Read(ctx_.queue(), mine.data(), mine.size());
+    m.grads.buffer().Write(ctx_.queue(), SumInRankOrder(*m.collective, mine));
+  }
   ++adam_steps_;
   const AdamSpans spans{m.params.span(), m.grads.span(), m.adam_m.span(), m.adam_v.span()};
   AdamStep(ctx_, spans, adam_steps_, options);
@@ -81,7 +98,18 @@ typename UNetEngine<T>::StepResult UNetEngine<T>::TrainStep(const std::vector<T>
   StepResult r;
   r.loss = static_cast<double>(result[0]);
   r.images_counted = static_cast<int>(result[1]);
+  if (m.collective) r.loss = SumOverRanks(*m.collective, r.loss);
   return r;
+}
+
+template <typename T>
+void UNetEngine<T>::SetCollective(Collective* ranks) {
+  impl_->collective = ranks;
+}
+
+template <typename T>
+Collective* UNetEngine<T>::collective() const {
+  return impl_->collective;
 }
 
 // The members of this file for the engine's two element types.
@@ -89,6 +117,8 @@ typename UNetEngine<T>::StepResult UNetEngine<T>::TrainStep(const std::vector<T>
   template SpanView UNetEngine<T>::LossAndBackward(                                           \
       const std::vector<T>&, const std::vector<T>&, const std::vector<T>&, int);              \
   template void UNetEngine<T>::AdamUpdate(const AdamOptions&);                                \
+  template void UNetEngine<T>::SetCollective(Collective*);                                    \
+  template Collective* UNetEngine<T>::collective() const;                                     \
   template typename UNetEngine<T>::StepResult UNetEngine<T>::TrainStep(const std::vector<T>&, \
                                                                        int,                   \
                                                                        int,                   \

@@ -2,6 +2,8 @@
 // Masked regression loss of docs/algorithm.md section 7 and its gradient, in one work-item (fixed
 // order): L_n = 0.5 sum_i m_i (v_i - t_i)^2 / sum_i m_i over images with sum_i m_i > 0,
 // L = mean of those L_n. v, t, m, dv: [off + n*K + k]; loss: [L, counted, L_0 .. L_{N-1}].
+// counted_all > 0 (data-parallel training): the images counted over all ranks' batches, which
+// then divides this rank's sum of L_n (its part of the whole batch's L) and the gradient.
 #include "nn/tensor.clh"
 
 __kernel void nn_masked_loss(NN_ARRAY_IN(v),
@@ -9,6 +11,7 @@ __kernel void nn_masked_loss(NN_ARRAY_IN(v),
                              NN_ARRAY_IN(m),
                              const int N,
                              const int K,
+                             const int counted_all,
                              NN_ARRAY_OUT(loss),
                              NN_ARRAY_OUT(dv)) {
   if (get_global_id(0) != 0) return;
@@ -18,6 +21,7 @@ __kernel void nn_masked_loss(NN_ARRAY_IN(v),
     for (int k = 0; k < K; ++k) sm += m_gm[m_off + n * K + k];
     if (sm > (REAL)0) ++counted;
   }
+  if (counted_all > 0) counted = counted_all;
   REAL total = (REAL)0;
   for (int n = 0; n < N; ++n) {
     REAL sm = (REAL)0;

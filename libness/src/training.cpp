@@ -5,6 +5,7 @@
 #include "ness/training.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <memory>
 
 #include "ness/error.hpp"
@@ -12,16 +13,21 @@
 #include "base/util/check_options.hpp"
 #include "host/runtime.hpp"
 #include "libness/src/training/image_list.hpp"
+#include "libness/src/training/mpi_world.hpp"
 #include "libness/src/training/training_loop.hpp"
 #include "libness/src/training/training_validation.hpp"
 #include "libness/src/training/unet_trainer.hpp"
 
 namespace ness {
 
-TrainingSummary Train(const TrainingOptions& options,
-                      const std::function<bool()>& stop_requested,
-                      const HomographyValidation& validation) {
-  util::ThrowIfInvalid(options);
+namespace {
+
+// Train on this process's rank of `ranks` (nullptr: the only process).
+TrainingSummary TrainRank(const TrainingOptions& options,
+                          const std::function<bool()>& stop_requested,
+                          const HomographyValidation& validation,
+                          host::nn::Collective* ranks) {
+  const bool lead = !ranks || ranks->rank() == 0;
   const bool validates = !options.val_list.empty() && options.validate_every > 0;
   if (validates && !(validation.make_benchmark && validation.score))
     throw InvalidArgument(
@@ -33,6 +39,7 @@ TrainingSummary Train(const TrainingOptions& options,
 
   auto runtime = host::Runtime::Create(options.device);
   training::UNetTrainer<float> trainer(runtime, options);
+  trainer.SetCollective(ranks);
 
   training::LoopOptions lo;
   lo.iterations = options.iterations;
@@ -40,6 +47,7 @@ TrainingSummary Train(const TrainingOptions& options,
   lo.validate_every = options.validate_every;
   lo.log_every = options.log_every;
   lo.progress = options.progress;
+  lo.ranks = ranks;
   lo.output_dir = options.output_dir;
   lo.resume = options.resume;
   lo.seed = options.seed;
@@ -53,7 +61,7 @@ TrainingSummary Train(const TrainingOptions& options,
 
   std::unique_ptr<internal::TrainingValidator> validator;
   training::Validator validate;
-  if (!val.empty() && validates) {
+  if (!val.empty() && validates && lead) {
     validator = std::make_unique<internal::TrainingValidator>(options, val, validation);
     validate = [&](training::TrainModel&) { return validator->Run(trainer); };
   }
@@ -71,7 +79,36 @@ TrainingSummary Train(const TrainingOptions& options,
   out.best_metric = s.best_metric;
   out.best_iteration = s.best_iteration;
   out.checkpoint = s.checkpoint;
+  if (ranks) {
+    out.rank = ranks->rank();
+    out.ranks = ranks->size();
+    out.bytes_sent_per_step =
+        s.iteration > s.first_iteration
+            ? double(ranks->bytes_sent) / double(s.iteration - s.first_iteration)
+            : 0.0;
+  }
   return out;
+}
+
+}  // namespace
+
+TrainingSummary Train(const TrainingOptions& options,
+                      const std::function<bool()>& stop_requested,
+                      const HomographyValidation& validation) {
+  util::ThrowIfInvalid(options);
+  // Under mpirun: one rank per process, each with its slice of every batch (docs/training.md).
+  host::nn::Collective* ranks = training::MpiWorld();
+  if (!ranks) return TrainRank(options, stop_requested, validation, nullptr);
+  try {
+    return TrainRank(options, stop_requested, validation, ranks);
+  } catch (const std::exception& e) {
+    // The other ranks would wait for this one in their next exchange: end them all.
+    std::fprintf(
+        stderr, "ness: error: rank %d of %d: %s\n", ranks->rank(), ranks->size(), e.what());
+    std::fflush(stderr);
+    ranks->Abort(1);
+    throw;  // not reached: Abort ends the process
+  }
 }
 
 }  // namespace ness

@@ -166,7 +166,16 @@ std::string TrainingSummary::Summary() const {
                 best_metric,
                 best_iteration,
                 checkpoint.c_str());
-  return buf;
+  std::string out = buf;
+  if (ranks > 1) {
+    std::snprintf(buf,
+                  sizeof buf,
+                  "data-parallel over %d ranks, %.0f bytes sent per iteration by each rank\n",
+                  ranks,
+                  bytes_sent_per_step);
+    out += buf;
+  }
+  return out;
 }
 
 }  // namespace ness

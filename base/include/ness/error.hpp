@@ -26,6 +26,12 @@ class IoError : public Error {
   using Error::Error;
 };
 
+// An exchange between the ranks of a data-parallel training run (MPI) failed or was malformed.
+class CollectiveError : public Error {
+ public:
+  using Error::Error;
+};
+
 // An OpenCL call failed. status() is the OpenCL error code, call() the API function name.
 class DeviceError : public Error {
  public:

@@ -98,13 +98,30 @@ void Apply(NnContext& ctx,
   ctx.Run(k, ElementwiseRange(x));
 }
 
+// The row partials the statistics combine, and the images they cover: this process's own, or
+// every rank's through gather.
+std::pair<SpanView, int> Gathered(const TensorView& x,
+                                  const SpanView& local,
+                                  const BatchNormGather& gather) {
+  if (!gather) return {local, x.n};
+  int images = 0;
+  SpanView own = local;
+  own.count = BatchNormScratchCount(x);
+  const SpanView all = gather(own, own.count / x.n, &images);
+  Require(images >= x.n && all.count >= BatchNormScratchCount(x) / x.n * images,
+          "BatchNorm",
+          "the gathered partials do not cover the batch");
+  return {all, images};
+}
+
 }  // namespace
 
 void BatchNormTrainForward(NnContext& ctx,
                            const TensorView& x,
                            const BatchNormSpans& bn,
                            const TensorView& y,
-                           const BatchNormOptions& options) {
+                           const BatchNormOptions& options,
+                           const BatchNormGather& gather) {
   const char* where = "BatchNormTrainForward";
   CheckForward(x, y, bn, options, where);
   CheckSavedAndScratch(x, bn, where);
@@ -114,10 +131,11 @@ void BatchNormTrainForward(NnContext& ctx,
   cl::Kernel& stats = ctx.Kernel("batchnorm.cl", "bn_row_stats", x.real);
   SetArgs(stats, x, x.h, x.w, bn.scratch);
   ctx.Run(stats, RowRange(x));
+  const auto [partials, images] = Gathered(x, bn.scratch, gather);
   cl::Kernel& fin = ctx.Kernel("batchnorm.cl", "bn_finalize_stats", x.real);
   SetArgs(fin,
-          bn.scratch,
-          x.n,
+          partials,
+          images,
           x.h,
           x.w,
           x.c,
@@ -145,7 +163,8 @@ void BatchNormBackward(NnContext& ctx,
                        const BatchNormSpans& bn,
                        const TensorView& dx,
                        const BatchNormOptions& options,
-                       bool accumulate) {
+                       bool accumulate,
+                       const BatchNormGather& gather) {
   const char* where = "BatchNormBackward";
   CheckCommon(
       x,
@@ -159,8 +178,9 @@ void BatchNormBackward(NnContext& ctx,
   cl::Kernel& row = ctx.Kernel("batchnorm.cl", "bn_bwd_row", x.real);
   SetArgs(row, x, dy, bn.gamma, bn.beta, bn.saved, int(options.relu), x.c, x.h, x.w, bn.scratch);
   ctx.Run(row, RowRange(x));
+  const auto [partials, images] = Gathered(x, bn.scratch, gather);
   cl::Kernel& fin = ctx.Kernel("batchnorm.cl", "bn_bwd_finalize", x.real);
-  SetArgs(fin, bn.scratch, x.h, x.n, x.c, bn.dgamma, bn.dbeta);
+  SetArgs(fin, partials, x.h, images, x.c, bn.dgamma, bn.dbeta);
   ctx.Run(fin, ChannelRange(x));
   cl::Kernel& app = ctx.Kernel("batchnorm.cl", "bn_bwd_apply", x.real);
   SetArgs(app,
@@ -174,11 +194,16 @@ void BatchNormBackward(NnContext& ctx,
           int(options.relu),
           int(accumulate),
           dx,
-          x.n,
+          images,
           x.c,
           x.h,
           x.w);
   ctx.Run(app, ElementwiseRange(x));
+  if (gather) {
+    // dgamma and dbeta back to this rank's share: the sums over its own rows.
+    SetArgs(fin, bn.scratch, x.h, x.n, x.c, bn.dgamma, bn.dbeta);
+    ctx.Run(fin, ChannelRange(x));
+  }
 }
 
 }  // namespace ness::host::nn

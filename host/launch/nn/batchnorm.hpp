@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 
 #include "host/launch/nn/nn_context.hpp"
 
@@ -32,6 +33,15 @@ struct BatchNormSpans {
   SpanView dgamma, dbeta;  // written (overwritten) by the backward
 };
 
+// Data-parallel BatchNorm (docs/training.md, section "Data-parallel training"): given this rank's
+// row partials (`local`: BatchNormScratchCount(x) values, x.n images of `per_image` values each,
+// on the device), returns a device span with every rank's partials in rank order and sets
+// *images to the images of all ranks. The launchers then combine the rows of the whole batch in
+// the single-process order, so the statistics are bit for bit those of one process holding the
+// whole batch. Empty: this process holds the whole batch.
+using BatchNormGather =
+    std::function<SpanView(const SpanView& local, size_t per_image, int* images)>;
+
 // y = [relu](gamma * (x - mean) * invstd + beta) with the batch mean and biased variance; uses
 // every span but dgamma and dbeta, writes saved for the backward. x: (N, C, H, W) with
 // N*H*W >= 2 (InvalidArgument otherwise, as PyTorch); y: same shape, may be a channel slice,
@@ -40,7 +50,8 @@ void BatchNormTrainForward(NnContext& ctx,
                            const TensorView& x,
                            const BatchNormSpans& bn,
                            const TensorView& y,
-                           const BatchNormOptions& options = {});
+                           const BatchNormOptions& options = {},
+                           const BatchNormGather& gather = {});
 
 // y = [relu](gamma * (x - running_mean) / sqrt(running_var + eps) + beta). y may be x. Uses
 // gamma, beta and the running statistics.
@@ -53,13 +64,16 @@ void BatchNormInferenceForward(NnContext& ctx,
 // Backward of the training forward. x: the forward's input (not overwritten in between);
 // dy: gradient w.r.t. the output (after the ReLU when options.relu: the ReLU mask is recomputed
 // from x). Uses gamma, beta, saved and scratch; writes dgamma, dbeta and dx (=|+= when
-// accumulate). dx may alias dy (in place) but not x.
+// accumulate). dx may alias dy (in place) but not x. With gather, dx is the gradient of the
+// whole batch's loss through the whole batch's statistics, while dgamma and dbeta are this
+// rank's images' share (summed over the ranks they give the whole batch's).
 void BatchNormBackward(NnContext& ctx,
                        const TensorView& x,
                        const TensorView& dy,
                        const BatchNormSpans& bn,
                        const TensorView& dx,
                        const BatchNormOptions& options = {},
-                       bool accumulate = false);
+                       bool accumulate = false,
+                       const BatchNormGather& gather = {});
 
 }  // namespace ness::host::nn

@@ -12,8 +12,10 @@ using internal::RequireSpan;
 void MaskedRegressionLoss(NnContext& ctx,
                           const MaskedLossSpans& spans,
                           int images,
-                          int keypoints_per_image) {
+                          int keypoints_per_image,
+                          int counted_all) {
   const char* where = "MaskedRegressionLoss";
+  Require(counted_all >= 0, where, "counted_all must be >= 0");
   Require(images >= 1 && keypoints_per_image >= 1, where, "images and keypoints must be >= 1");
   const Real real = spans.values.real;
   const size_t total = size_t(images) * keypoints_per_image;
@@ -29,6 +31,7 @@ void MaskedRegressionLoss(NnContext& ctx,
           spans.mask,
           images,
           keypoints_per_image,
+          counted_all,
           spans.loss,
           spans.dvalues);
   ctx.Run(k, cl::NDRange(1));

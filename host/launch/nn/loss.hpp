@@ -18,9 +18,14 @@ struct MaskedLossSpans {
   SpanView loss, dvalues;
 };
 
+// counted_all > 0 (data-parallel training, docs/training.md): the images counted in the whole
+// batch of all ranks, used in place of this batch's count as the divisor of the loss and of the
+// gradient, so that this rank's L is its share of the whole batch's L and the ranks' gradients
+// sum to the whole batch's.
 void MaskedRegressionLoss(NnContext& ctx,
                           const MaskedLossSpans& spans,
                           int images,
-                          int keypoints_per_image);
+                          int keypoints_per_image,
+                          int counted_all = 0);
 
 }  // namespace ness::host::nn

@@ -117,6 +117,10 @@ struct TrainingSummary {
   double best_metric = 0;
   long long best_iteration = -1;
   std::string checkpoint;  // last checkpoint written
+  // Data-parallel runs (mpirun -np R, docs/training.md): this process's rank of `ranks`, and the
+  // bytes it sent per iteration (BatchNorm partials, counts, gradients, loss).
+  int rank = 0, ranks = 1;
+  double bytes_sent_per_step = 0;
   std::string Summary() const;
 };
 

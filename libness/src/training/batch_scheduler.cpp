@@ -40,6 +40,13 @@ bool BatchSchedulerOptions::Check(std::string* error) const {
     return fail("queue_capacity = " + std::to_string(queue_capacity) + " (must be >= 1)");
   }
   if (first_iteration < 0) return fail("first_iteration < 0");
+  if (slice_first < 0 || slice_count < -1 || slice_count == 0 ||
+      slice_first + SliceCount() > batch_size)
+    return fail("slice_first / slice_count: [" + std::to_string(slice_first) + ", " +
+                std::to_string(slice_first + SliceCount()) +
+                ") is not a non-empty part of a "
+                "batch of " +
+                std::to_string(batch_size));
   if (!(photometric >= 0 && photometric <= 1)) {
     return fail("photometric = " + std::to_string(photometric) + " (must be in [0, 1])");
   }
@@ -149,10 +156,11 @@ void BatchScheduler::BuildSample(long long iteration, int slot, TrainingBatch* b
   origin.y0 = static_cast<int>(rng.Below(static_cast<uint64_t>(bgr.rows - crop + 1)));
 
   const size_t plane = static_cast<size_t>(crop) * crop;
-  float* r = batch->rgb.data() + static_cast<size_t>(slot) * 3 * plane;
+  const int local = slot - batch->first_slot;
+  float* r = batch->rgb.data() + static_cast<size_t>(local) * 3 * plane;
   float* gch = r + plane;
   float* b = gch + plane;
-  float* grey = batch->grey.data() + static_cast<size_t>(slot) * plane;
+  float* grey = batch->grey.data() + static_cast<size_t>(local) * plane;
   constexpr float kInv255 = 1.0f / 255.0f;
   for (int y = 0; y < crop; ++y) {
     const uint8_t* row = bgr.ptr<uint8_t>(origin.y0 + y) + 3 * origin.x0;
@@ -181,7 +189,7 @@ void BatchScheduler::BuildSample(long long iteration, int slot, TrainingBatch* b
     }
   }
   for (size_t o = 0; o < plane; ++o) grey[o] = 0.299f * r[o] + 0.587f * gch[o] + 0.114f * b[o];
-  batch->origins[slot] = origin;
+  batch->origins[local] = origin;
 }
 
 BatchScheduler::Item BatchScheduler::Build(long long iteration) {
@@ -198,16 +206,17 @@ BatchScheduler::Item BatchScheduler::Build(long long iteration) {
     --*alive;
   });
   batch.iteration = iteration;
-  batch.batch_size = options_.batch_size;
+  batch.batch_size = options_.SliceCount();
+  batch.first_slot = options_.slice_first;
   batch.height = batch.width = options_.crop_size;
   const size_t plane = static_cast<size_t>(options_.crop_size) * options_.crop_size;
   // Everything that allocates stays inside the try: an exception escaping a worker thread
   // would end the process through std::terminate.
   try {
-    batch.rgb.resize(plane * 3 * options_.batch_size);
-    batch.grey.resize(plane * options_.batch_size);
-    batch.origins.resize(options_.batch_size);
-    for (int s = 0; s < options_.batch_size; ++s) BuildSample(iteration, s, &batch);
+    batch.rgb.resize(plane * 3 * batch.batch_size);
+    batch.grey.resize(plane * batch.batch_size);
+    batch.origins.resize(batch.batch_size);
+    for (int s = 0; s < batch.batch_size; ++s) BuildSample(iteration, batch.first_slot + s, &batch);
   } catch (const std::bad_alloc&) {
     item.error = "out of memory for a batch of " + std::to_string(options_.batch_size) +
                  " crops of " + std::to_string(options_.crop_size) + " x " +

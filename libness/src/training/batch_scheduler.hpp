@@ -58,8 +58,14 @@ struct BatchSchedulerOptions {
   // Photometric augmentation strength in [0, 1] (0: off): per crop a gain, bias and gamma and
   // per pixel Gaussian noise, drawn from (seed, sample); see PhotometricJitter.
   float photometric = 0.0f;
+  // Data-parallel training (docs/training.md): this process builds only samples [slice_first,
+  // slice_first + slice_count) of every batch (slice_count -1: all of them). A sample is the
+  // same whatever slice it falls in (it depends on its slot in the whole batch).
+  int slice_first = 0;
+  int slice_count = -1;
 
   bool Check(std::string* error) const;
+  int SliceCount() const { return slice_count < 0 ? batch_size : slice_count; }
 };
 
 // The photometric change of one sample at strength s in [0, 1]: v' = clamp(gain * v^gamma +
@@ -80,7 +86,8 @@ struct SampleOrigin {
 
 struct TrainingBatch {
   long long iteration = -1;
-  int batch_size = 0;
+  int batch_size = 0;         // samples in this batch (this process's slice of it)
+  int first_slot = 0;         // the slot of sample 0 in the whole batch
   int height = 0, width = 0;  // == crop_size
   // RGB in [0, 1], planar: rgb[((n * 3 + c) * height + y) * width + x], c = 0 R, 1 G, 2 B.
   std::vector<float> rgb;
@@ -130,6 +137,7 @@ class BatchScheduler {
   };
   void WorkerLoop();
   Item Build(long long iteration);
+  // Builds the sample of `slot` (in the whole batch) into position slot - batch->first_slot.
   void BuildSample(long long iteration, int slot, TrainingBatch* batch);
   std::shared_ptr<const std::vector<int>> EpochPermutation(long long epoch);
 

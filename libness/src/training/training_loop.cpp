@@ -88,6 +88,13 @@ LoopSummary RunTrainingLoop(TrainModel& model,
                             const Validator& validator,
                             const std::function<bool()>& stop_requested) {
   util::ThrowIfInvalid(options);
+  const int rank = options.ranks ? options.ranks->rank() : 0;
+  const int num_ranks = options.ranks ? options.ranks->size() : 1;
+  const bool lead = rank == 0;  // validates, logs and writes the checkpoints
+  if (options.scheduler.batch_size < num_ranks)
+    throw InvalidArgument("a batch of " + std::to_string(options.scheduler.batch_size) +
+                          " images cannot be split over " + std::to_string(num_ranks) +
+                          " ranks: use --batch >= the number of ranks");
   fs::create_directories(options.output_dir);
   const std::string ckpt_path = CheckpointPath(options.output_dir);
   const std::string log_path = LogPath(options.output_dir);
@@ -104,11 +111,11 @@ LoopSummary RunTrainingLoop(TrainModel& model,
                             options.config + " (seed " + std::to_string(options.seed) + ")");
     }
     model.Load(state);
-    TruncateLog(log_path, state.iteration);
+    if (lead) TruncateLog(log_path, state.iteration);
   } else if (!options.resume && fs::exists(ckpt_path)) {
     throw InvalidArgument("output directory '" + options.output_dir +
                           "' already holds a checkpoint: pass --resume or another directory");
-  } else if (!options.resume) {
+  } else if (!options.resume && lead) {
     std::error_code ec;
     fs::remove(log_path, ec);
   }
@@ -117,10 +124,14 @@ LoopSummary RunTrainingLoop(TrainModel& model,
   summary.first_iteration = summary.iteration = state.iteration;
   summary.best_metric = state.best_metric;
   summary.best_iteration = state.best_iteration;
-  std::ofstream log(log_path, std::ios::app);
-  if (!log) throw IoError("cannot open training log '" + log_path + "'");
+  std::ofstream log;
+  if (lead) {
+    log.open(log_path, std::ios::app);
+    if (!log) throw IoError("cannot open training log '" + log_path + "'");
+  }
 
   auto checkpoint = [&](long long it) {
+    if (!lead) return;
     state.iteration = it;
     model.Save(&state);
     WriteCheckpoint(ckpt_path, state);
@@ -163,6 +174,8 @@ LoopSummary RunTrainingLoop(TrainModel& model,
   sched.seed = options.seed;
   sched.first_iteration = state.iteration;
   sched.end_iteration = options.iterations;
+  sched.slice_first = int(int64_t(sched.batch_size) * rank / num_ranks);
+  sched.slice_count = int(int64_t(sched.batch_size) * (rank + 1) / num_ranks) - sched.slice_first;
   BatchScheduler scheduler(images, sched);
 
   const auto t_start = Clock::now();
@@ -193,15 +206,17 @@ LoopSummary RunTrainingLoop(TrainModel& model,
               {"update_s", s.update_seconds},
               {"data_wait_s", st.last_wait_seconds},
               {"data_wait_total_s", st.wait_seconds}};
-    log << j.dump() << "\n" << std::flush;
-    if (validator && options.validate_every > 0 && it % options.validate_every == 0) {
+    if (lead) log << j.dump() << "\n" << std::flush;
+    if (lead && validator && options.validate_every > 0 && it % options.validate_every == 0) {
       ValidationResult r = validate(it);
       char buf[96];
       std::snprintf(buf, sizeof buf, "%s %.4g", r.metric.c_str(), r.value);
       last_val = buf;
     }
-    const bool stop = stop_requested && stop_requested();
-    if (options.progress && (it % options.log_every == 0 || it == options.iterations || stop)) {
+    bool stop = stop_requested && stop_requested();
+    if (options.ranks) stop = host::nn::SumOverRanks(*options.ranks, int(stop)) > 0;
+    if (lead && options.progress &&
+        (it % options.log_every == 0 || it == options.iterations || stop)) {
       options.progress(
           util::Format("ness train: it %lld/%lld loss %.6f %.3f it/s ETA %s data-wait %.3fs "
                        "val %s",
@@ -225,7 +240,7 @@ LoopSummary RunTrainingLoop(TrainModel& model,
   summary.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
   summary.best_metric = state.best_metric;
   summary.best_iteration = state.best_iteration;
-  if (options.progress && summary.interrupted) {
+  if (lead && options.progress && summary.interrupted) {
     options.progress(util::Format(
         "ness train: stopped at iteration %lld; checkpoint %s (continue with --resume)",
         it,

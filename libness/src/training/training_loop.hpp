@@ -19,6 +19,7 @@
 
 #include "ness/progress.hpp"
 
+#include "host/nn/collective.hpp"
 #include "libness/src/training/batch_scheduler.hpp"
 #include "libness/src/training/checkpoint.hpp"
 
@@ -70,6 +71,12 @@ struct LoopOptions {
   std::string config;               // canonical JSON of the trajectory-shaping options
   BatchSchedulerOptions scheduler;  // seed, first/end iteration are set by the loop
   ProgressCallback progress;        // progress lines; empty: none
+  // Data-parallel training (docs/training.md): the ranks, each running this loop with its own
+  // model (the same weights; TrainModel::Step exchanges what the batch needs). Rank r builds
+  // slots [B r / R, B (r + 1) / R) of every batch (B = scheduler.batch_size >= R); rank 0 alone
+  // validates, logs, prints progress and writes checkpoints; a stop requested on any rank stops
+  // all of them after the same iteration. nullptr: one process.
+  host::nn::Collective* ranks = nullptr;
 
   bool Check(std::string* error) const;
 };

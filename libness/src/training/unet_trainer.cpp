@@ -101,6 +101,11 @@ StepStats UNetTrainer<T>::Backward(const BatchTargets& t, bool adam_update) {
   s.loss = static_cast<double>(result[0]);
   s.images_counted = static_cast<int>(result[1]);
   s.masked_keypoints = t.masked;
+  if (host::nn::Collective* ranks = engine_->collective()) {
+    // This rank's L is its share of the whole batch's (see UNetEngine::SetCollective).
+    s.loss = host::nn::SumOverRanks(*ranks, s.loss);
+    s.masked_keypoints = host::nn::SumOverRanks(*ranks, s.masked_keypoints);
+  }
   return s;
 }
 

@@ -53,6 +53,10 @@ class UNetTrainer : public TrainModel {
   // the NeSS map at the selected pixels. Changes no state: the validation loss.
   StepStats EvaluateLoss(const TrainingBatch& batch, uint64_t homography_seed);
 
+  // Data-parallel training: this rank's share of every step (UNetEngine::SetCollective); the
+  // StepStats are then the whole batch's.
+  void SetCollective(host::nn::Collective* ranks) { engine_->SetCollective(ranks); }
+
   host::nn::UNetEngine<T>& engine() { return *engine_; }
   const StepTimings& last_timings() const { return timings_; }
 
