@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
-// `ness devices` (list OpenCL devices, marking the selected one) and `ness selfcheck` (build
+// `ness devices` (list OpenCL devices, marking the selected ones) and `ness selfcheck` (build
 // every kernel program and run a kernel check on the selected device).
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <vector>
 
+#include "ness/device.hpp"
 #include "ness/error.hpp"
 #include "ness/selfcheck.hpp"
 
@@ -15,7 +18,8 @@ void AddDeviceOptions(CLI::App* command, DeviceOptions* options) {
   command->add_option("--device",
                       options->device,
                       "OpenCL device: global index or case-insensitive name substring "
-                      "(default: $NESS_DEVICE, else the first GPU, else the PoCL CPU device)");
+                      "(default: $NESS_DEVICE, else the first GPU, else the PoCL CPU device); "
+                      "extract and devices also take 'all' or a list '0,1'");
   command->add_option("--kernel-dir",
                       options->kernel_dir,
                       "load kernels/*.cl from this directory instead of the embedded copies "
@@ -34,11 +38,19 @@ void RegisterDevicesCommand(CLI::App& app) {
           -1001,
           "clGetPlatformIDs");
     }
-    const DeviceInfo selected = SelectDevice(*options);
+    // A device list (`all`, `0,1`) marks each of its devices; a device named twice is listed
+    // once here, `selected:` names every entry (docs/extraction.md section Several devices).
+    const std::vector<DeviceInfo> selected = SelectDevices(*options);
     for (const auto& d : devices) {
-      std::printf("%s %s\n", d.index == selected.index ? "*" : " ", Describe(d).c_str());
+      bool chosen = false;
+      for (const auto& s : selected) chosen |= s.index == d.index;
+      std::printf("%s %s\n", chosen ? "*" : " ", Describe(d).c_str());
     }
-    std::printf("selected: #%d %s\n", selected.index, selected.name.c_str());
+    std::string names;
+    for (const auto& s : selected) {
+      names += (names.empty() ? "#" : ", #") + std::to_string(s.index) + " " + s.name;
+    }
+    std::printf("selected: %s\n", names.c_str());
   });
 }
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <system_error>
@@ -17,6 +18,7 @@
 
 #include "ness/descriptor.hpp"
 #include "ness/detector.hpp"
+#include "ness/device.hpp"
 #include "ness/error.hpp"
 #include "ness/extraction.hpp"
 #include "ness/feature_io.hpp"
@@ -264,6 +266,9 @@ void RunExtract(const ExtractArgs& args) {
   options.checkpoint_seconds = args.checkpoint_seconds;
   options.shared_output_folders = shard.sharded();
   util::ThrowIfInvalid(options);
+  // --device all / a list: one detector (its own runtime and queue) per entry, resolved before
+  // anything is written (docs/extraction.md section Several devices).
+  const std::vector<DeviceInfo> devices = SelectDevices(args.device);
 
   ImageEnumerationOptions enumeration;
   enumeration.root = args.root;
@@ -360,14 +365,32 @@ void RunExtract(const ExtractArgs& args) {
   // --with-stability: lambda (docs/algorithm.md section 5) of every output keypoint at its integer
   // pixel, with one fixed set of homographies (default StabilityOptions, seed 0) for every image.
   // SS-ST and RS-ST fill it themselves.
-  std::unique_ptr<StabilityScorer> scorer;
+  const bool annotate_stability = args.with_stability && !stability_detector;
   std::vector<Homography> stability_homographies;
-  if (args.with_stability && !stability_detector) {
-    scorer = StabilityScorer::Create(detector_options.stability, args.device);
+  if (annotate_stability) {
     stability_homographies = HomographySampler(detector_options.stability).Sample();
   }
-  auto detector = Detector::Create(detector_options);
-  const PixelLimit device_limit = MaxImagePixels(detector->device(), detector_options.kind);
+  struct DeviceDetector {
+    std::unique_ptr<Detector> detector;
+    std::unique_ptr<StabilityScorer> scorer;
+  };
+  std::vector<DeviceDetector> detectors;
+  for (const DeviceInfo& device : devices) {
+    DetectorOptions on_device = detector_options;
+    on_device.device = OptionsFor(args.device, device);
+    DeviceDetector d;
+    if (annotate_stability) {
+      d.scorer = StabilityScorer::Create(detector_options.stability, on_device.device);
+    }
+    d.detector = Detector::Create(on_device);
+    detectors.push_back(std::move(d));
+  }
+  // Any device may get any image: the smallest of their limits.
+  PixelLimit device_limit;
+  for (const auto& d : detectors) {
+    const PixelLimit limit = MaxImagePixels(d.detector->device(), detector_options.kind);
+    if (device_limit.reason.empty() || limit.pixels < device_limit.pixels) device_limit = limit;
+  }
   const long long device_max_pixels = device_limit.pixels;
   const long long max_pixels =
       args.max_pixels > 0 ? std::min(args.max_pixels, device_max_pixels) : device_max_pixels;
@@ -381,16 +404,20 @@ void RunExtract(const ExtractArgs& args) {
   options.load.accept_corrupt = args.accept_corrupt;
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
+  std::string device_names;
+  for (const auto& d : detectors) {
+    device_names += (device_names.empty() ? "" : ", ") + d.detector->device().name;
+  }
   std::fprintf(stderr,
-               "ness extract: %zu image(s), detector %s (k = %d), descriptor %s, device %s\n",
+               "ness extract: %zu image(s), detector %s (k = %d), descriptor %s, device%s %s\n",
                images.size(),
                ToString(detector_options.kind).c_str(),
                detector_options.num_keypoints,
                ToString(descriptor_kind).c_str(),
-               detector->device().name.c_str());
+               detectors.size() > 1 ? "s" : "",
+               device_names.c_str());
 
-  ExtractionCallbacks callbacks;
-  callbacks.detect = [&](const cv::Mat& image, bool keep_maps) {
+  auto check_size = [&](const cv::Mat& image) {
     const long long pixels = static_cast<long long>(image.cols) * image.rows;
     if (pixels > max_pixels) {
       const std::string size = "image " + std::to_string(image.cols) + " x " +
@@ -403,19 +430,34 @@ void RunExtract(const ExtractArgs& args) {
       throw InvalidArgument(size + "the device limit of " + std::to_string(max_pixels) +
                             " pixels (" + device_limit.reason + "); downscale it");
     }
-    DetectOptions detect_options;
-    detect_options.keep_maps = keep_maps;
-    Detection detection = detector->Detect(image, detect_options);
-    if (scorer) AnnotateStability(*scorer, image, &detection.keypoints, &stability_homographies);
-    return detection;
   };
+  std::function<void(const cv::Mat&, ImageFeatures*)> describe;
   if (descriptor_kind != DescriptorKind::kNone) {
-    callbacks.describe = [&](const cv::Mat& image, ImageFeatures* features) {
+    describe = [&](const cv::Mat& image, ImageFeatures* features) {
       features->descriptors = ComputeDescriptors(image, features->keypoints, descriptor_options);
       features->descriptor_kind = ToString(descriptor_kind);
       // COLMAP's scale is the SIFT sigma; OpenCV's keypoint size is 2 sigma.
       features->keypoint_scale = descriptor_options.keypoint_size / 2.0f;
     };
+  }
+  ExtractionCallbacks callbacks;
+  for (auto& d : detectors) {
+    ExtractionWorker worker;
+    worker.name =
+        "#" + std::to_string(d.detector->device().index) + " " + d.detector->device().name;
+    Detector* detector = d.detector.get();
+    StabilityScorer* scorer = d.scorer.get();
+    worker.detect = [&check_size, &stability_homographies, detector, scorer](const cv::Mat& image,
+                                                                             bool keep_maps) {
+      check_size(image);
+      DetectOptions detect_options;
+      detect_options.keep_maps = keep_maps;
+      Detection detection = detector->Detect(image, detect_options);
+      if (scorer) AnnotateStability(*scorer, image, &detection.keypoints, &stability_homographies);
+      return detection;
+    };
+    worker.describe = describe;
+    callbacks.workers.push_back(std::move(worker));
   }
   callbacks.progress = [&](const ExtractionProgress& p) {
     progress.Update(p.done, p.failed, p.seconds);
@@ -467,6 +509,19 @@ void RunExtract(const ExtractArgs& args) {
       s.times.wait,
       s.times.decode,
       options.threads);
+  // Several devices: each one's share (ExtractionWorkerSummary).
+  if (s.workers.size() > 1) {
+    for (const auto& w : s.workers) {
+      std::printf(
+          "device %s: %d images (%d failed), detect %.2f s, describe %.2f s, waiting %.2f s\n",
+          w.name.c_str(),
+          w.images,
+          w.failed,
+          w.detect,
+          w.describe,
+          w.wait);
+    }
+  }
   std::fflush(stdout);
   if (!s.output_error.empty()) {
     const int left = s.total - s.written - s.skipped - s.failed;
@@ -556,7 +611,10 @@ void RegisterExtractCommand(CLI::App& app) {
   c->add_option("--threads", args->threads, "image decoding threads, in [1, 256]")
       ->capture_default_str();
   c->add_option(
-      "--queue", args->queue, "decoded images buffered ahead, in [1, 1024] (default 2 x threads)");
+      "--queue",
+      args->queue,
+      "decoded images buffered ahead, in [1, 1024] (default 2 x threads); with several devices "
+      "also how far they run ahead of the writer");
   c->add_option("--nms-size", args->nms_size, "non-maximum suppression window (odd)")
       ->capture_default_str();
   c->add_option("--border", args->border, "no keypoint closer than this to an edge (pixels)")

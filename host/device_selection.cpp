@@ -78,10 +78,26 @@ std::vector<FoundDevice> EnumerateDevices() {
   return found;
 }
 
-FoundDevice ResolveDevice(const DeviceOptions& options) {
+namespace {
+
+// The request of `options`: DeviceOptions::device, else $NESS_DEVICE (trimmed), and where it
+// came from, for messages.
+std::string RequestOf(const DeviceOptions& options, std::string* source) {
   std::string error;
   if (!options.Check(&error)) throw InvalidArgument(error);
-  const auto devices = EnumerateDevices();
+  std::string request = options.device;
+  *source = "--device";
+  if (request.empty()) {
+    if (const char* env = std::getenv("NESS_DEVICE"); env != nullptr && *env != '\0') {
+      request = env;
+      *source = "NESS_DEVICE";
+    }
+  }
+  return Trim(request);
+}
+
+std::vector<FoundDevice> EnumerateOrThrow() {
+  auto devices = EnumerateDevices();
   if (devices.empty()) {
     throw DeviceError(
         "No OpenCL device found: is an ICD installed? (Debian: apt-get install pocl-opencl-icd; "
@@ -89,15 +105,13 @@ FoundDevice ResolveDevice(const DeviceOptions& options) {
         CL_DEVICE_NOT_FOUND,
         "clGetPlatformIDs");
   }
-  std::string request = options.device;
-  std::string source = "--device";
-  if (request.empty()) {
-    if (const char* env = std::getenv("NESS_DEVICE"); env != nullptr && *env != '\0') {
-      request = env;
-      source = "NESS_DEVICE";
-    }
-  }
-  request = Trim(request);
+  return devices;
+}
+
+// One trimmed, non-list request against the devices present.
+FoundDevice Match(const std::vector<FoundDevice>& devices,
+                  const std::string& request,
+                  const std::string& source) {
   if (request.empty()) {
     for (const auto& d : devices) {
       if (d.info.type == "GPU") return d;
@@ -109,7 +123,7 @@ FoundDevice ResolveDevice(const DeviceOptions& options) {
     return devices.front();
   }
   if (IsIndex(request)) {
-    const long index = std::strtol(request.c_str(), nullptr, 10);
+    const long index = request.size() > 9 ? -1 : std::strtol(request.c_str(), nullptr, 10);
     if (index >= 0 && index < static_cast<long>(devices.size())) return devices[index];
     throw InvalidArgument(source + " " + request +
                           ": no device with that index; devices:" + DeviceList(devices));
@@ -123,6 +137,54 @@ FoundDevice ResolveDevice(const DeviceOptions& options) {
   }
   throw InvalidArgument(source + " '" + request +
                         "' matches no OpenCL device; devices:" + DeviceList(devices));
+}
+
+}  // namespace
+
+bool IsDeviceList(const std::string& request) {
+  const std::string r = Lower(Trim(request));
+  return r == "all" || r.find(',') != std::string::npos;
+}
+
+FoundDevice ResolveDevice(const DeviceOptions& options) {
+  std::string source;
+  const std::string request = RequestOf(options, &source);
+  if (IsDeviceList(request)) {
+    throw InvalidArgument(source + " '" + request +
+                          "' names several devices; this command runs on one (a global index "
+                          "or a name substring; device lists are for `ness extract`)");
+  }
+  return Match(EnumerateOrThrow(), request, source);
+}
+
+std::vector<FoundDevice> ResolveDevices(const DeviceOptions& options) {
+  std::string source;
+  const std::string request = RequestOf(options, &source);
+  const auto devices = EnumerateOrThrow();
+  if (Lower(request) == "all") return devices;
+  if (!IsDeviceList(request)) return {Match(devices, request, source)};
+  std::vector<FoundDevice> out;
+  size_t begin = 0;
+  while (begin <= request.size()) {
+    const size_t comma = std::min(request.find(',', begin), request.size());
+    const std::string entry = Trim(request.substr(begin, comma - begin));
+    if (entry.empty()) {
+      throw InvalidArgument(source + " '" + request +
+                            "': an empty entry in the device list (give indices or name "
+                            "substrings separated by commas, e.g. 0,1)");
+    }
+    if (Lower(entry) == "all") {
+      throw InvalidArgument(source + " '" + request +
+                            "': 'all' stands alone, not in a list (it names every device)");
+    }
+    if (out.size() >= static_cast<size_t>(kMaxDeviceListEntries)) {
+      throw InvalidArgument(source + " '" + request + "': more than " +
+                            std::to_string(kMaxDeviceListEntries) + " entries");
+    }
+    out.push_back(Match(devices, entry, source + " '" + request + "': entry"));
+    begin = comma + 1;
+  }
+  return out;
 }
 
 }  // namespace ness::host

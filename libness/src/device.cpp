@@ -14,4 +14,16 @@ std::vector<DeviceInfo> ListDevices() {
 
 DeviceInfo SelectDevice(const DeviceOptions& options) { return host::ResolveDevice(options).info; }
 
+std::vector<DeviceInfo> SelectDevices(const DeviceOptions& options) {
+  std::vector<DeviceInfo> out;
+  for (auto& d : host::ResolveDevices(options)) out.push_back(d.info);
+  return out;
+}
+
+DeviceOptions OptionsFor(const DeviceOptions& options, const DeviceInfo& device) {
+  DeviceOptions one = options;
+  one.device = std::to_string(device.index);
+  return one;
+}
+
 }  // namespace ness

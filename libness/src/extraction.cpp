@@ -1,123 +1,57 @@
 // SPDX-License-Identifier: MIT
 // The extraction pipeline: N decoder threads fill slots indexed by input position, at most
-// queue_size ahead of the consumer; the calling thread takes slot after slot in input order,
-// detects, describes and writes. Output order and content therefore do not depend on threads.
+// queue_size ahead of the detectors (extraction/decode_queue); one thread per worker (device)
+// detects and describes the next job (extraction/detect_workers); the calling thread takes
+// result after result in input order and writes. Output order and content therefore depend
+// neither on the threads nor on which worker ran an image.
 #include "ness/extraction.hpp"
 
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
+#include <exception>
 #include <filesystem>
 #include <functional>
-#include <map>
-#include <mutex>
-#include <optional>
 #include <set>
-#include <system_error>
-#include <thread>
 
 #include "ness/error.hpp"
 
 #include "base/io/atomic_file.hpp"
 #include "base/util/check_options.hpp"
+#include "libness/src/extraction/decode_queue.hpp"
+#include "libness/src/extraction/detect_workers.hpp"
 
 namespace ness {
 
 namespace {
 
-struct Decoded {
-  cv::Mat image;
-  std::string error;   // "<path>: reason" when decoding failed
-  double seconds = 0;  // spent reading and decoding it
-};
-
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-class DecodeQueue {
- public:
-  DecodeQueue(const std::vector<const ImageEntry*>& jobs,
-              int threads,
-              int capacity,
-              const ImageLoadOptions& load)
-      : jobs_(jobs), capacity_(capacity), load_(load) {
-    try {
-      for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
-    } catch (const std::system_error& e) {
-      // The system refused a thread (memory or process limits): stop the ones started, then
-      // report it (a joinable std::thread destroyed during unwinding would call terminate).
-      const size_t started = workers_.size();
-      Stop();
-      throw Error("cannot start " + std::to_string(threads) + " image decoding threads (" +
-                  std::to_string(started) + " started): " + e.what() +
-                  "; use fewer --threads or raise the memory / process limits");
+// The workers of a run: callbacks.workers, or one made of callbacks.detect and describe.
+std::vector<ExtractionWorker> WorkersOf(const ExtractionCallbacks& callbacks) {
+  if (!callbacks.workers.empty()) {
+    if (callbacks.detect || callbacks.describe) {
+      throw InvalidArgument(
+          "RunExtraction: give callbacks.detect / describe or callbacks.workers, not both");
     }
-  }
-
-  ~DecodeQueue() { Stop(); }
-
-  void Stop() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stop_ = true;
+    if (callbacks.workers.size() > static_cast<size_t>(kMaxExtractionWorkers)) {
+      throw InvalidArgument("RunExtraction: " + std::to_string(callbacks.workers.size()) +
+                            " workers, more than " + std::to_string(kMaxExtractionWorkers));
     }
-    cv_.notify_all();
-    for (auto& w : workers_) w.join();
-    workers_.clear();
-  }
-
-  // The decoded job `index` (blocks until ready). Call with index 0, 1, 2, ...
-  Decoded Take(size_t index) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    cv_.wait(lock, [&] { return ready_.count(index) > 0; });
-    Decoded d = std::move(ready_[index]);
-    ready_.erase(index);
-    consumed_ = index + 1;
-    cv_.notify_all();
-    return d;
-  }
-
- private:
-  void Work() {
-    for (;;) {
-      size_t index;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        cv_.wait(lock,
-                 [&] { return stop_ || next_ >= jobs_.size() || next_ < consumed_ + capacity_; });
-        if (stop_ || next_ >= jobs_.size()) return;
-        index = next_++;
+    for (const auto& w : callbacks.workers) {
+      if (!w.detect) {
+        throw InvalidArgument("RunExtraction: worker '" + w.name + "' has no detect function");
       }
-      Decoded d;
-      const auto t0 = std::chrono::steady_clock::now();
-      try {
-        d.image = LoadImage(jobs_[index]->path, load_);
-      } catch (const Error& e) {
-        d.error = e.what();
-      } catch (const std::exception& e) {
-        d.error = jobs_[index]->path + ": " + e.what();
-      }
-      d.seconds = SecondsSince(t0);
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        ready_[index] = std::move(d);
-      }
-      cv_.notify_all();
     }
+    return callbacks.workers;
   }
-
-  const std::vector<const ImageEntry*>& jobs_;
-  const size_t capacity_;
-  const ImageLoadOptions load_;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::map<size_t, Decoded> ready_;
-  size_t next_ = 0;
-  size_t consumed_ = 0;
-  bool stop_ = false;
-  std::vector<std::thread> workers_;
-};
+  if (!callbacks.detect) throw InvalidArgument("RunExtraction: callbacks.detect is required");
+  ExtractionWorker one;
+  one.detect = callbacks.detect;
+  one.describe = callbacks.describe;
+  return {one};
+}
 
 }  // namespace
 
@@ -157,7 +91,7 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 const ExtractionOptions& options,
                                 const ExtractionCallbacks& callbacks) {
   util::ThrowIfInvalid(options);
-  if (!callbacks.detect) throw InvalidArgument("RunExtraction: callbacks.detect is required");
+  const std::vector<ExtractionWorker> workers = WorkersOf(callbacks);
   CheckExtractionOutputs(images, writer, options);
   const auto start = std::chrono::steady_clock::now();
   ExtractionSummary summary;
@@ -208,8 +142,14 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       summary.stale_files_removed.push_back(std::move(f));
     }
   }
-  DecodeQueue queue(jobs, options.threads, options.queue_size, options.load);
+  internal::DecodeQueue queue(jobs, options.threads, options.queue_size, options.load);
   const bool keep_maps = !options.save_maps_dir.empty();
+  // One worker stays in step with the writer (nothing is detected that a stop would drop);
+  // several run up to queue_size images ahead of it besides one each, so that a slower device
+  // holds the others back only that far (docs/extraction.md section Several devices).
+  const size_t ahead =
+      workers.size() == 1 ? 0 : workers.size() - 1 + static_cast<size_t>(options.queue_size);
+  internal::DetectWorkers detectors(jobs, queue, workers, keep_maps, ahead, callbacks.cancel);
 
   // Checkpoints: by count or time, never closer than 20 x the last one's duration.
   auto last_checkpoint = std::chrono::steady_clock::now();
@@ -246,45 +186,29 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       report();
       continue;
     }
-    auto t0 = std::chrono::steady_clock::now();
-    Decoded decoded = queue.Take(static_cast<size_t>(job_of[i]));
-    summary.times.wait += SecondsSince(t0);
-    summary.times.decode += decoded.seconds;
-    if (!decoded.error.empty()) {
-      fail(decoded.error);
+    internal::Detected detected = detectors.Take(static_cast<size_t>(job_of[i]));
+    summary.times.decode += detected.decode_seconds;
+    if (detected.exception) std::rethrow_exception(detected.exception);
+    if (!detected.error.empty()) {
+      fail(detected.error);
       report();
       continue;
     }
-    bool writing = false;  // an IoError while writing means the outputs cannot take more
     try {
-      t0 = std::chrono::steady_clock::now();
-      Detection detection = callbacks.detect(decoded.image, keep_maps);
-      summary.times.detect += SecondsSince(t0);
-      ImageFeatures features;
-      features.name = entry.name;
-      features.width = decoded.image.cols;
-      features.height = decoded.image.rows;
-      features.keypoints = std::move(detection.keypoints);
-      for (const auto& k : features.keypoints) {
-        if (!std::isnan(k.stability)) features.has_stability = true;
-      }
-      t0 = std::chrono::steady_clock::now();
-      if (callbacks.describe) callbacks.describe(decoded.image, &features);
-      summary.times.describe += SecondsSince(t0);
-      writing = true;
-      t0 = std::chrono::steady_clock::now();
+      const ImageFeatures& features = detected.features;
+      const auto t0 = std::chrono::steady_clock::now();
       if (keep_maps) {
-        if (detection.score_map.empty()) {
+        if (detected.score_map.empty()) {
           throw InvalidArgument("the detector returned no score map for --save-maps");
         }
-        WriteNpyMap(ScoreMapPath(options, entry.name), detection.score_map);
-        if (!detection.ness_map.empty()) {
-          WriteNpyMap(NessMapPath(options, entry.name), detection.ness_map);
+        WriteNpyMap(ScoreMapPath(options, entry.name), detected.score_map);
+        if (!detected.ness_map.empty()) {
+          WriteNpyMap(NessMapPath(options, entry.name), detected.ness_map);
         }
       }
       if (!options.draw_dir.empty()) {
         WritePng(DrawingPath(options, entry.name),
-                 DrawKeypoints(decoded.image, features.keypoints));
+                 DrawKeypoints(detected.image, features.keypoints));
       }
       writer.Write(features);
       summary.times.write += SecondsSince(t0);
@@ -292,23 +216,29 @@ ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
       ++since_checkpoint;
       summary.keypoints += static_cast<long long>(features.keypoints.size());
     } catch (const IoError& e) {
+      // Writing failed (detection errors came as detected.error): a full disk, a read-only
+      // or vanished folder. Every further image would fail the same way, so stop (the caller
+      // commits what was written and reports it).
       fail(entry.path + ": " + e.what());
-      if (writing) {
-        // A full disk, a read-only or vanished folder: every further image would fail the
-        // same way, so stop (the caller commits what was written and reports it).
-        summary.output_error = e.what();
-        report();
-        break;
-      }
+      summary.output_error = e.what();
+      report();
+      break;
     } catch (const Error& e) {
       fail(entry.path + ": " + e.what());
     } catch (const cv::Exception& e) {
       fail(entry.path + ": OpenCV error: " + e.what());
     }
     report();
-    t0 = std::chrono::steady_clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     maybe_checkpoint();  // a failing checkpoint (disk full) throws: the run cannot go on safely
     summary.times.write += SecondsSince(t0);
+  }
+  detectors.Stop();
+  summary.workers = detectors.summaries();
+  for (const auto& w : summary.workers) {
+    summary.times.wait += w.wait;
+    summary.times.detect += w.detect;
+    summary.times.describe += w.describe;
   }
   summary.seconds = elapsed();
   return summary;

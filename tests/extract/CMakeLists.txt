@@ -13,6 +13,7 @@ set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
 ness_add_test(NAME extract/colmap_db_writer_test SRCS colmap_db_writer_test.cpp
               LIBS SQLite::SQLite3)
 ness_add_test(NAME extract/extraction_test SRCS extraction_test.cpp)
+ness_add_test(NAME extract/extraction_workers_test SRCS extraction_workers_test.cpp)
 ness_add_test(NAME extract/contained_read_test SRCS contained_read_test.cpp)
 ness_add_test(NAME extract/shard_test SRCS shard_test.cpp)
 ness_add_test(NAME extract/feature_merge_test SRCS feature_merge_test.cpp LIBS hdf5::hdf5)
@@ -39,6 +40,18 @@ set_tests_properties(extract/shard_cli_test PROPERTIES LABELS device TIMEOUT 600
 if(NESS_ENABLE_ASAN)
   # As extract/extract_cli_test.
   set_property(TEST extract/shard_cli_test APPEND PROPERTY ENVIRONMENT
+               "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
+endif()
+
+# `ness extract --device 0,0 / all` (several runtimes) against one device, image for image.
+add_test(NAME extract/multi_device_cli_test
+         COMMAND ${NESS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/multi_device_cli_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/multi_device_scratch)
+set_tests_properties(extract/multi_device_cli_test PROPERTIES LABELS device TIMEOUT 600)
+if(NESS_ENABLE_ASAN)
+  # As extract/extract_cli_test.
+  set_property(TEST extract/multi_device_cli_test APPEND PROPERTY ENVIRONMENT
                "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0")
 endif()
 

@@ -19,64 +19,17 @@
 
 #include "ness/error.hpp"
 
+#include "tests/extract/extraction_test_util.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {
 namespace {
 
 namespace fs = std::filesystem;
+using test::BrightestPixels;
+using test::MakeCollection;
+using test::MemoryWriter;
 using ::testing::HasSubstr;
-
-// Keypoints = the 10 brightest pixels (raster order on ties), score = grey value.
-Detection BrightestPixels(const cv::Mat& image, bool keep_maps) {
-  cv::Mat grey;
-  if (image.channels() == 3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else {
-    grey = image;
-  }
-  cv::Mat f;
-  grey.convertTo(f, CV_32F);
-  std::vector<std::pair<float, int>> all;
-  for (int i = 0; i < static_cast<int>(f.total()); ++i)
-    all.push_back({-f.at<float>(i / f.cols, i % f.cols), i});
-  std::sort(all.begin(), all.end());
-  Detection d;
-  d.width = image.cols;
-  d.height = image.rows;
-  for (size_t i = 0; i < std::min<size_t>(10, all.size()); ++i) {
-    Keypoint k;
-    k.x = static_cast<float>(all[i].second % f.cols) + 0.5f;
-    k.y = static_cast<float>(all[i].second / f.cols) + 0.5f;
-    k.score = k.base_score = -all[i].first;
-    d.keypoints.push_back(k);
-  }
-  if (keep_maps) d.score_map = f;
-  return d;
-}
-
-class MemoryWriter : public FeatureWriter {
- public:
-  std::set<std::string> existing;
-  std::vector<ImageFeatures> written;
-  bool Contains(const std::string& name) const override { return existing.count(name) > 0; }
-  void Write(const ImageFeatures& f) override { written.push_back(f); }
-  void Commit() override {}
-  std::string PathFor(const std::string& name) const override { return name; }
-};
-
-std::vector<ImageEntry> MakeCollection(const fs::path& dir, int n) {
-  cv::RNG rng(test::TestSeed());
-  for (int i = 0; i < n; ++i) {
-    cv::Mat m(20 + i, 30 + 2 * i, CV_8UC3);
-    rng.fill(m, cv::RNG::UNIFORM, 0, 256);
-    char name[32];
-    std::snprintf(name, sizeof(name), "img_%02d.png", i);
-    cv::imwrite((dir / name).string(), m);
-  }
-  std::ofstream(dir / "img_50_bad.png") << "not an image";
-  return EnumerateImages({dir.string()});
-}
 
 TEST(ExtractionTest, OrderAndResultsDoNotDependOnThreads) {
   const fs::path dir = test::ScratchDir();

@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: MIT
 // Device listing and selection by index, by name substring (case-insensitive), by $NESS_DEVICE,
-// and the error that lists the devices when nothing matches.
+// and the error that lists the devices when nothing matches; device lists ("all", "0,0") for
+// the commands that run on several devices, refused by the one-device selection.
 #include "host/device_selection.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <string>
 
 #include "ness/device.hpp"
 #include "ness/error.hpp"
@@ -80,6 +82,58 @@ TEST_F(DeviceSelection, UnknownNameListsWhatExists) {
   }
   options.device = std::to_string(devices_.size());
   EXPECT_THROW(SelectDevice(options), InvalidArgument);
+}
+
+TEST_F(DeviceSelection, AllIsEveryDeviceAndAListKeepsOrderAndRepeats) {
+  DeviceOptions options;
+  options.device = "ALL";
+  const auto all = SelectDevices(options);
+  ASSERT_EQ(all.size(), devices_.size());
+  for (size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all[i].index, static_cast<int>(i));
+  const std::string last = std::to_string(devices_.back().index);
+  options.device = last + ", 0," + last;
+  const auto list = SelectDevices(options);
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[0].index, devices_.back().index);
+  EXPECT_EQ(list[1].index, 0);
+  EXPECT_EQ(list[2].index, devices_.back().index);
+  options.device = "0";
+  ASSERT_EQ(SelectDevices(options).size(), 1u);
+  EXPECT_EQ(OptionsFor(options, list[0]).device, last);
+  setenv("NESS_DEVICE", "0,0", 1);
+  EXPECT_EQ(SelectDevices(DeviceOptions{}).size(), 2u) << "a list from the environment";
+}
+
+TEST_F(DeviceSelection, BadDeviceListsAreRefused) {
+  for (const std::string bad : {"0,", ",0", "0,,0", "all,0", "0,nonsense-device-xyz"}) {
+    DeviceOptions options;
+    options.device = bad;
+    try {
+      SelectDevices(options);
+      ADD_FAILURE() << "no exception for '" << bad << "'";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("'" + bad), std::string::npos) << e.what();
+    }
+  }
+  DeviceOptions options;
+  options.device = std::to_string(devices_.size()) + ",0";
+  EXPECT_THROW(SelectDevices(options), InvalidArgument) << "an index past the devices";
+  options.device = "0";
+  for (int i = 0; i < kMaxDeviceListEntries; ++i) options.device += ",0";
+  EXPECT_THROW(SelectDevices(options), InvalidArgument) << "too many entries";
+}
+
+TEST_F(DeviceSelection, OneDeviceSelectionRefusesLists) {
+  for (const std::string list : {"all", "0,0"}) {
+    DeviceOptions options;
+    options.device = list;
+    try {
+      SelectDevice(options);
+      ADD_FAILURE() << "no exception for '" << list << "'";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("names several devices"), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace ness

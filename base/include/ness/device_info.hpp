@@ -26,9 +26,15 @@ struct DeviceInfo {
   int native_float_width = 0;
 };
 
+// The most entries of a device list (DeviceOptions::device "0,1,..."; SelectDevices).
+constexpr int kMaxDeviceListEntries = 64;
+
 struct DeviceOptions {
   // A global device index ("0", "1", ...) or a case-insensitive substring of the device or
   // platform name ("pocl", "nvidia", "pthread"). Empty: $NESS_DEVICE, then the default rule.
+  // Where several devices are used (SelectDevices, `ness extract`): also "all" (every device)
+  // or a comma-separated list of such entries ("0,1"; an entry may repeat, docs/extraction.md
+  // section Several devices); elsewhere a list is refused.
   std::string device;
   // Directory holding the kernels/*.cl tree to load at run time instead of the sources embedded
   // in the binary (kernel development). Empty: $NESS_KERNEL_DIR, then the embedded sources.

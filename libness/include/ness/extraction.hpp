@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Batch feature extraction over an image collection: decoding on worker threads (bounded
-// queue) overlapping detection on the calling thread, results written in input order through
-// a FeatureWriter, one bad image never stopping the others. The detector and descriptor are
-// passed as functions so that any Detector (or a test double) can drive it.
+// queue) overlapping detection on one thread per device (ExtractionWorker), results written in
+// input order through a FeatureWriter on the calling thread, one bad image never stopping the
+// others. The detector and descriptor are passed as functions so that any Detector (or a test
+// double) can drive it.
 #pragma once
 
 #include <atomic>
@@ -23,10 +24,13 @@ constexpr int kMaxExtractionThreads = 256;
 constexpr int kMaxExtractionQueue = 1024;
 
 struct ExtractionOptions {
-  // Decoding threads, in [1, kMaxExtractionThreads]. The detector runs on the calling thread.
-  // When the system cannot start them all, RunExtraction throws ness::Error.
+  // Decoding threads, in [1, kMaxExtractionThreads]. Each detector runs on a thread of its own
+  // (ExtractionWorker). When the system cannot start them all, RunExtraction throws ness::Error.
   int threads = 2;
-  // Decoded images waiting for the detector, at most, in [1, kMaxExtractionQueue]: bounds memory.
+  // Decoded images waiting for the detectors, at most, in [1, kMaxExtractionQueue]: bounds
+  // memory. With several workers also how far they may run ahead of the writer (images
+  // detected and not yet written, besides one per worker; docs/extraction.md section Several
+  // devices).
   int queue_size = 4;
   // Skip images the writer already Contains().
   bool resume = false;
@@ -62,12 +66,32 @@ struct ExtractionProgress {
   double seconds = 0;  // since the start
 };
 
-struct ExtractionCallbacks {
+// The most detecting workers of one run (ExtractionCallbacks::workers).
+constexpr int kMaxExtractionWorkers = 64;
+
+// One detecting worker: a detector (and its device queue) driven by a thread of its own. Each
+// takes the next image in input order; the writer still writes in input order, so the outputs
+// do not depend on which worker ran an image as long as the workers compute the same features.
+struct ExtractionWorker {
+  // Its name in ExtractionSummary::workers ("#0 pthread-haswell").
+  std::string name;
   // Required. Detects on a decoded image; keep_maps asks for Detection::score_map.
   std::function<Detection(const cv::Mat& image, bool keep_maps)> detect;
   // Optional: fills features->descriptors / descriptor_kind / keypoint_scale. May drop or
   // reorder keypoints (then it updates features->keypoints to match the descriptor rows).
   std::function<void(const cv::Mat& image, ImageFeatures* features)> describe;
+};
+
+struct ExtractionCallbacks {
+  // One worker: detect (required unless `workers` is given) and describe (optional), as in
+  // ExtractionWorker. They run on a thread of their own, one image at a time, never ahead of
+  // the writer: an image is detected only once the writer has written the ones before it.
+  std::function<Detection(const cv::Mat& image, bool keep_maps)> detect;
+  std::function<void(const cv::Mat& image, ImageFeatures* features)> describe;
+  // Several workers (one per device), at most kMaxExtractionWorkers, instead of detect and
+  // describe (give one or the other). Each calls only its own functions, from its own thread;
+  // together they run up to ExtractionOptions::queue_size images ahead of the writer.
+  std::vector<ExtractionWorker> workers;
   // Optional: called after every image on the calling thread.
   std::function<void(const ExtractionProgress&)> progress;
   // Optional: one message per failed image ("<path>: <reason>").
@@ -77,15 +101,26 @@ struct ExtractionCallbacks {
 };
 
 // Where a run's time went, in seconds. decode is summed over the decoder threads (it overlaps
-// the rest); the other parts run on the calling thread: wait is its time blocked on a decoded
-// image (0 when decoding keeps ahead of the device), detect, describe and write (score maps,
-// drawings, the writer and its checkpoints) are its work per image.
+// the rest); wait, detect and describe are summed over the workers: wait is their time blocked
+// on a decoded image (0 when decoding keeps ahead of the devices), detect and describe their
+// work per image; write (score maps, drawings, the writer and its checkpoints) is the calling
+// thread's work per image. With one worker detect + describe + write + wait <= the run's time.
 struct ExtractionTimes {
   double decode = 0;
   double wait = 0;
   double detect = 0;
   double describe = 0;
   double write = 0;
+};
+
+// One worker's share of a run.
+struct ExtractionWorkerSummary {
+  std::string name;  // ExtractionWorker::name
+  int images = 0;    // images it detected (written or not)
+  int failed = 0;    // of those, the ones its detect or describe failed on
+  double detect = 0;
+  double describe = 0;
+  double wait = 0;
 };
 
 struct ExtractionSummary {
@@ -101,6 +136,7 @@ struct ExtractionSummary {
   long long keypoints = 0;  // over the written images
   int checkpoints = 0;      // writer.Checkpoint() calls
   ExtractionTimes times;
+  std::vector<ExtractionWorkerSummary> workers;  // one per worker, in the order given
   std::vector<std::string> errors;
   // Temporary files of ended runs removed from the score-map and drawing folders.
   std::vector<std::string> stale_files_removed;
@@ -128,7 +164,9 @@ std::string DrawingPath(const ExtractionOptions& options, const std::string& nam
 // Runs the pipeline. Per-image errors (ness::Error, cv::Exception) are counted and reported;
 // an IoError while writing an image's outputs also stops the run (output_error). Errors of
 // the options, of CheckExtractionOutputs and of writer.Checkpoint() throw (the output then
-// keeps its last checkpoint). Does not call writer.Commit().
+// keeps its last checkpoint), as does any other exception of a worker, when the writer reaches
+// its image. Images detected ahead of a stop (cancel, output error) are not written. Does not
+// call writer.Commit().
 ExtractionSummary RunExtraction(const std::vector<ImageEntry>& images,
                                 FeatureWriter& writer,
                                 const ExtractionOptions& options,
