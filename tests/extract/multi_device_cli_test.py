@@ -2,20 +2,24 @@
 # End-to-end tests of `ness extract` on several devices (docs/extraction.md section Several
 # devices): two runtimes on the one PoCL device (`--device 0,0`) write, image for image, the
 # file one device writes (shi-tomasi with SIFT and stability, ness-st), and each device's share
-# is printed; `--device all` runs; --resume and --shard work with a device list; bad device
-# lists are clear errors (exit 1) that write nothing, and the one-device commands refuse lists.
+# is printed; `--device all` runs; --resume, checkpoints, SIGINT and --shard work with a device
+# list; bad device lists are clear errors (exit 1) that write nothing, and the one-device
+# commands refuse lists.
 # Usage: multi_device_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR (the harness:
 # tests/cli/cli_harness.py).
 import os
 import re
 import shutil
+import signal
+import subprocess
 import sys
+import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
-from cli_harness import BUILDING, check, error_of, fresh, h5_groups, run_ness, run_tests, \
-    write_ppm  # noqa: E402
+from cli_harness import BUILDING, ENV, NESS, check, error_of, fresh, h5_groups, run_ness, \
+    run_tests, write_ppm  # noqa: E402
 
 
 def extract(*args, expect=0):
@@ -98,7 +102,8 @@ def test_all_devices_resume_and_shard():
     check("5 skipped" in p.stdout, f"resume skips the finished images: {p.stdout}")
     partial = os.path.join(d, "partial.h5")
     extract("-k", "128", "-o", partial, os.path.join(images, "a.jpg"))
-    p = extract("-k", "128", "--device", "0, 0", "--resume", "-o", partial, images)
+    p = extract("-k", "128", "--device", "0, 0", "--resume", "--checkpoint-every", "1", "-o",
+                partial, images)
     check("1 skipped" in p.stdout, p.stdout)
     same_groups(one, partial, "--resume on two runtimes")
     # --shard with a device list: the shards are the one-device shards.
@@ -108,6 +113,35 @@ def test_all_devices_resume_and_shard():
                 os.path.join(d, "s2.h5"), images)
         same_groups(os.path.join(d, f"s1.{k}-of-2.h5"), os.path.join(d, f"s2.{k}-of-2.h5"),
                     f"shard {k}/2 on two runtimes")
+
+
+def test_interruption_and_resume():
+    # SIGINT mid-run on two runtimes: exit 130, the output holds an input-order prefix of the
+    # finished images; --resume on two runtimes completes it into the one-device file.
+    d = fresh("interrupt")
+    imgs = os.path.join(d, "imgs")
+    os.makedirs(imgs)
+    for i in range(30):
+        shutil.copy(BUILDING, os.path.join(imgs, f"{i:02d}.jpg"))
+    one, out, draw = os.path.join(d, "one.h5"), os.path.join(d, "f.h5"), os.path.join(d, "draw")
+    extract("--descriptor", "sift", "-o", one, imgs)
+    p = subprocess.Popen([NESS, "extract", "--progress", "none", "--descriptor", "sift",
+                          "--device", "0,0", "--draw", draw, "-o", out, imgs],
+                         env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while p.poll() is None and (not os.path.isdir(draw) or len(os.listdir(draw)) < 3):
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate()
+    check(p.returncode == 130 and "interrupted by SIGINT" in err, f"SIGINT: {p.returncode} {err}")
+    partial = sorted(h5_groups(out))
+    print(f"   SIGINT after {len(partial)} of 30 images", flush=True)
+    check(0 < len(partial) < 30, f"SIGINT commits the finished images ({len(partial)})")
+    check(partial == [f"{i:02d}.jpg" for i in range(len(partial))],
+          f"the finished images are an input-order prefix: {partial}")
+    r = extract("--resume", "--descriptor", "sift", "--device", "0,0", "--draw", draw, "-o", out,
+                imgs)
+    check(f"{len(partial)} skipped" in r.stdout, r.stdout)
+    same_groups(one, out, "interrupted and resumed on two runtimes")
 
 
 def test_bad_device_lists():
@@ -135,4 +169,5 @@ def test_bad_device_lists():
 
 run_tests("multi_device_cli_test", [test_two_runtimes_write_what_one_writes,
                                     test_ness_st_on_two_runtimes,
-                                    test_all_devices_resume_and_shard, test_bad_device_lists])
+                                    test_all_devices_resume_and_shard,
+                                    test_interruption_and_resume, test_bad_device_lists])
