@@ -1,10 +1,10 @@
 # SPDX-License-Identifier: MIT
 # End-to-end tests of `ness extract` on several devices (docs/extraction.md section Several
 # devices): two runtimes on the one PoCL device (`--device 0,0`) write, image for image, the
-# file one device writes (shi-tomasi with SIFT and stability, ness-st), and each device's share
-# is printed; `--device all` runs; --resume, checkpoints, SIGINT and --shard work with a device
-# list; bad device lists are clear errors (exit 1) that write nothing, and the one-device
-# commands refuse lists.
+# file one device writes (shi-tomasi with SIFT and stability, ness-st, ss-st), and each
+# device's share is printed; `--device all` runs; --resume, checkpoints, SIGINT and --shard
+# work with a device list; bad device lists are clear errors (exit 1) that write nothing, and
+# the one-device commands refuse lists.
 # Usage: multi_device_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR (the harness:
 # tests/cli/cli_harness.py).
 import os
@@ -76,7 +76,7 @@ def test_two_runtimes_write_what_one_writes():
     check(all(int(s) > 0 for s in shares), f"both runtimes detected images: {shares}")
 
 
-def test_ness_st_on_two_runtimes():
+def test_ness_st_and_ss_st_on_two_runtimes():
     d = fresh("ness_st")
     imgs = os.path.join(d, "imgs")
     rng = np.random.default_rng(9)
@@ -87,6 +87,11 @@ def test_ness_st_on_two_runtimes():
     extract("--detector", "ness-st", "-k", "200", "--device", "0", "-o", one, imgs)
     extract("--detector", "ness-st", "-k", "200", "--device", "0,0", "-o", two, imgs)
     check(len(same_groups(one, two, "ness-st on --device 0,0")) == 4, "4 images")
+    # SS-ST draws its homographies when each detector is made: the same on every runtime.
+    extract("--detector", "ss-st", "-k", "50", "--device", "0", "-o", one + ".ss.h5", imgs)
+    extract("--detector", "ss-st", "-k", "50", "--device", "0,0", "-o", two + ".ss.h5", imgs)
+    check(len(same_groups(one + ".ss.h5", two + ".ss.h5", "ss-st on --device 0,0")) == 4,
+          "4 images")
 
 
 def test_all_devices_resume_and_shard():
@@ -168,6 +173,6 @@ def test_bad_device_lists():
 
 
 run_tests("multi_device_cli_test", [test_two_runtimes_write_what_one_writes,
-                                    test_ness_st_on_two_runtimes,
+                                    test_ness_st_and_ss_st_on_two_runtimes,
                                     test_all_devices_resume_and_shard,
                                     test_interruption_and_resume, test_bad_device_lists])
