@@ -152,7 +152,8 @@ FoundDevice ResolveDevice(const DeviceOptions& options) {
   if (IsDeviceList(request)) {
     throw InvalidArgument(source + " '" + request +
                           "' names several devices; this command runs on one (a global index "
-                          "or a name substring; device lists are for `ness extract`)");
+                          "or a name substring; device lists are for `ness extract` and for the ranks of "
+                          "`mpirun ness train`)");
   }
   return Match(EnumerateOrThrow(), request, source);
 }

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "ness/device.hpp"
 #include "ness/error.hpp"
 
 #include "base/util/check_options.hpp"
@@ -100,7 +101,12 @@ TrainingSummary Train(const TrainingOptions& options,
   host::nn::Collective* ranks = training::MpiWorld();
   if (!ranks) return TrainRank(options, stop_requested, validation, nullptr);
   try {
-    return TrainRank(options, stop_requested, validation, ranks);
+    // A device list ("0,1", "all") gives rank r its entry r modulo the list's length.
+    TrainingOptions rank_options = options;
+    const std::vector<DeviceInfo> devices = SelectDevices(options.device);
+    rank_options.device =
+        OptionsFor(options.device, devices[size_t(ranks->rank()) % devices.size()]);
+    return TrainRank(rank_options, stop_requested, validation, ranks);
   } catch (const std::exception& e) {
     // The other ranks would wait for this one in their next exchange: end them all.
     std::fprintf(

@@ -2,8 +2,8 @@
 # `mpirun -np R ness train` (docs/training.md, section "Data-parallel training") against the
 # one-process run with the same batch: the loss curve and the weights agree to float rounding
 # (stated tolerances below), a run is bitwise reproducible for a given R, rank 0 alone writes the
-# log and checkpoints, a checkpoint of R ranks resumes on another R, and a batch smaller than the
-# number of ranks is a clear error on every rank.
+# log and checkpoints, a checkpoint of R ranks resumes on another R, a device list gives each
+# rank its entry, and a batch smaller than the number of ranks is a clear error on every rank.
 # Usage: data_parallel_cli_test.py NESS_BINARY SOURCE_DIR SCRATCH_DIR MPIRUN [TEST_NAME...]
 import json
 import os
@@ -45,13 +45,14 @@ def images():
     return d
 
 
-def train(out, ranks, iterations, resume=False, batch=2, expect=0):
+def train(out, ranks, iterations, resume=False, batch=2, expect=0, extra=()):
     args = [NESS, "train", "--train-list", images(), "--output", out, "--crop", "64", "--batch",
             str(batch), "--iterations", str(iterations), "--width", "4", "--keypoints", "64",
             "--homographies", "8", "--validate-every", "0", "--log-every", "1", "--workers", "1",
             "--checkpoint-every", "2", "--seed", "3"]
     if resume:
         args.append("--resume")
+    args += list(extra)
     if ranks > 1:
         args = [MPIRUN, "--oversubscribe", "-np", str(ranks)] + args
     p = subprocess.run(args, capture_output=True, text=True, env=MPI_ENV, timeout=900)
@@ -135,7 +136,8 @@ def test_two_rank_runs_are_bitwise_equal():
     a = os.path.join(SCRATCH, "two_a")
     b = os.path.join(SCRATCH, "two_b")
     train(a, 2, 3)
-    train(b, 2, 3)
+    # A device list gives each rank its entry: here twice the one device, so the same bits.
+    train(b, 2, 3, extra=["--device", "0,0"])
     check(np.array_equal(losses(a)[1], losses(b)[1]), "same losses bit for bit")
     ma, mb = model(a), model(b)
     check(all(np.array_equal(ma[k], mb[k]) for k in ma), "same weights bit for bit")
