@@ -150,10 +150,11 @@ FoundDevice ResolveDevice(const DeviceOptions& options) {
   std::string source;
   const std::string request = RequestOf(options, &source);
   if (IsDeviceList(request)) {
-    throw InvalidArgument(source + " '" + request +
-                          "' names several devices; this command runs on one (a global index "
-                          "or a name substring; device lists are for `ness extract` and for the ranks of "
-                          "`mpirun ness train`)");
+    throw InvalidArgument(
+        source + " '" + request +
+        "' names several devices; this command runs on one (a global index "
+        "or a name substring; device lists are for `ness extract` and for the ranks of "
+        "`mpirun ness train`)");
   }
   return Match(EnumerateOrThrow(), request, source);
 }
