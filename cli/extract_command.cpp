@@ -50,6 +50,7 @@ struct ExtractArgs {
   bool with_stability = false;
   bool resume = false;
   bool accept_corrupt = false;
+  bool as_half = false;
   int checkpoint_every = ExtractionOptions{}.checkpoint_images;
   double checkpoint_seconds = ExtractionOptions{}.checkpoint_seconds;
   int threads = 2;
@@ -298,6 +299,7 @@ void RunExtract(const ExtractArgs& args) {
   writer_options.shard = shard;
   writer_options.resume = args.resume;
   writer_options.camera = camera;
+  writer_options.as_half = args.as_half;
   // The settings that shape the keypoints, recorded in the output and compared by --resume.
   const bool stability_detector =
       detector_options.kind == DetectorKind::kSsSt || detector_options.kind == DetectorKind::kRsSt;
@@ -312,6 +314,7 @@ void RunExtract(const ExtractArgs& args) {
               {"descriptor_size", Decimal(descriptor_options.keypoint_size)},
               {"with_stability", args.with_stability || stability_detector ? "on" : "off"},
               {"producer", "ness extract " NESS_VERSION}};
+  if (args.as_half) settings["precision"] = "float16";  // absent: float32 (older files too)
   if (detector_options.subpixel) {
     settings["subpixel_min_det"] = Decimal(detector_options.subpixel_min_det);
     settings["subpixel_min_rel_det"] = Decimal(detector_options.subpixel_min_rel_det);
@@ -604,6 +607,10 @@ void RegisterExtractCommand(CLI::App& app) {
                 args->checkpoint_seconds,
                 "hdf5, colmap-db: ... or every T seconds, whichever comes first (0: off)")
       ->capture_default_str();
+  c->add_flag("--as-half",
+              args->as_half,
+              "hdf5, npz: scores and descriptors as float16, as hloc's --as_half (keypoints stay "
+              "float32)");
   c->add_flag("--accept-corrupt",
               args->accept_corrupt,
               "decode JPEGs with corrupt data as libjpeg does after a warning (damaged blocks "

@@ -8,6 +8,7 @@ endif()
 
 ness_add_test(NAME extract/image_input_test SRCS image_input_test.cpp)
 ness_add_test(NAME extract/feature_io_test SRCS feature_io_test.cpp LIBS hdf5::hdf5)
+ness_add_test(NAME extract/float16_test SRCS float16_test.cpp)
 set_property(TEST extract/feature_io_test APPEND PROPERTY ENVIRONMENT
              "NESS_TEST_PYTHON=${NESS_TEST_PYTHON}")
 ness_add_test(NAME extract/colmap_db_writer_test SRCS colmap_db_writer_test.cpp

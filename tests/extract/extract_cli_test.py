@@ -112,6 +112,31 @@ def test_formats_agree():
     check(np.allclose(r, np.sqrt(s), atol=1e-5), "rootsift = sqrt(L1-normalised sift)")
 
 
+def test_as_half():
+    # --as-half (hloc's as_half): scores and descriptors as float16, NumPy's rounding of the
+    # float32 run; keypoints stay float32; hloc's uncertainty attribute; recorded for --resume;
+    # refused by the colmap formats.
+    out = fresh("as_half")
+    full, half = os.path.join(out, "f32.h5"), os.path.join(out, "f16.h5")
+    run("--descriptor", "sift", "--with-stability", "-o", full, BUILDING)
+    run("--descriptor", "sift", "--with-stability", "--as-half", "-o", half, BUILDING)
+    a, b = h5_groups(full)["building.jpg"], h5_groups(half)["building.jpg"]
+    for k in ("scores", "base_scores", "descriptors", "stability"):
+        check(b[k].dtype == np.float16 and np.array_equal(b[k], a[k].astype(np.float16)),
+              f"{k}: float16 of the float32 run ({b[k].dtype})")
+    check(b["keypoints"].dtype == np.float32 and np.array_equal(a["keypoints"], b["keypoints"]),
+          "keypoints unchanged")
+    with h5py.File(half) as f:
+        check(f["building.jpg/keypoints"].attrs.get("uncertainty") == 1.0, "uncertainty 1")
+        check(f.attrs.get("precision") == b"float16" or f.attrs.get("precision") == "float16",
+              f"precision recorded: {dict(f.attrs)}")
+    p = run("--descriptor", "sift", "--with-stability", "--resume", "-o", half, BUILDING,
+            expect=1)
+    check("precision" in p.stderr, "resume without --as-half refused: " + p.stderr)
+    p = run("--as-half", "--format", "colmap", "-o", os.path.join(out, "col"), BUILDING, expect=1)
+    check("as_half" in p.stderr and "hdf5 and npz" in p.stderr, "colmap refuses: " + p.stderr)
+
+
 def test_determinism():
     images = make_collection()
     out = fresh("determinism")
@@ -337,6 +362,6 @@ def test_ness_st():
     check(os.path.exists(os.path.join(maps, "building.jpg.npy")), "score map written too")
 
 
-run_tests("extract_cli_test", (test_formats_agree, test_ness_st, test_determinism, test_bad_inputs,
+run_tests("extract_cli_test", (test_formats_agree, test_as_half, test_ness_st, test_determinism, test_bad_inputs,
                                test_errors_for_unavailable_options, test_with_stability, test_resume,
                                test_interruption))

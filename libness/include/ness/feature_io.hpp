@@ -111,6 +111,9 @@ struct FeatureWriterOptions {
   ShardSpec shard;
   // colmap-db only.
   ColmapCameraOptions camera;
+  // hdf5 and npz: scores, base_scores, descriptors and stability as float16 (hloc's as_half;
+  // keypoints stay float32). InvalidArgument for the colmap formats, which have their own types.
+  bool as_half = false;
 
   bool Check(std::string* error) const;
 };

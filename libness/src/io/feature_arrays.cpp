@@ -26,7 +26,8 @@ void CheckImageName(const std::string& name) {
   if (name.back() == '/') bad("ends with '/'");
 }
 
-std::vector<NpyArray> FeatureArrays(const ImageFeatures& f) {
+std::vector<NpyArray> FeatureArrays(const ImageFeatures& f, bool as_half) {
+  const auto values = as_half ? MakeHalfArray : MakeFloatArray;
   const size_t n = f.keypoints.size();
   std::vector<float> xy(2 * n), scores(n), base(n), stability(n);
   for (size_t i = 0; i < n; ++i) {
@@ -38,8 +39,9 @@ std::vector<NpyArray> FeatureArrays(const ImageFeatures& f) {
   }
   std::vector<NpyArray> arrays;
   arrays.push_back(MakeFloatArray("keypoints", {n, 2}, xy));
-  arrays.push_back(MakeFloatArray("scores", {n}, scores));
-  arrays.push_back(MakeFloatArray("base_scores", {n}, base));
+  arrays.back().attributes["uncertainty"] = 1.0;
+  arrays.push_back(values("scores", {n}, scores));
+  arrays.push_back(values("base_scores", {n}, base));
   if (!f.descriptors.empty()) {
     if (f.descriptors.type() != CV_32FC1 || static_cast<size_t>(f.descriptors.rows) != n) {
       throw InvalidArgument("image '" + f.name + "': descriptors must be N x D CV_32F with N = " +
@@ -52,9 +54,9 @@ std::vector<NpyArray> FeatureArrays(const ImageFeatures& f) {
       const float* row = f.descriptors.ptr<float>(static_cast<int>(i));
       for (size_t k = 0; k < d; ++k) dn[k * n + i] = row[k];
     }
-    arrays.push_back(MakeFloatArray("descriptors", {d, n}, dn));
+    arrays.push_back(values("descriptors", {d, n}, dn));
   }
-  if (f.has_stability) arrays.push_back(MakeFloatArray("stability", {n}, stability));
+  if (f.has_stability) arrays.push_back(values("stability", {n}, stability));
   arrays.push_back(MakeInt64Array("image_size", {2}, {f.width, f.height}));
   return arrays;
 }

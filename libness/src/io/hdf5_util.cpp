@@ -42,7 +42,21 @@ herr_t Collect(unsigned, const H5E_error2_t* error, void* data) {
 
 }  // namespace
 
+// IEEE binary16, little endian, as h5py defines NumPy's float16 (HDF5 1.10 has no predefined
+// one). Created once; HDF5 closes it at exit.
+hid_t Hdf5HalfType() {
+  static const hid_t type = [] {
+    const hid_t t = H5Tcopy(H5T_IEEE_F32LE);
+    H5Tset_fields(t, 15, 10, 5, 0, 10);
+    H5Tset_size(t, 2);
+    H5Tset_ebias(t, 15);
+    return t;
+  }();
+  return type;
+}
+
 hid_t Hdf5FileType(const std::string& descr) {
+  if (descr == "<f2") return Hdf5HalfType();
   if (descr == "<f4") return H5T_IEEE_F32LE;
   if (descr == "<i8") return H5T_STD_I64LE;
   if (descr == "|u1") return H5T_STD_U8LE;
@@ -50,6 +64,7 @@ hid_t Hdf5FileType(const std::string& descr) {
 }
 
 hid_t Hdf5NativeType(const std::string& descr) {
+  if (descr == "<f2") return Hdf5HalfType();  // the bytes are float16 already
   if (descr == "<f4") return H5T_NATIVE_FLOAT;
   if (descr == "<i8") return H5T_NATIVE_INT64;
   return H5T_NATIVE_UINT8;

@@ -87,7 +87,7 @@ class Hdf5Writer : public FeatureWriter {
   void Write(const ImageFeatures& features) override {
     if (!file_->valid()) throw InvalidArgument(options_.output + ": Write after Commit");
     CheckImageName(features.name);
-    const auto arrays = FeatureArrays(features);
+    const auto arrays = FeatureArrays(features, options_.as_half);
     const std::string& name = features.name;
     // A '/' nests groups: never put an image inside another's group, never delete a group
     // that holds other images (CheckExtractionOutputs refuses such names before any work).
@@ -144,6 +144,13 @@ class Hdf5Writer : public FeatureWriter {
                set.get(), Hdf5NativeType(a.descr), H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) <
                0)) {
         return Hdf5Reason();
+      }
+      for (const auto& [key, value] : a.attributes) {
+        const Hdf5Handle scalar(H5Screate(H5S_SCALAR));
+        const Hdf5Handle attr(H5Acreate2(
+            set.get(), key.c_str(), H5T_IEEE_F64LE, scalar.get(), H5P_DEFAULT, H5P_DEFAULT));
+        if (!attr.valid() || H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &value) < 0)
+          return Hdf5Reason();
       }
     }
     return "";

@@ -9,6 +9,7 @@
 
 #include "ness/error.hpp"
 
+#include "libness/src/io/float16.hpp"
 #include "libness/src/io/pickle.hpp"
 
 namespace ness::io {
@@ -144,6 +145,14 @@ NpyArray MakeFloatArray(std::string name,
                         std::vector<uint64_t> shape,
                         const std::vector<float>& values) {
   return MakeArray(std::move(name), "<f4", std::move(shape), values);
+}
+
+NpyArray MakeHalfArray(std::string name,
+                       std::vector<uint64_t> shape,
+                       const std::vector<float>& values) {
+  std::vector<uint16_t> half(values.size());
+  for (size_t i = 0; i < values.size(); ++i) half[i] = FloatToHalf(values[i]);
+  return MakeArray(std::move(name), "<f2", std::move(shape), half);
 }
 
 NpyArray MakeDoubleArray(std::string name,

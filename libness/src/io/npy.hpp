@@ -18,11 +18,16 @@ struct NpyArray {
   std::string descr;            // NumPy dtype string: "<f4", "<i8", "|u1"
   std::vector<uint64_t> shape;  // C order; {} for a scalar
   std::vector<uint8_t> data;    // raw little-endian elements, product(shape) * itemsize bytes
+  std::map<std::string, double> attributes;  // hdf5 only: float64 attributes of the dataset
 };
 
 NpyArray MakeFloatArray(std::string name,
                         std::vector<uint64_t> shape,
                         const std::vector<float>& values);
+// "<f2": the values rounded to float16 (nearest, ties to even: FloatToHalf).
+NpyArray MakeHalfArray(std::string name,
+                       std::vector<uint64_t> shape,
+                       const std::vector<float>& values);
 NpyArray MakeDoubleArray(std::string name,
                          std::vector<uint64_t> shape,
                          const std::vector<double>& values);

@@ -161,7 +161,7 @@ class NpzWriter : public PerImageWriter {
 
  private:
   std::vector<uint8_t> Encode(const ImageFeatures& features) const override {
-    return EncodeNpz(FeatureArrays(features));
+    return EncodeNpz(FeatureArrays(features, options_.as_half));
   }
 };
 
