@@ -17,7 +17,7 @@ namespace ness::io {
 // base_scores (N) <f4, descriptors (D, N) <f4 when present, stability (N) <f4 when
 // has_stability, image_size (2) <i8 = (width, height). as_half: scores, base_scores,
 // descriptors and stability as <f2 (hloc's --as_half; the keypoints stay <f4, whose sub-pixel
-// positions float16 would round to 1/32 px at 1000 px and 1 px past 2048). Throws
+// positions float16 would round to 0.5 px past 512 and 1 px past 1024). Throws
 // InvalidArgument when the descriptor rows do not match the keypoints.
 std::vector<NpyArray> FeatureArrays(const ImageFeatures& features, bool as_half = false);
 
