@@ -3,6 +3,8 @@
 # runs the whole test suite (every test, device tests on the PoCL CPU device included).
 #   scripts/run_tests.sh               Release build in build/
 #   scripts/run_tests.sh --sanitizers  Debug + AddressSanitizer + UBSan build in build-asan/
+# The release run also makes build/python-venv with the Python package (scripts/setup_python_venv.sh)
+# for python/package_test; the sanitizer run configures NESS_PYTHON=OFF (no module under ASan).
 # Extra arguments after -- go to ctest (for example: -- -L device, -- -R host/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,11 +22,16 @@ jobs=$(nproc)
 retry=()
 if [[ $mode == release ]]; then
   build=build
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON
+  # The Python package (docs/python.md): build/python-venv with `pip install .` (its build in
+  # build-python/), for tests/python/package_tests.cmake's python/package_test.
+  scripts/setup_python_venv.sh
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON -DNESS_PYTHON=ON
 else
   build=build-asan
+  # NESS_PYTHON=OFF: no Python module is built or loaded under ASan (python/package_test is
+  # not registered); the release run tests the package.
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNESS_WERROR=ON -DNESS_ENABLE_ASAN=ON \
-    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
+    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF -DNESS_PYTHON=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
   export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan_suppressions.txt}

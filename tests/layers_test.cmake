@@ -4,7 +4,7 @@
 # there either); the public headers include only public headers; the core library (libness/src and
 # include/ness/*.hpp, less the evaluation code of src/eval/) includes nothing of the evaluation
 # library (ness/eval/, libness/src/eval/); cli/ uses the public API
-# and the base. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
+# and the base; python/ (the extension) uses the public API only. Run as cmake -DSRC=<source dir> -P layers_test.cmake.
 file(GLOB BASE_PUBLIC RELATIVE ${SRC}/base/include ${SRC}/base/include/ness/*.hpp)
 set(failures "")
 function(check_layer dir allowed_regex)
@@ -44,6 +44,7 @@ check_layer(base "^(${base_headers}|base/.*)$")
 check_layer(host "^(${base_headers}|base/.*|host/.*)$")
 check_layer(libness/include "^ness/.*$")
 check_layer(cli "^(ness/.*|base/.*|cli/.*)$")
+check_layer(python "^(ness/.*|python/.*)$")
 file(GLOB core_headers ${SRC}/libness/include/ness/*.hpp)
 file(GLOB_RECURSE core_sources ${SRC}/libness/src/*.hpp ${SRC}/libness/src/*.cpp)
 check_core(${core_headers} ${core_sources})
