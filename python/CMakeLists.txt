@@ -21,6 +21,9 @@ target_link_libraries(_ness PRIVATE ness)
 # The wheel's layout: ness/_ness*.so, ness/libness.so.0, ness/libness_eval.so.0, ness/bin/ness.
 set_target_properties(_ness PROPERTIES INSTALL_RPATH "$ORIGIN")
 set_target_properties(ness_cli PROPERTIES INSTALL_RPATH "$ORIGIN/..")
+# A wheel cannot hold symbolic links (each would be a second copy): one file per library,
+# libness.so.0, named by its SONAME.
+set_target_properties(ness ness_eval PROPERTIES VERSION ${PROJECT_VERSION_MAJOR})
 install(TARGETS _ness LIBRARY DESTINATION ness COMPONENT python)
 install(TARGETS ness ness_eval LIBRARY DESTINATION ness NAMELINK_SKIP COMPONENT python)
 install(TARGETS ness_cli RUNTIME DESTINATION ness/bin COMPONENT python)

@@ -27,8 +27,10 @@ std::string DtypeText(nb::dlpack::dtype t) {
   return std::string(kind) + std::to_string(t.bits);
 }
 
-// C order: the last axis has stride 1, each other axis the product of the later extents.
+// C order: the last axis has stride 1, each other axis the product of the later extents (an
+// array without elements is contiguous whatever its strides).
 bool IsCContiguous(const InArray& a) {
+  if (a.size() == 0) return true;
   int64_t expected = 1;
   for (size_t i = a.ndim(); i-- > 0;) {
     if (a.shape(i) != 1 && a.stride(i) != expected) return false;

@@ -22,10 +22,11 @@ namespace ness::python {
 
 namespace {
 
+// The arrays are NumPy objects made once, so every attribute access returns the same array.
 struct PyDetection {
-  FloatArray keypoints, scores, base_scores, stability, ness;
+  nb::object keypoints, scores, base_scores, stability, ness;
   int width = 0, height = 0;
-  std::optional<FloatArray> score_map, ness_map;
+  nb::object score_map = nb::none(), ness_map = nb::none();
 };
 
 // Needs the GIL (makes NumPy arrays).
@@ -43,15 +44,15 @@ PyDetection ToPython(Detection&& d) {
     ness[i] = k.ness;
   }
   PyDetection out;
-  out.keypoints = ToArray(std::move(xy), {n, 2});
-  out.scores = ToArray(std::move(scores), {n});
-  out.base_scores = ToArray(std::move(base), {n});
-  out.stability = ToArray(std::move(stability), {n});
-  out.ness = ToArray(std::move(ness), {n});
+  out.keypoints = nb::cast(ToArray(std::move(xy), {n, 2}));
+  out.scores = nb::cast(ToArray(std::move(scores), {n}));
+  out.base_scores = nb::cast(ToArray(std::move(base), {n}));
+  out.stability = nb::cast(ToArray(std::move(stability), {n}));
+  out.ness = nb::cast(ToArray(std::move(ness), {n}));
   out.width = d.width;
   out.height = d.height;
-  if (!d.score_map.empty()) out.score_map = MatToArray(d.score_map);
-  if (!d.ness_map.empty()) out.ness_map = MatToArray(d.ness_map);
+  if (!d.score_map.empty()) out.score_map = nb::cast(MatToArray(d.score_map));
+  if (!d.ness_map.empty()) out.ness_map = nb::cast(MatToArray(d.ness_map));
   return out;
 }
 
@@ -161,9 +162,9 @@ void BindDetector(nb::module_& m) {
           "image_size",
           [](const PyDetection& d) { return nb::make_tuple(d.width, d.height); },
           "(width, height), as the hdf5 output's image_size.")
-      .def("__len__", [](const PyDetection& d) { return d.keypoints.shape(0); })
+      .def("__len__", [](const PyDetection& d) { return nb::len(d.keypoints); })
       .def("__repr__", [](const PyDetection& d) {
-        return "<ness.Detection " + std::to_string(d.keypoints.shape(0)) + " keypoints, " +
+        return "<ness.Detection " + std::to_string(nb::len(d.keypoints)) + " keypoints, " +
                std::to_string(d.width) + " x " + std::to_string(d.height) + ">";
       });
 

@@ -3,6 +3,8 @@
 // InvalidArgument -> ValueError, IoError -> OSError, DeviceError -> ness.DeviceError (a
 // RuntimeError with .status and .call), BuildError -> ness.BuildError (a DeviceError with
 // .kernel_file, .options and .build_log), any other ness::Error -> RuntimeError.
+#include <nanobind/stl/string.h>
+
 #include "ness/error.hpp"
 
 #include "python/src/bindings.hpp"

@@ -25,7 +25,7 @@ def _photo(height=200, width=264, seed=7):
     for i in range(6):
         y, x = rng.integers(10, height - 40), rng.integers(10, width - 50)
         img[y:y + 25, x:x + 35] = rng.integers(0, 255, 3)
-    return np.clip(img, 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(np.clip(img, 0, 255).astype(np.uint8))
 
 
 @pytest.fixture(scope="session")
