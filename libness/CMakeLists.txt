@@ -12,8 +12,11 @@ ness_target_defaults(ness)
 set_target_properties(ness PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_compile_features(ness PUBLIC cxx_std_17)
 # The default NeSS-ST model (ness::DefaultModelPath): the source tree's, then the installed copy.
+# On ness_model.cpp alone, so that the install prefix (a temporary folder under scikit-build-core,
+# whose wheel passes its own copy: docs/python.md) leaves the other command lines, and ccache's
+# entries, as build/'s.
 include(GNUInstallDirs)
-target_compile_definitions(ness PRIVATE
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/ness_model.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   NESS_SOURCE_MODEL="${PROJECT_SOURCE_DIR}/models/ness-st.safetensors"
   NESS_INSTALLED_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/ness/ness-st.safetensors")
 target_include_directories(ness PUBLIC
