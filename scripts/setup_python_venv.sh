@@ -18,11 +18,12 @@ if ! [[ -x "$venv/bin/python" ]] || ! "$venv/bin/python" -c "$tools" >/dev/null 
   /usr/bin/python3 -m venv "$venv"
   "${pip[@]}" install --quiet scikit-build-core nanobind pytest numpy
 fi
-# ccache: relative paths under the repository's parent, build/'s generator (Makefiles compile in
-# each target's folder) and compiler (not Python's x86_64-linux-gnu-g++), so that build-python/
-# and build/ share their cache entries: a fresh scripts/run_tests.sh compiles libness once.
+# ccache: relative paths under the repository's parent, build/'s generator (pyproject.toml:
+# Makefiles compile in each target's folder) and compiler (not Python's x86_64-linux-gnu-g++),
+# so that build-python/ and build/ share their cache entries: a fresh scripts/run_tests.sh
+# compiles libness once.
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$root")}"
-export CMAKE_GENERATOR="${CMAKE_GENERATOR:-Unix Makefiles}" CC="${CC:-cc}" CXX="${CXX:-c++}"
+export CC="${CC:-cc}" CXX="${CXX:-c++}"
 # --no-build-isolation: the build tools of the venv (no download per install).
 "${pip[@]}" install --quiet --no-build-isolation \
   --config-settings=cmake.define.NESS_WERROR=ON "$root"
