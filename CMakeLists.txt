@@ -13,8 +13,14 @@ option(NESS_FUZZ "Build only the libFuzzer targets of the parsers (clang; fuzz/,
 option(NESS_KERNELS_FROM_DISK "Default the kernel directory to this source tree's kernels/ (kernel development)" OFF)
 # The Python package (docs/python.md): its nanobind extension (python/) when scikit-build-core
 # builds the tree (`pip install .`), its pytest suite (python/package_test) in a tree with tests.
-# OFF in the sanitizer build: an uninstrumented interpreter cannot load ASan code.
-option(NESS_PYTHON "Build the Python extension (scikit-build-core) / register its pytest suite" ON)
+# OFF by default with AddressSanitizer (scripts/run_tests.sh --sanitizers): an uninstrumented
+# interpreter cannot load ASan code, so no module is built or loaded there.
+set(NESS_PYTHON_DEFAULT ON)
+if(NESS_ENABLE_ASAN)
+  set(NESS_PYTHON_DEFAULT OFF)
+endif()
+option(NESS_PYTHON "Build the Python extension (scikit-build-core) / register its pytest suite"
+       ${NESS_PYTHON_DEFAULT})
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

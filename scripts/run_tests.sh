@@ -4,7 +4,8 @@
 #   scripts/run_tests.sh               Release build in build/
 #   scripts/run_tests.sh --sanitizers  Debug + AddressSanitizer + UBSan build in build-asan/
 # The release run also makes build/python-venv with the Python package (scripts/setup_python_venv.sh)
-# for python/package_test; the sanitizer run configures NESS_PYTHON=OFF (no module under ASan).
+# for python/package_test; the sanitizer build has NESS_PYTHON OFF (its default with
+# NESS_ENABLE_ASAN: no Python module is built or loaded under ASan, the test is not registered).
 # Extra arguments after -- go to ctest (for example: -- -L device, -- -R host/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,10 +29,8 @@ if [[ $mode == release ]]; then
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON -DNESS_PYTHON=ON
 else
   build=build-asan
-  # NESS_PYTHON=OFF: no Python module is built or loaded under ASan (python/package_test is
-  # not registered); the release run tests the package.
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNESS_WERROR=ON -DNESS_ENABLE_ASAN=ON \
-    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF -DNESS_PYTHON=OFF
+    -DNESS_ENABLE_UBSAN=ON -DNESS_BUILD_BENCHMARKS=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
   export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan_suppressions.txt}
