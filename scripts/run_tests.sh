@@ -3,6 +3,9 @@
 # runs the whole test suite (every test, device tests on the PoCL CPU device included).
 #   scripts/run_tests.sh               Release build in build/
 #   scripts/run_tests.sh --sanitizers  Debug + AddressSanitizer + UBSan build in build-asan/
+# The release run also makes build/python-venv with the Python package (scripts/setup_python_venv.sh)
+# for python/package_test; the sanitizer build has NESS_PYTHON OFF (its default with
+# NESS_ENABLE_ASAN: no Python module is built or loaded under ASan, the test is not registered).
 # Extra arguments after -- go to ctest (for example: -- -L device, -- -R host/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,7 +23,10 @@ jobs=$(nproc)
 retry=()
 if [[ $mode == release ]]; then
   build=build
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON
+  # The Python package (docs/python.md): build/python-venv with `pip install .` (its build in
+  # build-python/), for tests/python/package_tests.cmake's python/package_test.
+  scripts/setup_python_venv.sh
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DNESS_WERROR=ON -DNESS_PYTHON=ON
 else
   build=build-asan
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNESS_WERROR=ON -DNESS_ENABLE_ASAN=ON \
