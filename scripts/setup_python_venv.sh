@@ -12,11 +12,12 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 venv="${1:-$root/build/python-venv}"
-tools='import numpy, pytest, nanobind, scikit_build_core; print(f"numpy {numpy.__version__}, nanobind {nanobind.__version__}")'
+tools='import numpy, pytest, nanobind, scikit_build_core, pycolmap; print(f"numpy {numpy.__version__}, nanobind {nanobind.__version__}, pycolmap {pycolmap.__version__}")'
 pip=("$venv/bin/python" -m pip --disable-pip-version-check)
 if ! [[ -x "$venv/bin/python" ]] || ! "$venv/bin/python" -c "$tools" >/dev/null 2>&1; then
   /usr/bin/python3 -m venv "$venv"
-  "${pip[@]}" install --quiet scikit-build-core nanobind pytest numpy
+  # pycolmap: examples/reconstruct.py, run by tests/examples/examples_test.py.
+  "${pip[@]}" install --quiet scikit-build-core nanobind pytest numpy pycolmap
 fi
 # ccache: relative paths under the repository's parent, build/'s generator (pyproject.toml:
 # Makefiles compile in each target's folder) and compiler (not Python's x86_64-linux-gnu-g++),

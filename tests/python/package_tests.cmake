@@ -13,3 +13,10 @@ add_test(NAME python/package_test
                  ${CMAKE_CURRENT_SOURCE_DIR}/python/package)
 set_tests_properties(python/package_test PROPERTIES LABELS "device;python" TIMEOUT 900
   ENVIRONMENT "NESS_CLI=$<TARGET_FILE:ness_cli>;NESS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+# The examples (examples/README.md): the Python one in the same venv (with pycolmap), the
+# command-line one with the tree's binary and Debian's colmap.
+add_test(NAME examples/examples_test
+         COMMAND ${NESS_CLI_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/examples/examples_test.py
+                 $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/examples_scratch ${NESS_PYTHON_VENV}/bin/python)
+set_tests_properties(examples/examples_test PROPERTIES LABELS "device;python" TIMEOUT 1800)
