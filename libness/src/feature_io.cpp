@@ -74,7 +74,8 @@ bool FeatureWriterOptions::Check(std::string* error) const {
     return false;
   }
   if (as_half && format != FeatureFormat::kHdf5 && format != FeatureFormat::kNpz) {
-    if (error) *error = "Invalid FeatureWriterOptions::as_half: float16 arrays are for hdf5 and npz";
+    if (error)
+      *error = "Invalid FeatureWriterOptions::as_half: float16 arrays are for hdf5 and npz";
     return false;
   }
   if (format == FeatureFormat::kColmapDb && !camera.Check(error)) return false;
