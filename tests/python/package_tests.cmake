@@ -20,3 +20,8 @@ add_test(NAME examples/examples_test
                  $<TARGET_FILE:ness_cli> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/examples_scratch ${NESS_PYTHON_VENV}/bin/python)
 set_tests_properties(examples/examples_test PROPERTIES LABELS "device;python" TIMEOUT 1800)
+# ness.hloc.NeSS with torch tensors (Debian's python3-torch; the venv has no torch).
+add_test(NAME python/hloc_torch_test
+         COMMAND ${NESS_TORCH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/hloc_torch_check.py
+                 ${NESS_PYTHON_VENV}/bin/python)
+set_tests_properties(python/hloc_torch_test PROPERTIES LABELS "device;python;torch")

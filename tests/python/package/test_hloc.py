@@ -36,9 +36,4 @@ def test_forward_grey_and_errors(photo):
         NeSS({"descriptor": "surf", "detector": "harris"})
 
 
-def test_forward_torch_if_present(photo):
-    torch = pytest.importorskip("torch")
-    model = NeSS({"num_keypoints": 100, "detector": "shi-tomasi"})
-    image = torch.from_numpy(photo.astype(np.float32) / 255).permute(2, 0, 1)[None]
-    pred = model({"image": image})
-    assert isinstance(pred["keypoints"], torch.Tensor) and pred["keypoints"].shape == (1, 100, 2)
+# Torch tensors in: tests/python/hloc_torch_check.py (Debian's PyTorch, CTest python/hloc_torch_test).
