@@ -3,9 +3,7 @@
 // written as hloc HDF5, COLMAP text, a COLMAP database or npz; optional score maps and drawings;
 // resumable. Ctrl-C stops after the current image and commits what is done (rerun with --resume).
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -31,6 +29,7 @@
 #include "base/util/check_options.hpp"
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
+#include "cli/stop_signals.hpp"
 
 namespace ness::cli {
 
@@ -69,16 +68,6 @@ struct ExtractArgs {
   std::vector<std::string> inputs;
   DeviceOptions device;
 };
-
-std::atomic<bool> g_cancel{false};
-std::atomic<int> g_signal{0};
-
-extern "C" void OnSignal(int signal) {
-  g_signal.store(signal);
-  g_cancel.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-  std::signal(SIGTERM, SIG_DFL);
-}
 
 // The device's pixel limit for one image, by detector: the memory model of
 // docs/reliability.md (section Memory of NeSS-ST), checked against the size an image's header
@@ -468,14 +457,12 @@ void RunExtract(const ExtractArgs& args) {
   callbacks.on_error = [&](const std::string& message) {
     progress.Message("ness extract: error: " + message);
   };
-  g_cancel = false;
-  g_signal = 0;
-  callbacks.cancel = &g_cancel;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  const ExtractionSummary s = RunExtraction(images, *writer, options, callbacks);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  ExtractionSummary s;
+  {
+    const StopSignals stop;
+    callbacks.cancel = stop.cancel();
+    s = RunExtraction(images, *writer, options, callbacks);
+  }
   progress.Finish(s.written + s.skipped + s.failed, s.failed, s.seconds);
   for (const auto& stale : s.stale_files_removed) {
     std::fprintf(stderr, "ness extract: removed %s (left by a run that ended)\n", stale.c_str());
@@ -538,12 +525,7 @@ void RunExtract(const ExtractArgs& args) {
                 ": fix that (free space, a writable folder) and rerun with --resume");
   }
   if (s.cancelled) {
-    const int left = s.total - s.written - s.skipped - s.failed;
-    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
-    throw CommandExit(std::string("interrupted by ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT") +
-                          " with " + std::to_string(left) +
-                          " images left; the output holds the finished ones: rerun with --resume",
-                      128 + signal);
+    StopSignals::ThrowInterrupted(s.total - s.written - s.skipped - s.failed, "images");
   }
   if (s.failed > 0) {
     throw Error(std::to_string(s.failed) + " of " + std::to_string(s.total) +

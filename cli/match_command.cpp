@@ -3,8 +3,6 @@
 // file, all pairs or sequential pairs, and writes hloc's matches layout; or those of a COLMAP
 // database (`ness extract --format colmap-db`) into its matches tables (docs/matching.md).
 // Resumable; Ctrl-C stops after the current batch of pairs and commits what is done.
-#include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -16,6 +14,7 @@
 #include "base/util/check_options.hpp"
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
+#include "cli/stop_signals.hpp"
 
 namespace ness::cli {
 
@@ -37,17 +36,6 @@ struct MatchArgs {
   double checkpoint_seconds = MatchFeaturesOptions{}.checkpoint_seconds;
   std::string progress = "auto";
 };
-
-std::atomic<bool> g_cancel{false};
-std::atomic<int> g_signal{0};
-
-// C linkage: a distinct name from `ness extract`'s handler (extern "C" ignores namespaces).
-extern "C" void OnMatchSignal(int signal) {
-  g_signal.store(signal);
-  g_cancel.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-  std::signal(SIGTERM, SIG_DFL);
-}
 
 // --ratio: "none" or a number > 0.
 void ParseRatio(const std::string& text, MatchOptions* match) {
@@ -111,21 +99,12 @@ void RunMatch(const MatchArgs& args) {
     }
     progress->Update(p.done, 0, p.seconds);
   };
-  g_cancel = false;
-  g_signal = 0;
-  callbacks.cancel = &g_cancel;
-  std::signal(SIGINT, OnMatchSignal);
-  std::signal(SIGTERM, OnMatchSignal);
   MatchFeaturesSummary s;
-  try {
+  {
+    const StopSignals stop;
+    callbacks.cancel = stop.cancel();
     s = MatchFeatures(pairs, options, callbacks);
-  } catch (...) {
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    throw;
   }
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   if (progress) progress->Finish(s.written + s.skipped, 0, s.seconds);
   for (const auto& stale : s.stale_files_removed) {
     std::fprintf(stderr, "ness match: removed %s (left by a run that ended)\n", stale.c_str());
@@ -143,12 +122,7 @@ void RunMatch(const MatchArgs& args) {
       options.database.empty() ? options.output.c_str() : options.database.c_str());
   std::fflush(stdout);
   if (s.cancelled) {
-    const int left = s.total - s.written - s.skipped;
-    const int signal = g_signal.load() != 0 ? g_signal.load() : SIGINT;
-    throw CommandExit(std::string("interrupted by ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT") +
-                          " with " + std::to_string(left) +
-                          " pairs left; the output holds the finished ones: rerun with --resume",
-                      128 + signal);
+    StopSignals::ThrowInterrupted(s.total - s.written - s.skipped, "pairs");
   }
 }
 
