@@ -305,6 +305,13 @@ cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
     if (header.width == 0 || header.height == 0) throw IoError(path + ": image is 0 x 0");
     check_pixels(header.width, header.height, "the " + header.format + " header declares");
   }
+  // Only the formats ness lists (kImageExtensions) reach a decoder: OpenCV would try every
+  // codec it was built with, DICOM's libgdcm among them, which aborts the process on an
+  // assertion for some damaged files (docs/reliability.md, section Fuzzing).
+  if (header.format == "image")
+    throw IoError(path +
+                  ": not a recognised image format (ness reads JPEG, PNG, PNM, BMP, TIFF "
+                  "and WebP)");
   const std::string container = CheckContainer(bytes);
   if (!container.empty()) throw IoError(path + ": " + container);
   cv::Mat image;
@@ -323,7 +330,6 @@ cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
     }
   }
   if (image.empty()) {
-    if (header.format == "image") throw IoError(path + ": not a recognised image format");
     throw IoError(path + ": corrupt or truncated " + header.format + " data (decoder failed)");
   }
   if (image.cols == 0 || image.rows == 0) throw IoError(path + ": image is 0 x 0");

@@ -164,6 +164,18 @@ TEST(ImageRegressionTest, HugeDeclaredSizeIsReportedExactly) {
             std::string::npos);
 }
 
+// 128 bytes of 0xD9 then "DICM": OpenCV handed it to its DICOM decoder, whose libgdcm aborted
+// the process on an assertion. Only the formats ness lists reach a decoder now.
+TEST(ImageRegressionTest, DicomPreambleIsRefusedBeforeAnyDecoder) {
+  const fs::path source = fs::path(test::SourceDir()) / "fuzz/corpus/image/crash-dicom-gdcm-assert";
+  ASSERT_TRUE(fs::is_regular_file(source)) << source;
+  EXPECT_NE(
+      test::ErrorOf([&] {
+        LoadImage(source.string());
+      }).find("not a recognised image format (ness reads JPEG, PNG, PNM, BMP, TIFF and WebP)"),
+      std::string::npos);
+}
+
 // rot0 = 1e300 is an integer, but not one an int holds (undefined behaviour in the conversion).
 TEST(PosePairsRegressionTest, HugeQuarterTurnIsReducedModuloFour) {
   std::string line = "a.jpg b.jpg 1e300 -5 ";
