@@ -176,6 +176,20 @@ TEST(ImageRegressionTest, DicomPreambleIsRefusedBeforeAnyDecoder) {
       std::string::npos);
 }
 
+// A JPEG without Huffman tables (Motion-JPEG, decoded by OpenCV) whose frame, behind a bad APP0
+// length the header reader stops at, declares 65287 x 33022: OpenCV's imdecode threw a
+// cv::Exception (its own pixel limit) out of LoadImage, which is no ness::Error.
+TEST(ImageRegressionTest, OpenCvRefusalOfAJpegIsAnIoError) {
+  const fs::path source =
+      fs::path(test::SourceDir()) / "fuzz/corpus/image/crash-mjpeg-opencv-size-exception";
+  ASSERT_TRUE(fs::is_regular_file(source)) << source;
+  for (bool accept_corrupt : {false, true}) {
+    ImageLoadOptions options;
+    options.accept_corrupt = accept_corrupt;
+    EXPECT_THROW(LoadImage(source.string(), options), IoError) << accept_corrupt;
+  }
+}
+
 // rot0 = 1e300 is an integer, but not one an int holds (undefined behaviour in the conversion).
 TEST(PosePairsRegressionTest, HugeQuarterTurnIsReducedModuloFour) {
   std::string line = "a.jpg b.jpg 1e300 -5 ";

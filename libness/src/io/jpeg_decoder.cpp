@@ -167,7 +167,13 @@ cv::Mat DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, std::string* 
     return cv::Mat();
   }
   if (outcome == Outcome::kUseOpenCv) {
-    return cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+    // OpenCV throws for what it refuses (a frame over its own pixel limit, say): a failure.
+    try {
+      return cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+    } catch (const cv::Exception& e) {
+      if (error) *error = "OpenCV: " + e.err;
+      return cv::Mat();
+    }
   }
   ApplyOrientation(job.orientation, &image);
   return image;
