@@ -36,6 +36,9 @@ add_library(ness_fuzz_parsers STATIC ${NESS_FUZZ_SOURCES})
 ness_target_defaults(ness_fuzz_parsers)
 target_compile_options(ness_fuzz_parsers PUBLIC ${NESS_FUZZ_FLAGS})
 target_compile_options(ness_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link)
+# The libFuzzer convention: code that guards a production run against a crash (a read in a
+# child process) lets the crash through to the fuzzer instead.
+target_compile_definitions(ness_fuzz_parsers PUBLIC FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 target_link_options(ness_fuzz_parsers PUBLIC -fsanitize=address,undefined)
 # The generated ness/version.hpp, as base/ makes it.
 set(NESS_FUZZ_GENERATED_INCLUDE_DIR "${CMAKE_BINARY_DIR}/generated/include")

@@ -18,6 +18,12 @@ void CheckReadInChild(const std::string& path,
                       const std::string& what,
                       const std::function<void()>& read,
                       double timeout_seconds) {
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  // Under a fuzzer (fuzz/, docs/reliability.md section Fuzzing) a crash must reach the fuzzer,
+  // and a child's coverage would not: the caller's in-process read runs unguarded.
+  (void)path, (void)what, (void)read, (void)timeout_seconds;
+  return;
+#endif
   const pid_t child = fork();
   if (child < 0) return;  // no process to spare: the in-process read runs unguarded
   if (child == 0) {
