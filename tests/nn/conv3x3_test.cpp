@@ -2,12 +2,17 @@
 // kernels/nn/conv3x3.cl through host/launch/nn/conv3x3.hpp: forward, backward-data and
 // backward-weights vs the double reference on odd shapes and tile tails, guard bands, the
 // adjoint identity, finite differences in double and bitwise determinism, for tile variants of
-// both kernel profiles (CPU register tiles; GPU __local work-group tiles, forced on PoCL).
+// both kernel profiles (CPU register tiles; GPU __local work-group tiles, forced on PoCL), and
+// the per-output error bound of Winograd F(2x2, 3x3) and F(4x4, 3x3) over their work splits.
 #include "host/launch/nn/conv3x3.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "tests/nn/conv_test_util.hpp"
 
@@ -40,11 +45,12 @@ const Shape kShapes[] = {{1, 1, 1, 1, 1},
 // Tile variants of both kernel profiles (the GPU profile is forced: it runs on PoCL too).
 // cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails. cpu1 is
 // the direct fwd / bwd-data kernel everywhere, wino3 / wino16 Winograd F(2x2, 3x3) everywhere
-// (3 and 16 tiles per work-item, one and two output blocks per fwd work-item); cpu0 and cpu2
-// use Winograd from 16 input channels on.
-enum Variant { kCpu0, kCpu1, kCpu2, kWino3, kWino16, kGpu0, kGpu1, kGpu2 };
+// (3 and 16 tiles per work-item, one and two output blocks per fwd work-item), wino4x3 /
+// wino4x16 the same with F(4x4, 3x3); cpu0 and cpu2 use Winograd from 16 input channels on.
+enum Variant { kCpu0, kCpu1, kCpu2, kWino3, kWino16, kWino4x3, kWino4x16, kGpu0, kGpu1, kGpu2 };
 std::string VariantName(int v) {
-  static const char* kNames[] = {"cpu0", "cpu1", "cpu2", "wino3", "wino16", "gpu0", "gpu1", "gpu2"};
+  static const char* kNames[] = {
+      "cpu0", "cpu1", "cpu2", "wino3", "wino16", "wino4x3", "wino4x16", "gpu0", "gpu1", "gpu2"};
   return kNames[v];
 }
 NnTiles VariantTiles(int variant) {
@@ -63,15 +69,20 @@ NnTiles VariantTiles(int variant) {
       tiles.bwdw_min_items = 1000;
       break;
     case kWino3:
+    case kWino4x3:
       tiles.wino_min_channels = 1;
+      tiles.wino_m = variant == kWino3 ? 2 : 4;
       tiles.wino_tiles = 3;
       tiles.wino_pairs = 0;
       tiles.wino_bwdw_tiles = 3;
       tiles.bwdw_min_items = 1;
       break;
     case kWino16:
+    case kWino4x16:
       tiles.wino_min_channels = 1;
+      tiles.wino_m = variant == kWino16 ? 2 : 4;
       tiles.wino_tiles = 16;
+      tiles.wino_pairs = 1;
       tiles.wino_bwdw_tiles = 16;
       tiles.bwdw_min_items = 1000;
       break;
@@ -189,7 +200,8 @@ INSTANTIATE_TEST_SUITE_P(
     Conv3x3,
     ::testing::Combine(
         ::testing::ValuesIn(kShapes),
-        ::testing::Values(kCpu0, kCpu1, kCpu2, kWino3, kWino16, kGpu0, kGpu1, kGpu2)),
+        ::testing::Values(
+            kCpu0, kCpu1, kCpu2, kWino3, kWino16, kWino4x3, kWino4x16, kGpu0, kGpu1, kGpu2)),
     [](const auto& info) {
       return Name(std::get<0>(info.param)) + "_" + VariantName(std::get<1>(info.param));
     });
@@ -219,14 +231,128 @@ TEST_P(Conv3x3Gradient, FiniteDifferencesInDouble) {
 
 // OC = 17: the general kernels; OC = 1: the last-layer kernels (lanes over input channels);
 // cpu0 computes the bwd-data of OC = 17 by Winograd (17 >= 16 channels of dy).
+INSTANTIATE_TEST_SUITE_P(
+    Shapes,
+    Conv3x3Gradient,
+    ::testing::Combine(::testing::Values(Shape{2, 5, 17, 4, 6}, Shape{2, 18, 1, 3, 5}),
+                       ::testing::Values(kCpu0, kCpu1, kWino3, kWino4x3, kGpu0)),
+    [](const auto& info) {
+      return Name(std::get<0>(info.param)) + "_" + VariantName(std::get<1>(info.param));
+    });
+
+// Winograd F(4x4, 3x3) and F(2x2, 3x3) element by element: |got - want| <= bound * S, where S is
+// the sum of the absolute values of the terms of that output (bias, the 9*C products and, with
+// accumulate, the prior value: the same reference on |x|, |w|, |b|). This is what the fp32
+// rounding of the transforms scales with; NMSE (above) would hide one wrong output among many.
+// The bounds are test::kWinogradF4Bound and kWinogradF2Bound.
+
+// The work split of one run: output tile, tiles per work-item, output-block pairs.
+struct WinoTiles {
+  int m, wr, pairs;
+};
+std::string WinoName(const WinoTiles& t) {
+  return "f" + std::to_string(t.m) + "_wr" + std::to_string(t.wr) + "_wob" +
+         std::to_string(t.pairs + 1);
+}
+
+class Conv3x3WinogradBound : public ::testing::TestWithParam<std::tuple<Shape, WinoTiles>> {};
+
+std::vector<double> Abs(std::vector<double> v) {
+  for (double& e : v) e = std::abs(e);
+  return v;
+}
+// max_i |got_i - want_i| / scale_i (scale_i > 0: every output has a nonzero bias or prior term).
+double MaxScaledError(const std::vector<double>& got,
+                      const std::vector<double>& want,
+                      const std::vector<double>& scale) {
+  double worst = 0;
+  for (size_t i = 0; i < want.size(); ++i) {
+    const double e = std::abs(got[i] - want[i]) / scale[i];
+    worst = std::isnan(e) ? std::numeric_limits<double>::infinity() : std::max(worst, e);
+  }
+  return got.size() == want.size() ? worst : std::numeric_limits<double>::infinity();
+}
+
+TEST_P(Conv3x3WinogradBound, ForwardAndBackwardDataWithinTheBound) {
+  auto& rt = test::TestRuntime();
+  const Shape s = std::get<0>(GetParam());
+  const WinoTiles wt = std::get<1>(GetParam());
+  NnTiles tiles = NnTiles::ForProfile(host::nn::NnProfile::kCpu);
+  tiles.wino_min_channels = 1;
+  tiles.wino_m = wt.m;
+  tiles.wino_tiles = wt.wr;
+  tiles.wino_pairs = wt.pairs;
+  NnContext ctx(rt, tiles);
+  auto rng = test::TestRng();
+  Layer<float> layer(rt, s, rng);
+  layer.Pack(ctx);
+  const double bound = wt.m == 4 ? test::kWinogradF4Bound : test::kWinogradF2Bound;
+
+  GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x);
+  GuardedTensor<float> y(rt, s.n, s.oc, s.h, s.w);
+  host::nn::Conv3x3Forward(ctx, x.view(), layer.wf.span(), layer.bd.span(), y.view());
+  const auto want = reference::Conv3x3Forward(layer.x, layer.w, layer.b, s.n, s.c, s.oc, s.h, s.w);
+  const auto terms =
+      reference::Conv3x3Forward(Abs(layer.x), Abs(layer.w), Abs(layer.b), s.n, s.c, s.oc, s.h, s.w);
+  const double fwd = MaxScaledError(y.Get(rt), want, terms);
+  EXPECT_LE(fwd, bound);
+  EXPECT_EQ(y.CountViolations(rt), 0u);
+  EXPECT_EQ(x.CountViolations(rt), 0u);
+
+  // Backward-data (dx = conv(dy, flipped weights), Winograd over dy's channels), overwriting
+  // and accumulating onto a prior value.
+  GuardedTensor<float> dy(rt, s.n, s.oc, s.h, s.w, layer.g);
+  const auto prior = test::RandomVec(size_t(s.n) * s.c * s.h * s.w, rng);
+  GuardedTensor<float> dx(rt, s.n, s.c, s.h, s.w, prior);
+  GuardedTensor<float> dx_acc(rt, s.n, s.c, s.h, s.w, prior);
+  host::nn::Conv3x3BackwardData(ctx, dy.view(), layer.wb.span(), dx.view());
+  host::nn::Conv3x3BackwardData(ctx, dy.view(), layer.wb.span(), dx_acc.view(), true);
+  auto want_dx = reference::Conv3x3BackwardData(layer.g, layer.w, s.n, s.c, s.oc, s.h, s.w);
+  auto terms_dx =
+      reference::Conv3x3BackwardData(Abs(layer.g), Abs(layer.w), s.n, s.c, s.oc, s.h, s.w);
+  // No bias here: an output whose terms are all 0 (none at these sizes) would divide by 0.
+  for (double& t : terms_dx) t = std::max(t, 1e-30);
+  const double bwd = MaxScaledError(dx.Get(rt), want_dx, terms_dx);
+  EXPECT_LE(bwd, bound);
+  for (size_t i = 0; i < want_dx.size(); ++i) {
+    const double p = double(float(prior[i]));
+    want_dx[i] += p;
+    terms_dx[i] += std::abs(p);
+  }
+  const double acc = MaxScaledError(dx_acc.Get(rt), want_dx, terms_dx);
+  EXPECT_LE(acc, bound);
+  EXPECT_EQ(dx.CountViolations(rt), 0u);
+  EXPECT_EQ(dx_acc.CountViolations(rt), 0u);
+  EXPECT_EQ(dy.CountViolations(rt), 0u);
+  EXPECT_TRUE(layer.wf.GuardsIntact(rt) && layer.wb.GuardsIntact(rt));
+  char text[64];
+  std::snprintf(text, sizeof text, "%.3g / %.3g", fwd, std::max(bwd, acc));
+  RecordProperty("error_fwd_bwd_data", text);
+}
+
+// H, W of 1, 2, 3, 5, 7 and other sizes that are not multiples of 4 (and some that are), more
+// tiles than one work-item holds, C (and OC, the channels of dy) of 16, 17, 32, 33, 40, 48; one,
+// two and three output blocks (an odd count with pairs: a WOB = 2 launch and a WOB = 1 one).
+const Shape kWinoShapes[] = {{1, 16, 16, 1, 1},
+                             {1, 17, 16, 2, 3},
+                             {2, 16, 33, 3, 5},
+                             {1, 32, 32, 5, 7},
+                             {1, 48, 17, 7, 9},
+                             {1, 17, 48, 9, 13},
+                             {2, 32, 32, 8, 16},
+                             {1, 48, 48, 13, 2},
+                             {1, 16, 16, 4, 45},
+                             {1, 33, 40, 11, 6}};
+const WinoTiles kWinoTiles[] = {
+    {4, 1, 0}, {4, 2, 1}, {4, 3, 0}, {4, 5, 1}, {4, 16, 1}, {2, 3, 0}, {2, 6, 1}};
+
 INSTANTIATE_TEST_SUITE_P(Shapes,
-                         Conv3x3Gradient,
-                         ::testing::Combine(::testing::Values(Shape{2, 5, 17, 4, 6},
-                                                              Shape{2, 18, 1, 3, 5}),
-                                            ::testing::Values(kCpu0, kCpu1, kWino3, kGpu0)),
+                         Conv3x3WinogradBound,
+                         ::testing::Combine(::testing::ValuesIn(kWinoShapes),
+                                            ::testing::ValuesIn(kWinoTiles)),
                          [](const auto& info) {
                            return Name(std::get<0>(info.param)) + "_" +
-                                  VariantName(std::get<1>(info.param));
+                                  WinoName(std::get<1>(info.param));
                          });
 
 }  // namespace

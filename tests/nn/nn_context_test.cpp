@@ -112,6 +112,10 @@ TEST(NnTiles, ProfileDefaultsAreValidAndChecked) {
   bad = NnTiles::ForProfile(NnProfile::kGpu);
   bad.gpu_bwdw_kc = 3;
   EXPECT_FALSE(bad.Check(&error));
+  NnTiles wino = NnTiles::ForProfile(NnProfile::kCpu);
+  wino.wino_m = 3;  // F(2x2, 3x3) or F(4x4, 3x3) only
+  EXPECT_FALSE(wino.Check(&error));
+  EXPECT_NE(error.find("wino_m"), std::string::npos);
   NnContext ctx(test::TestRuntime());
   EXPECT_THROW(ctx.set_tiles(bad), InvalidArgument);
 }

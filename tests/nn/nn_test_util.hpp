@@ -29,6 +29,12 @@ struct NchwShape {
 constexpr double kNmseForward = 1e-7;
 // Backward kernels vs the reference backward: accumulation order differs (ggml per-op).
 constexpr double kNmseBackward = 1e-6;
+// Winograd conv3x3 fwd / bwd-data vs the double reference, per output: |error| / (sum of the
+// absolute values of its terms). Measured on the shapes of conv3x3_test (PoCL, AVX2): at most
+// 2.7e-6 (fwd) and 3.1e-6 (bwd-data) for F(4x4, 3x3), 1.6e-7 and 1.3e-7 for F(2x2, 3x3); the
+// bounds leave 2.5-4x for other devices' rounding.
+constexpr double kWinogradF4Bound = 8e-6;
+constexpr double kWinogradF2Bound = 5e-7;
 // Finite differences in double (central, h = 1e-6): mean abs asymmetry (docs/engine.md section 7).
 constexpr double kFiniteDifference = 1e-4;
 

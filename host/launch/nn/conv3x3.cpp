@@ -21,8 +21,9 @@ void RequireDisjoint(const TensorView& in, const TensorView& out, const char* wh
   Require(internal::Disjoint(in, out), where, "input and output must not share storage");
 }
 
-// Winograd for this layer's fwd / bwd-data (F(2x2, 3x3)) and bwd-weights (F(3x3, 2x2))? CPU
-// profile only; kernels/nn/conv3x3_winograd.cl.
+// Winograd for this layer's fwd / bwd-data (F(2x2, 3x3) or F(4x4, 3x3) by wino_m) and
+// bwd-weights (F(3x3, 2x2))? CPU profile only; kernels/nn/conv3x3_winograd.cl and
+// conv3x3_winograd4.cl.
 bool UseWinograd(const NnTiles& tiles, int c_in) {
   return tiles.profile == NnProfile::kCpu && tiles.wino_min_channels > 0 &&
          c_in >= tiles.wino_min_channels;
@@ -42,30 +43,36 @@ struct ConvCall {
 };
 
 // The Winograd path of LaunchConv: transform the packed weights into the context's scratch,
-// then the tiled convolution.
+// then the tiled convolution; F(m x m, 3x3) with m = wino_m (2 or 4), whose transformed tiles
+// have (m + 2)^2 positions.
 void LaunchWinograd(NnContext& ctx, const ConvCall& call) {
   const TensorView& in = call.in;
   const TensorView& out = call.out;
   const NnTiles& tiles = ctx.tiles();
+  const bool f4 = tiles.wino_m == 4;
+  const char* file = f4 ? "conv3x3_winograd4.cl" : "conv3x3_winograd.cl";
+  const size_t m = f4 ? 4 : 2, positions = (m + 2) * (m + 2);
   const int ocbs = out.blocks();
   const int cp = in.blocks() * kChannelBlock;
-  const size_t u_count = size_t(ocbs) * cp * 16 * kChannelBlock;
+  const size_t u_count = size_t(ocbs) * cp * positions * kChannelBlock;
   const cl::Buffer& u = ctx.Scratch(u_count * RealBytes(in.real));
-  cl::Kernel& pack = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_pack", in.real);
-  const size_t items = size_t(ocbs) * cp * kChannelBlock;
+  cl::Kernel& pack = ctx.Kernel(file, f4 ? "conv3x3_wino4_pack" : "conv3x3_wino_pack", in.real);
+  // conv3x3_wino_pack: a work-item per lane; conv3x3_wino4_pack: per 16 lanes.
+  const size_t items = size_t(ocbs) * cp * (f4 ? 1 : kChannelBlock);
   SetArgs(pack, call.packed, in.c, cp, ToInt(items, call.where), u, 0);
   ctx.Run(pack, cl::NDRange(RoundUp(items, 64)));
   // Pairs of output blocks (WOB = 2) where wino_pairs is on, then an odd last block alone.
   const int pairs = tiles.wino_pairs ? ocbs / 2 : 0;
   const int singles = ocbs - 2 * pairs;
-  const size_t tiles_x = (size_t(in.w) + 1) / 2, tiles_y = (size_t(in.h) + 1) / 2;
+  const size_t tiles_x = (size_t(in.w) + m - 1) / m, tiles_y = (size_t(in.h) + m - 1) / m;
   const size_t wr = size_t(tiles.wino_tiles);
   for (const auto& [wob, first, groups] :
        {std::array<int, 3>{2, 0, pairs}, std::array<int, 3>{1, 2 * pairs, singles}}) {
     if (groups == 0) continue;
     const std::string options =
         "-DWR=" + std::to_string(tiles.wino_tiles) + " -DWOB=" + std::to_string(wob);
-    cl::Kernel& k = ctx.Kernel("conv3x3_winograd.cl", "conv3x3_wino_fwd", in.real, options);
+    cl::Kernel& k =
+        ctx.Kernel(file, f4 ? "conv3x3_wino4_fwd" : "conv3x3_wino_fwd", in.real, options);
     SetArgs(k,
             in,
             in.c,

@@ -138,6 +138,7 @@ bool NnTiles::Check(std::string* error) const {
   if (bwdw_chunk_bytes < 0) return fail("bwdw_chunk_bytes must be >= 0");
   if (bwdw_max_partials < 1) return fail("bwdw_max_partials must be >= 1");
   if (wino_min_channels < 0) return fail("wino_min_channels must be >= 0");
+  if (wino_m != 2 && wino_m != 4) return fail("wino_m must be 2 or 4");
   if (wino_tiles < 1 || wino_tiles > 16) return fail("wino_tiles must be in [1, 16]");
   if (wino_bwdw_tiles < 1 || wino_bwdw_tiles > 16)
     return fail("wino_bwdw_tiles must be in [1, 16]");

@@ -46,12 +46,14 @@ NnProfile NnProfileForDevice(const DeviceInfo& device, const std::string& profil
 struct NnTiles {
   NnProfile profile = NnProfile::kCpu;
   int conv_owb = 16;  // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
-  // conv3x3 fwd/bwd-data by Winograd F(2x2, 3x3) (CPU profile only) when the layer has at least
-  // this many input channels, and bwd-weights likewise (also CPU only); 0: never.
-  // wino_tiles: 2x2 output tiles per fwd work-item; wino_bwdw_tiles: tiles per bwd-weights
-  // segment (both 1..16); wino_bwdw_chunk_bytes: bwdw_chunk_bytes for the Winograd
-  // bwd-weights (fewer, larger chunks: its work-items keep their sums in private memory).
+  // conv3x3 fwd/bwd-data by Winograd F(wino_m x wino_m, 3x3) (CPU profile only) when the layer
+  // has at least this many input channels, and bwd-weights by F(3x3, 2x2) likewise (also CPU
+  // only); 0: never. wino_m: the output tile, 2 or 4 (F(4x4) rounds differently from F(2x2)).
+  // wino_tiles: output tiles per fwd work-item; wino_bwdw_tiles: tiles per bwd-weights segment
+  // (both 1..16); wino_bwdw_chunk_bytes: bwdw_chunk_bytes for the Winograd bwd-weights (fewer,
+  // larger chunks: its work-items keep their sums in private memory).
   int wino_min_channels = 16;
+  int wino_m = 2;
   int wino_tiles = 6;
   int wino_pairs = 1;  // 1: a fwd work-item computes two output blocks (0: one)
   int wino_bwdw_tiles = 8;
