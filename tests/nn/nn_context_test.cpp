@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: MIT
 // host/launch/nn/nn_context.hpp: the kernel profile chosen per device and its overrides
-// (argument, $NESS_NN_PROFILE), tile validation, and the clear error for a work-group that the
-// device cannot run.
+// (argument, $NESS_NN_PROFILE), the Winograd tile override ($NESS_NN_WINO_M), tile validation,
+// and the clear error for a work-group that the device cannot run.
 #include "host/launch/nn/nn_context.hpp"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
+
+#include <cstdlib>
+#include <string>
 
 #include "ness/error.hpp"
 
@@ -19,30 +22,37 @@ using host::nn::NnContext;
 using host::nn::NnProfile;
 using host::nn::NnTiles;
 
-// Sets $NESS_NN_PROFILE for one scope and restores it.
-class ScopedProfileEnv {
+// Sets an environment variable for one scope (nullptr: unsets it) and restores it.
+class ScopedEnv {
  public:
-  explicit ScopedProfileEnv(const char* value) {
-    const char* old = std::getenv("NESS_NN_PROFILE");
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    const char* old = std::getenv(name);
     had_ = old != nullptr;
     if (had_) old_ = old;
     if (value) {
-      setenv("NESS_NN_PROFILE", value, 1);
+      setenv(name, value, 1);
     } else {
-      unsetenv("NESS_NN_PROFILE");
+      unsetenv(name);
     }
   }
-  ~ScopedProfileEnv() {
+  ~ScopedEnv() {
     if (had_) {
-      setenv("NESS_NN_PROFILE", old_.c_str(), 1);
+      setenv(name_.c_str(), old_.c_str(), 1);
     } else {
-      unsetenv("NESS_NN_PROFILE");
+      unsetenv(name_.c_str());
     }
   }
 
  private:
+  std::string name_;
   bool had_ = false;
   std::string old_;
+};
+
+// Sets $NESS_NN_PROFILE for one scope and restores it.
+class ScopedProfileEnv : public ScopedEnv {
+ public:
+  explicit ScopedProfileEnv(const char* value) : ScopedEnv("NESS_NN_PROFILE", value) {}
 };
 
 TEST(NnProfile, ParseAndName) {
@@ -118,6 +128,37 @@ TEST(NnTiles, ProfileDefaultsAreValidAndChecked) {
   EXPECT_NE(error.find("wino_m"), std::string::npos);
   NnContext ctx(test::TestRuntime());
   EXPECT_THROW(ctx.set_tiles(bad), InvalidArgument);
+}
+
+TEST(NnTiles, WinogradTileComesFromTheClassOrTheEnvironment) {
+  auto& rt = test::TestRuntime();
+  ScopedProfileEnv profile(nullptr);
+  const int class_default =
+      NnTiles::ForProfile(NnProfile::kCpu, host::nn::NnIsaForDevice(rt.info())).wino_m;
+  {
+    ScopedEnv env("NESS_NN_WINO_M", nullptr);
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, class_default);
+  }
+  {
+    ScopedEnv env("NESS_NN_WINO_M", "");  // empty: as if unset
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, class_default);
+  }
+  for (const char* m : {"2", "4"}) {
+    ScopedEnv env("NESS_NN_WINO_M", m);
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, std::atoi(m));
+    EXPECT_EQ(NnContext(rt).tiles().wino_m, std::atoi(m));
+    // The other fields stay the class defaults.
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_tiles,
+              NnTiles::ForProfile(NnProfile::kCpu, host::nn::NnIsaForDevice(rt.info())).wino_tiles);
+  }
+  ScopedEnv env("NESS_NN_WINO_M", "3");
+  try {
+    NnTiles::ForDevice(rt);
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("NESS_NN_WINO_M"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'3'"), std::string::npos) << e.what();
+  }
 }
 
 TEST(NnTiles, OversizedWorkGroupIsAClearError) {

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // host/launch/nn/nn_tuning.hpp: the tuned-tiles JSON store (round trip, several devices, bad
-// files ignored), NnTiles::ForDevice reading it next to the program cache, the per-ISA
-// defaults, the automatic first-use tune, and a tiny search (full and bit-exact).
+// files ignored), NnTiles::ForDevice reading it next to the program cache (and $NESS_NN_WINO_M
+// over it), the per-ISA defaults, the automatic first-use tune, and a tiny search (full and
+// bit-exact).
 #include "host/launch/nn/nn_tuning.hpp"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -171,9 +173,44 @@ TEST(TuneSearch, BitExactRejectsTilesThatChangeTheArithmetic) {
   EXPECT_EQ(exact.best.wino_min_channels, NnTiles().wino_min_channels);
 }
 
+TEST(TunedTiles, TheWinogradTileOverrideWinsOverTheFile) {
+  const char* env = std::getenv("NESS_NN_PROFILE");
+  ASSERT_TRUE(env == nullptr || *env == '\0') << "test needs NESS_NN_PROFILE unset";
+  const auto dir = test::ScratchDir();
+  const std::string path = host::nn::TunedTilesPath(dir.string());
+  auto rt = host::Runtime::Create(DeviceOptions{}, dir.string());
+  const NnProfile native = host::nn::NnProfileForDevice(rt->info());
+  const NnTiles defaults = NnTiles::ForProfile(native, host::nn::NnIsaForDevice(rt->info()));
+  // Stored tiles (so no automatic tune) with F(4x4), overridden both ways; the file keeps its
+  // value.
+  NnTiles tuned = defaults;
+  tuned.wino_m = 4;
+  tuned.conv_owb = 6;
+  host::nn::StoreTunedTiles(path, rt->info(), tuned);
+  ::setenv("NESS_NN_WINO_M", "2", 1);
+  EXPECT_EQ(NnTiles::ForDevice(*rt).wino_m, 2);
+  EXPECT_EQ(NnTiles::ForDevice(*rt).conv_owb, 6);
+  ::setenv("NESS_NN_WINO_M", "4", 1);
+  EXPECT_EQ(NnTiles::ForDevice(*rt).wino_m, 4);
+  ::unsetenv("NESS_NN_WINO_M");
+  EXPECT_EQ(NnTiles::ForDevice(*rt).wino_m, 4);
+  NnTiles stored;
+  ASSERT_TRUE(host::nn::LoadTunedTiles(path, rt->info(), &stored));
+  EXPECT_EQ(stored.wino_m, 4);
+  // An entry written before wino_m existed keeps the class default.
+  std::ofstream(path) << R"({"format": "ness-nn-tiles-v1", "devices": {")"
+                      << host::nn::TunedTilesKey(rt->info()) << R"(": {"profile": ")"
+                      << host::nn::NnProfileName(native) << R"(", "conv_owb": 12}}})";
+  ASSERT_TRUE(host::nn::LoadTunedTiles(path, rt->info(), &stored));
+  EXPECT_EQ(stored.conv_owb, 12);
+  EXPECT_EQ(stored.wino_m, defaults.wino_m);
+}
+
 TEST(AutoTune, RunsOnceOnFirstUseStoresItsWinnersAndCanBeTurnedOff) {
   const char* env = std::getenv("NESS_NN_PROFILE");
   ASSERT_TRUE(env == nullptr || *env == '\0') << "test needs NESS_NN_PROFILE unset";
+  const char* wino_env = std::getenv("NESS_NN_WINO_M");
+  ASSERT_TRUE(wino_env == nullptr || *wino_env == '\0') << "test needs NESS_NN_WINO_M unset";
   std::vector<std::string> warnings;
   SetWarningHandler([&](const std::string& line) { warnings.push_back(line); });
   const auto dir = test::ScratchDir();
@@ -186,13 +223,21 @@ TEST(AutoTune, RunsOnceOnFirstUseStoresItsWinnersAndCanBeTurnedOff) {
   EXPECT_EQ(off.wino_tiles,
             NnTiles::ForProfile(off.profile, host::nn::NnIsaForDevice(rt->info())).wino_tiles);
 
-  const NnTiles first = NnTiles::ForDevice(*rt);
+  // $NESS_NN_WINO_M (here the class's other tile) applies after the tune and never reaches
+  // the file.
+  const int other_m = off.wino_m == 4 ? 2 : 4;
+  ::setenv("NESS_NN_WINO_M", std::to_string(other_m).c_str(), 1);
+  NnTiles first = NnTiles::ForDevice(*rt);
+  ::unsetenv("NESS_NN_WINO_M");
+  EXPECT_EQ(first.wino_m, other_m);
   ASSERT_TRUE(std::filesystem::exists(path));
   std::ifstream in(path);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("\"source\": \"auto\""), std::string::npos) << text;
   NnTiles stored;
   ASSERT_TRUE(host::nn::LoadTunedTiles(path, rt->info(), &stored));
+  EXPECT_EQ(stored.wino_m, off.wino_m);
+  first.wino_m = stored.wino_m;
   EXPECT_EQ(host::nn::SearchedTileValues(stored), host::nn::SearchedTileValues(first));
   const auto tuning_notices = [&] {
     return std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) {

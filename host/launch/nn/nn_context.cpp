@@ -109,14 +109,17 @@ NnTiles NnTiles::ForProfile(NnProfile profile, NnIsa isa) {
   return tiles;
 }
 
-NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
+namespace {
+
+// The tiles of NnTiles::ForDevice before $NESS_NN_WINO_M.
+NnTiles StoredOrDefaultTiles(Runtime& rt, const std::string& profile_override) {
   const NnProfile profile = NnProfileForDevice(rt.info(), profile_override);
   // Tiles stored by `ness tune` (or an earlier automatic tune) for this device, when they are
   // of the chosen profile.
   const std::string path = TunedTilesPath(rt.cache().disk_dir());
   NnTiles tuned;
   if (LoadTunedTiles(path, rt.info(), &tuned) && tuned.profile == profile) return tuned;
-  const NnTiles defaults = ForProfile(profile, NnIsaForDevice(rt.info()));
+  const NnTiles defaults = NnTiles::ForProfile(profile, NnIsaForDevice(rt.info()));
   const char* env = std::getenv("NESS_TUNE");
   const bool auto_tune_off = env != nullptr && std::string(env) == "off";
   // Only the device's own profile is tuned automatically: an override is an experiment.
@@ -124,6 +127,22 @@ NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
   if (path.empty() || auto_tune_off || !profile_override.empty() || profile != native)
     return defaults;
   return AutoTuneTiles(rt, defaults, path);
+}
+
+}  // namespace
+
+NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
+  NnTiles tiles = StoredOrDefaultTiles(rt, profile_override);
+  // After the store and the automatic tune, so that the same binary and cache can be timed with
+  // either Winograd tile (docs/engine.md section 3) and the override never reaches the file.
+  const char* env = std::getenv("NESS_NN_WINO_M");
+  if (env != nullptr && *env != '\0') {
+    const std::string text = env;
+    if (text != "2" && text != "4")
+      throw InvalidArgument("$NESS_NN_WINO_M is '" + text + "': expected '2' or '4'");
+    tiles.wino_m = text == "2" ? 2 : 4;
+  }
+  return tiles;
 }
 
 bool NnTiles::Check(std::string* error) const {
