@@ -166,11 +166,23 @@ TEST(TuneSearch, BitExactRejectsTilesThatChangeTheArithmetic) {
         return true;
     return false;
   };
-  EXPECT_FALSE(refused(host::nn::TuneConvTiles(test::TestRuntime(), options)));
+  // The other Winograd output tile rounds differently too: the full search times it, the
+  // bit-exact one does not even build it.
+  const std::string other_tile = NnTiles().wino_m == 4 ? "wino_m=2 " : "wino_m=4 ";
+  auto listed = [&](const host::nn::TuneSearchResult& r) {
+    for (const std::string& line : r.log)
+      if (line.find(other_tile) != std::string::npos) return true;
+    return false;
+  };
+  const auto full = host::nn::TuneConvTiles(test::TestRuntime(), options);
+  EXPECT_FALSE(refused(full));
+  EXPECT_TRUE(listed(full));
   options.bit_exact = true;
   const auto exact = host::nn::TuneConvTiles(test::TestRuntime(), options);
   EXPECT_TRUE(refused(exact));
+  EXPECT_FALSE(listed(exact));
   EXPECT_EQ(exact.best.wino_min_channels, NnTiles().wino_min_channels);
+  EXPECT_EQ(exact.best.wino_m, NnTiles().wino_m);
 }
 
 TEST(TunedTiles, TheWinogradTileOverrideWinsOverTheFile) {

@@ -255,7 +255,8 @@ std::string Describe(const NnTiles& t, Stage stage) {
   if (t.profile == NnProfile::kCpu) {
     if (stage == kConv) {
       s << "conv_owb=" << t.conv_owb << " wino_min_channels=" << t.wino_min_channels
-        << " wino_tiles=" << t.wino_tiles << " wino_pairs=" << t.wino_pairs;
+        << " wino_m=" << t.wino_m << " wino_tiles=" << t.wino_tiles
+        << " wino_pairs=" << t.wino_pairs;
     } else {
       s << "bwdw_icb=" << t.bwdw_icb << " bwdw_min_items=" << t.bwdw_min_items
         << " bwdw_chunk_bytes=" << t.bwdw_chunk_bytes << " wino_bwdw_tiles=" << t.wino_bwdw_tiles
@@ -272,11 +273,15 @@ std::string Describe(const NnTiles& t, Stage stage) {
   return s.str();
 }
 
-std::vector<NnTiles> Candidates(const NnTiles& base, Stage stage) {
+// bit_exact: only candidates that can give the defaults' outputs bit for bit are worth
+// building (the other Winograd tile, wino_m, never does; Winograd off is listed all the same,
+// and refused by the comparison).
+std::vector<NnTiles> Candidates(const NnTiles& base, Stage stage, bool bit_exact) {
   std::vector<NnTiles> out;
   if (base.profile == NnProfile::kCpu) {
     // The direct kernels (layers below wino_min_channels), then Winograd's tiles, then
-    // Winograd off. The bwd-weights stage keeps the wino_min_channels the conv stage chose.
+    // Winograd off, then (full search only) the other Winograd output tile with the same work
+    // split. The bwd-weights stage keeps the wino_min_channels the conv stage chose.
     if (stage == kConv) {
       for (int owb : {4, 8, 12, 16}) {
         NnTiles t = base;
@@ -293,6 +298,11 @@ std::vector<NnTiles> Candidates(const NnTiles& base, Stage stage) {
       for (int min_channels : {0, 32}) {
         NnTiles t = base;
         t.wino_min_channels = min_channels;
+        out.push_back(t);
+      }
+      if (!bit_exact) {
+        NnTiles t = base;
+        t.wino_m = base.wino_m == 4 ? 2 : 4;
         out.push_back(t);
       }
     } else {
@@ -394,7 +404,7 @@ TuneSearchResult TuneConvTiles(Runtime& rt,
     // up and check its outputs; then all are timed round-robin, `repeats` rounds, keeping each
     // one's fastest round, so that co-tenant load hits every candidate alike.
     std::vector<NnTiles> list = {result.best};
-    for (const NnTiles& c : Candidates(result.best, stage)) {
+    for (const NnTiles& c : Candidates(result.best, stage, options.bit_exact)) {
       if (Describe(c, stage) != Describe(result.best, stage)) list.push_back(c);
     }
     std::vector<Measured> reference(1);
