@@ -179,6 +179,28 @@ BENCHMARK(BM_Conv3x3Winograd)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 
+// F(2x2, 3x3) against F(4x4, 3x3) in the CPU profile, from the device class's tiles: args C, OC,
+// H, W, pass (fwd or bwd-data), wino_m, wino_tiles, wino_pairs.
+void BM_Conv3x3WinogradTile(benchmark::State& state) {
+  NnContext ctx(Rt());
+  NnTiles tiles = NnTiles::ForProfile(ness::host::nn::NnProfile::kCpu,
+                                      ness::host::nn::NnIsaForDevice(Rt().info()));
+  tiles.wino_min_channels = 1;
+  tiles.wino_m = int(state.range(5));
+  tiles.wino_tiles = int(state.range(6));
+  tiles.wino_pairs = int(state.range(7));
+  ctx.set_tiles(tiles);
+  RunConv3x3(state, ctx);
+  state.SetLabel("F(" + std::to_string(tiles.wino_m) + "x" + std::to_string(tiles.wino_m) +
+                 ") wr " + std::to_string(tiles.wino_tiles) + " pairs " +
+                 std::to_string(tiles.wino_pairs));
+}
+BENCHMARK(BM_Conv3x3WinogradTile)
+    ->ArgsProduct({{80}, {80}, {480}, {640}, {0}, {2, 4}, {2, 4, 6}, {0, 1}})
+    ->ArgsProduct({{16, 32, 64, 128}, {64}, {120}, {160}, {0, 1}, {2, 4}, {2, 4}, {0, 1}})
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+
 // Both kernel profiles of one source on the same device in the same run (on PoCL the GPU
 // profile's __local tiles and barriers are expected to be far slower: docs/engine.md section 1.2).
 BENCHMARK(BM_Conv3x3)
