@@ -54,7 +54,7 @@ TensorView UNetEngine<T>::Forward(const TensorView& input, bool training) {
   };
 
   auto conv = [&](const ConvLayer& c, const TensorView& x, const TensorView& out) {
-    Conv3x3Forward(ctx_, x, m.PackedForward(c), m.Bias(c), out);
+    Conv3x3Forward(ctx_, x, m.PackedForward(c), m.Bias(c), out, training);
     if (training)
       scratch_needed =
           std::max(scratch_needed, Conv3x3BackwardWeightsScratchCount(ctx_, x, c.out_channels));

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "tests/nn/conv_test_util.hpp"
 
@@ -71,7 +72,7 @@ NnTiles VariantTiles(int variant) {
     case kWino3:
     case kWino4x3:
       tiles.wino_min_channels = 1;
-      tiles.wino_m = variant == kWino3 ? 2 : 4;
+      tiles.wino_m = tiles.wino_train_m = variant == kWino3 ? 2 : 4;
       tiles.wino_tiles = 3;
       tiles.wino_pairs = 0;
       tiles.wino_bwdw_tiles = 3;
@@ -80,7 +81,7 @@ NnTiles VariantTiles(int variant) {
     case kWino16:
     case kWino4x16:
       tiles.wino_min_channels = 1;
-      tiles.wino_m = variant == kWino16 ? 2 : 4;
+      tiles.wino_m = tiles.wino_train_m = variant == kWino16 ? 2 : 4;
       tiles.wino_tiles = 16;
       tiles.wino_pairs = 1;
       tiles.wino_bwdw_tiles = 16;
@@ -279,7 +280,7 @@ TEST_P(Conv3x3WinogradBound, ForwardAndBackwardDataWithinTheBound) {
   const WinoTiles wt = std::get<1>(GetParam());
   NnTiles tiles = NnTiles::ForProfile(host::nn::NnProfile::kCpu);
   tiles.wino_min_channels = 1;
-  tiles.wino_m = wt.m;
+  tiles.wino_m = tiles.wino_train_m = wt.m;
   tiles.wino_tiles = wt.wr;
   tiles.wino_pairs = wt.pairs;
   NnContext ctx(rt, tiles);
@@ -354,6 +355,40 @@ INSTANTIATE_TEST_SUITE_P(Shapes,
                            return Name(std::get<0>(info.param)) + "_" +
                                   WinoName(std::get<1>(info.param));
                          });
+
+// The forward of a training pass and the backward-data use wino_train_m, an inference forward
+// wino_m: each gives, bit for bit, what a context with that tile for both gives.
+TEST(Conv3x3WinogradTile, TrainingPassesUseTheirOwnTile) {
+  auto& rt = test::TestRuntime();
+  const Shape s{1, 32, 32, 9, 13};
+  auto rng = test::TestRng();
+  Layer<float> layer(rt, s, rng);
+  NnTiles tiles = NnTiles::ForProfile(host::nn::NnProfile::kCpu);
+  tiles.wino_min_channels = 1;
+  auto run = [&](int m, int train_m, bool training) {
+    NnTiles t = tiles;
+    t.wino_m = m;
+    t.wino_train_m = train_m;
+    NnContext ctx(rt, t);
+    layer.Pack(ctx);
+    GuardedTensor<float> x(rt, s.n, s.c, s.h, s.w, layer.x), y(rt, s.n, s.oc, s.h, s.w);
+    GuardedTensor<float> dy(rt, s.n, s.oc, s.h, s.w, layer.g), dx(rt, s.n, s.c, s.h, s.w);
+    host::nn::Conv3x3Forward(ctx, x.view(), layer.wf.span(), layer.bd.span(), y.view(), training);
+    host::nn::Conv3x3BackwardData(ctx, dy.view(), layer.wb.span(), dx.view());
+    return std::make_pair(y.Get(rt), dx.Get(rt));
+  };
+  const auto f2 = run(2, 2, false), f4 = run(4, 4, false);
+  ASSERT_NE(f2.first, f4.first);  // the two tiles round differently here
+  ASSERT_NE(f2.second, f4.second);
+  for (const auto& [m, train_m] : {std::pair<int, int>{4, 2}, std::pair<int, int>{2, 4}}) {
+    const auto& inference = m == 4 ? f4 : f2;
+    const auto& training = train_m == 4 ? f4 : f2;
+    EXPECT_EQ(run(m, train_m, false).first, inference.first) << m << " " << train_m;
+    const auto train = run(m, train_m, true);
+    EXPECT_EQ(train.first, training.first) << m << " " << train_m;
+    EXPECT_EQ(train.second, training.second) << m << " " << train_m;
+  }
+}
 
 }  // namespace
 }  // namespace ness

@@ -29,7 +29,13 @@ struct ConvShape {
     }                                                                                  \
     static constexpr auto PackForward = host::nn::Layer##PackForwardWeights;           \
     static constexpr auto PackBackward = host::nn::Layer##PackBackwardWeights;         \
-    static constexpr auto Forward = host::nn::Layer##Forward;                          \
+    static void Forward(host::nn::NnContext& ctx,                                      \
+                        const host::nn::TensorView& x,                                 \
+                        const host::nn::SpanView& w,                                   \
+                        const host::nn::SpanView& b,                                   \
+                        const host::nn::TensorView& y) {                               \
+      host::nn::Layer##Forward(ctx, x, w, b, y);                                       \
+    }                                                                                  \
     static constexpr auto BackwardData = host::nn::Layer##BackwardData;                \
     static constexpr auto BackwardWeights = host::nn::Layer##BackwardWeights;          \
     static constexpr auto ScratchCount = host::nn::Layer##BackwardWeightsScratchCount; \

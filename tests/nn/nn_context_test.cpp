@@ -126,6 +126,10 @@ TEST(NnTiles, ProfileDefaultsAreValidAndChecked) {
   wino.wino_m = 3;  // F(2x2, 3x3) or F(4x4, 3x3) only
   EXPECT_FALSE(wino.Check(&error));
   EXPECT_NE(error.find("wino_m"), std::string::npos);
+  wino = NnTiles::ForProfile(NnProfile::kCpu);
+  wino.wino_train_m = 6;
+  EXPECT_FALSE(wino.Check(&error));
+  EXPECT_NE(error.find("wino_train_m"), std::string::npos);
   NnContext ctx(test::TestRuntime());
   EXPECT_THROW(ctx.set_tiles(bad), InvalidArgument);
 }
@@ -133,23 +137,24 @@ TEST(NnTiles, ProfileDefaultsAreValidAndChecked) {
 TEST(NnTiles, WinogradTileComesFromTheClassOrTheEnvironment) {
   auto& rt = test::TestRuntime();
   ScopedProfileEnv profile(nullptr);
-  const int class_default =
-      NnTiles::ForProfile(NnProfile::kCpu, host::nn::NnIsaForDevice(rt.info())).wino_m;
+  const NnTiles class_tiles =
+      NnTiles::ForProfile(NnProfile::kCpu, host::nn::NnIsaForDevice(rt.info()));
   {
     ScopedEnv env("NESS_NN_WINO_M", nullptr);
-    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, class_default);
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, class_tiles.wino_m);
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_train_m, class_tiles.wino_train_m);
   }
   {
     ScopedEnv env("NESS_NN_WINO_M", "");  // empty: as if unset
-    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, class_default);
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, class_tiles.wino_m);
   }
-  for (const char* m : {"2", "4"}) {
+  for (const char* m : {"2", "4"}) {  // both tiles, inference and training
     ScopedEnv env("NESS_NN_WINO_M", m);
     EXPECT_EQ(NnTiles::ForDevice(rt).wino_m, std::atoi(m));
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_train_m, std::atoi(m));
     EXPECT_EQ(NnContext(rt).tiles().wino_m, std::atoi(m));
     // The other fields stay the class defaults.
-    EXPECT_EQ(NnTiles::ForDevice(rt).wino_tiles,
-              NnTiles::ForProfile(NnProfile::kCpu, host::nn::NnIsaForDevice(rt.info())).wino_tiles);
+    EXPECT_EQ(NnTiles::ForDevice(rt).wino_tiles, class_tiles.wino_tiles);
   }
   ScopedEnv env("NESS_NN_WINO_M", "3");
   try {

@@ -197,10 +197,12 @@ TEST(TunedTiles, TheWinogradTileOverrideWinsOverTheFile) {
   // value.
   NnTiles tuned = defaults;
   tuned.wino_m = 4;
+  tuned.wino_train_m = 4;
   tuned.conv_owb = 6;
   host::nn::StoreTunedTiles(path, rt->info(), tuned);
   ::setenv("NESS_NN_WINO_M", "2", 1);
   EXPECT_EQ(NnTiles::ForDevice(*rt).wino_m, 2);
+  EXPECT_EQ(NnTiles::ForDevice(*rt).wino_train_m, 2);
   EXPECT_EQ(NnTiles::ForDevice(*rt).conv_owb, 6);
   ::setenv("NESS_NN_WINO_M", "4", 1);
   EXPECT_EQ(NnTiles::ForDevice(*rt).wino_m, 4);

@@ -29,13 +29,15 @@ bool UseWinograd(const NnTiles& tiles, int c_in) {
          c_in >= tiles.wino_min_channels;
 }
 
-// One fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out when accumulate).
+// One fwd / bwd-data launch: out = conv(in, packed) (+ bias) (+ out when accumulate), by
+// Winograd F(wino_m x wino_m, 3x3) where UseWinograd.
 struct ConvCall {
   TensorView in;
   SpanView packed;
   const SpanView* bias;  // nullptr: no bias (bwd-data)
   TensorView out;
   bool accumulate;
+  int wino_m;  // NnTiles::wino_m or wino_train_m
   const char* where;
   // The kernels' bias arguments: the bias span and its count, or an empty span and 0.
   SpanView bias_span() const { return bias ? *bias : SpanView{packed.buffer, 0, 0, packed.real}; }
@@ -43,13 +45,13 @@ struct ConvCall {
 };
 
 // The Winograd path of LaunchConv: transform the packed weights into the context's scratch,
-// then the tiled convolution; F(m x m, 3x3) with m = wino_m (2 or 4), whose transformed tiles
-// have (m + 2)^2 positions.
+// then the tiled convolution; F(m x m, 3x3) with m = call.wino_m (2 or 4), whose transformed
+// tiles have (m + 2)^2 positions.
 void LaunchWinograd(NnContext& ctx, const ConvCall& call) {
   const TensorView& in = call.in;
   const TensorView& out = call.out;
   const NnTiles& tiles = ctx.tiles();
-  const bool f4 = tiles.wino_m == 4;
+  const bool f4 = call.wino_m == 4;
   const char* file = f4 ? "conv3x3_winograd4.cl" : "conv3x3_winograd.cl";
   const size_t m = f4 ? 4 : 2, positions = (m + 2) * (m + 2);
   const int ocbs = out.blocks();
@@ -162,7 +164,8 @@ void Conv3x3Forward(NnContext& ctx,
                     const TensorView& x,
                     const SpanView& packed_forward,
                     const SpanView& bias,
-                    const TensorView& y) {
+                    const TensorView& y,
+                    bool training) {
   const char* where = "Conv3x3Forward";
   RequireShape(x, -1, -1, -1, -1, x.real, where, "x");
   RequireShape(y, x.n, -1, x.h, x.w, x.real, where, "y");
@@ -175,7 +178,9 @@ void Conv3x3Forward(NnContext& ctx,
     ctx.Run(k, cl::NDRange((x.w + 7) / 8, x.h, x.n));
     return;
   }
-  LaunchConv(ctx, ConvCall{x, packed_forward, &bias, y, false, where});
+  const NnTiles& tiles = ctx.tiles();
+  const int wino_m = training ? tiles.wino_train_m : tiles.wino_m;
+  LaunchConv(ctx, ConvCall{x, packed_forward, &bias, y, false, wino_m, where});
 }
 
 void Conv3x3BackwardData(NnContext& ctx,
@@ -186,7 +191,8 @@ void Conv3x3BackwardData(NnContext& ctx,
   const char* where = "Conv3x3BackwardData";
   RequireShape(dy, -1, -1, -1, -1, dy.real, where, "dy");
   RequireShape(dx, dy.n, -1, dy.h, dy.w, dy.real, where, "dx");
-  LaunchConv(ctx, ConvCall{dy, packed_backward, nullptr, dx, accumulate, where});
+  LaunchConv(
+      ctx, ConvCall{dy, packed_backward, nullptr, dx, accumulate, ctx.tiles().wino_train_m, where});
 }
 
 namespace {

@@ -32,16 +32,19 @@ void Conv3x3PackBackwardWeights(
 // y = conv3x3(x, w) + b. x: (N, C, H, W); y: (N, OC, H, W), may be a channel slice of a larger
 // tensor (concatenation); bias: OC values. x and y must not share storage. Writes every
 // interior element of y's channel blocks (zeros in channels >= OC of its last block: so a slice
-// with OC % 16 != 0 must be the last channels of its tensor).
+// with OC % 16 != 0 must be the last channels of its tensor). training: a forward of a training
+// pass (Winograd output tile wino_train_m instead of wino_m).
 void Conv3x3Forward(NnContext& ctx,
                     const TensorView& x,
                     const SpanView& packed_forward,
                     const SpanView& bias,
-                    const TensorView& y);
+                    const TensorView& y,
+                    bool training = false);
 
 // dx (=|+=) conv3x3^T(dy): the gradient w.r.t. the input. dy: (N, OC, H, W); dx: (N, C, H, W);
 // packed_backward from Conv3x3PackBackwardWeights. accumulate: add into dx instead of
-// overwriting it. dy and dx must not share storage.
+// overwriting it. dy and dx must not share storage. A pass of training: Winograd output tile
+// wino_train_m.
 void Conv3x3BackwardData(NnContext& ctx,
                          const TensorView& dy,
                          const SpanView& packed_backward,

@@ -140,7 +140,7 @@ NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
     const std::string text = env;
     if (text != "2" && text != "4")
       throw InvalidArgument("$NESS_NN_WINO_M is '" + text + "': expected '2' or '4'");
-    tiles.wino_m = text == "2" ? 2 : 4;
+    tiles.wino_m = tiles.wino_train_m = text == "2" ? 2 : 4;
   }
   return tiles;
 }
@@ -158,6 +158,7 @@ bool NnTiles::Check(std::string* error) const {
   if (bwdw_max_partials < 1) return fail("bwdw_max_partials must be >= 1");
   if (wino_min_channels < 0) return fail("wino_min_channels must be >= 0");
   if (wino_m != 2 && wino_m != 4) return fail("wino_m must be 2 or 4");
+  if (wino_train_m != 2 && wino_train_m != 4) return fail("wino_train_m must be 2 or 4");
   if (wino_tiles < 1 || wino_tiles > 16) return fail("wino_tiles must be in [1, 16]");
   if (wino_bwdw_tiles < 1 || wino_bwdw_tiles > 16)
     return fail("wino_bwdw_tiles must be in [1, 16]");

@@ -48,13 +48,16 @@ struct NnTiles {
   int conv_owb = 16;  // conv3x3 fwd/bwd-data: output pixels per work-item (1..16)
   // conv3x3 fwd/bwd-data by Winograd F(wino_m x wino_m, 3x3) (CPU profile only) when the layer
   // has at least this many input channels, and bwd-weights by F(3x3, 2x2) likewise (also CPU
-  // only); 0: never. wino_m: the output tile, 2 or 4 (F(4x4) rounds differently from F(2x2):
-  // $NESS_NN_WINO_M overrides it, see ForDevice). wino_tiles: output tiles per fwd work-item;
+  // only); 0: never. wino_m: the output tile, 2 or 4, of inference forwards; wino_train_m: that
+  // of the training passes (Conv3x3Forward with `training`, Conv3x3BackwardData). F(4x4)
+  // rounds differently from F(2x2) ($NESS_NN_WINO_M overrides both, see ForDevice; docs/engine.md
+  // section 3 gives why training keeps F(2x2)). wino_tiles: output tiles per fwd work-item;
   // wino_bwdw_tiles: tiles per bwd-weights segment (both 1..16); wino_bwdw_chunk_bytes:
   // bwdw_chunk_bytes for the Winograd bwd-weights (fewer, larger chunks: its work-items keep
   // their sums in private memory).
   int wino_min_channels = 16;
   int wino_m = 2;
+  int wino_train_m = 2;
   int wino_tiles = 6;
   int wino_pairs = 1;  // 1: a fwd work-item computes two output blocks (0: one)
   int wino_bwdw_tiles = 8;
@@ -95,8 +98,8 @@ struct NnTiles {
   // given, the disk cache is off or $NESS_TUNE is "off", a quick automatic tune runs once
   // (AutoTuneTiles) and stores its winners; otherwise the defaults of the profile and the
   // device's NnIsa. Last, $NESS_NN_WINO_M ("2" or "4", when set and not empty) replaces wino_m
-  // whatever the tiles came from (an experiment: it is never stored); any other value throws
-  // InvalidArgument.
+  // and wino_train_m whatever the tiles came from (an experiment: it is never stored); any
+  // other value throws InvalidArgument.
   static NnTiles ForDevice(Runtime& rt, const std::string& profile_override = "");
   bool Check(std::string* error) const;
   // The -D options of the conv3x3 fwd/bwd-data and bwd-weights kernels for this profile.

@@ -36,6 +36,7 @@ struct Field {
 const Field kFields[] = {{"conv_owb", &NnTiles::conv_owb},
                          {"wino_min_channels", &NnTiles::wino_min_channels},
                          {"wino_m", &NnTiles::wino_m},
+                         {"wino_train_m", &NnTiles::wino_train_m},
                          {"wino_tiles", &NnTiles::wino_tiles},
                          {"wino_pairs", &NnTiles::wino_pairs},
                          {"wino_bwdw_tiles", &NnTiles::wino_bwdw_tiles},
