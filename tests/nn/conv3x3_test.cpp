@@ -47,7 +47,8 @@ const Shape kShapes[] = {{1, 1, 1, 1, 1},
 // cpu0 / gpu0: the profile defaults; the others exercise every -D parameter's tails. cpu1 is
 // the direct fwd / bwd-data kernel everywhere, wino3 / wino16 Winograd F(2x2, 3x3) everywhere
 // (3 and 16 tiles per work-item, one and two output blocks per fwd work-item), wino4x3 /
-// wino4x16 the same with F(4x4, 3x3); cpu0 and cpu2 use Winograd from 16 input channels on.
+// wino4x16 the same with F(4x4, 3x3); cpu0 and cpu2 use Winograd from 16 input channels on (the
+// defaults: F(4x4, 3x3) forward, F(2x2, 3x3) backward-data).
 enum Variant { kCpu0, kCpu1, kCpu2, kWino3, kWino16, kWino4x3, kWino4x16, kGpu0, kGpu1, kGpu2 };
 std::string VariantName(int v) {
   static const char* kNames[] = {

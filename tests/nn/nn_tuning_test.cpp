@@ -150,6 +150,13 @@ TEST(NnIsa, EveryClassHasValidDefaultsOfItsOwn) {
   EXPECT_EQ(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kAvx512).wino_tiles, NnTiles().wino_tiles);
   EXPECT_NE(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kAvx2).wino_tiles, NnTiles().wino_tiles);
   EXPECT_NE(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kGeneric).conv_owb, NnTiles().conv_owb);
+  // Inference forwards by F(4x4, 3x3) where it was measured faster, training passes by F(2x2, 3x3)
+  // everywhere (docs/engine.md section 3).
+  EXPECT_EQ(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kAvx512).wino_m, 4);
+  EXPECT_EQ(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kAvx2).wino_m, 4);
+  EXPECT_EQ(NnTiles::ForProfile(NnProfile::kCpu, NnIsa::kGeneric).wino_m, 2);
+  for (NnIsa isa : {NnIsa::kGeneric, NnIsa::kAvx2, NnIsa::kAvx512})
+    EXPECT_EQ(NnTiles::ForProfile(NnProfile::kCpu, isa).wino_train_m, 2);
 }
 
 TEST(TuneSearch, BitExactRejectsTilesThatChangeTheArithmetic) {

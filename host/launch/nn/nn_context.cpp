@@ -94,13 +94,15 @@ NnTiles NnTiles::ForProfile(NnProfile profile, NnIsa isa) {
   }
   // The member initialisers are AVX-512's. With 256-bit vectors (half a 16-channel block per
   // register, half as many registers) `ness tune` on an AVX2 EPYC picks Winograd work-items of 4
-  // tiles and one block (docs/engine.md section 6). The generic class keeps every private
-  // array small.
+  // tiles and one block (docs/engine.md section 6); both classes run inference forwards by
+  // F(4x4, 3x3), training passes by F(2x2, 3x3) (section 3). The generic class keeps every
+  // private array small, F(2x2, 3x3)'s included.
   if (isa == NnIsa::kAvx2) {
     tiles.wino_tiles = 4;
     tiles.wino_pairs = 0;
   } else if (isa == NnIsa::kGeneric) {
     tiles.conv_owb = 4;
+    tiles.wino_m = 2;
     tiles.wino_tiles = 2;
     tiles.wino_pairs = 0;
     tiles.wino_bwdw_tiles = 4;

@@ -56,7 +56,7 @@ struct NnTiles {
   // bwdw_chunk_bytes for the Winograd bwd-weights (fewer, larger chunks: its work-items keep
   // their sums in private memory).
   int wino_min_channels = 16;
-  int wino_m = 2;
+  int wino_m = 4;
   int wino_train_m = 2;
   int wino_tiles = 6;
   int wino_pairs = 1;  // 1: a fwd work-item computes two output blocks (0: one)
