@@ -94,13 +94,15 @@ NnTiles NnTiles::ForProfile(NnProfile profile, NnIsa isa) {
   }
   // The member initialisers are AVX-512's. With 256-bit vectors (half a 16-channel block per
   // register, half as many registers) `ness tune` on an AVX2 EPYC picks Winograd work-items of 4
-  // tiles and one block (docs/engine.md section 6). The generic class keeps every private
-  // array small.
+  // tiles and one block (docs/engine.md section 6); both classes run inference forwards by
+  // F(4x4, 3x3), training passes by F(2x2, 3x3) (section 3). The generic class keeps every
+  // private array small, F(2x2, 3x3)'s included.
   if (isa == NnIsa::kAvx2) {
     tiles.wino_tiles = 4;
     tiles.wino_pairs = 0;
   } else if (isa == NnIsa::kGeneric) {
     tiles.conv_owb = 4;
+    tiles.wino_m = 2;
     tiles.wino_tiles = 2;
     tiles.wino_pairs = 0;
     tiles.wino_bwdw_tiles = 4;
@@ -109,14 +111,17 @@ NnTiles NnTiles::ForProfile(NnProfile profile, NnIsa isa) {
   return tiles;
 }
 
-NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
+namespace {
+
+// The tiles of NnTiles::ForDevice before $NESS_NN_WINO_M.
+NnTiles StoredOrDefaultTiles(Runtime& rt, const std::string& profile_override) {
   const NnProfile profile = NnProfileForDevice(rt.info(), profile_override);
   // Tiles stored by `ness tune` (or an earlier automatic tune) for this device, when they are
   // of the chosen profile.
   const std::string path = TunedTilesPath(rt.cache().disk_dir());
   NnTiles tuned;
   if (LoadTunedTiles(path, rt.info(), &tuned) && tuned.profile == profile) return tuned;
-  const NnTiles defaults = ForProfile(profile, NnIsaForDevice(rt.info()));
+  const NnTiles defaults = NnTiles::ForProfile(profile, NnIsaForDevice(rt.info()));
   const char* env = std::getenv("NESS_TUNE");
   const bool auto_tune_off = env != nullptr && std::string(env) == "off";
   // Only the device's own profile is tuned automatically: an override is an experiment.
@@ -124,6 +129,22 @@ NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
   if (path.empty() || auto_tune_off || !profile_override.empty() || profile != native)
     return defaults;
   return AutoTuneTiles(rt, defaults, path);
+}
+
+}  // namespace
+
+NnTiles NnTiles::ForDevice(Runtime& rt, const std::string& profile_override) {
+  NnTiles tiles = StoredOrDefaultTiles(rt, profile_override);
+  // After the store and the automatic tune, so that the same binary and cache can be timed with
+  // either Winograd tile (docs/engine.md section 3) and the override never reaches the file.
+  const char* env = std::getenv("NESS_NN_WINO_M");
+  if (env != nullptr && *env != '\0') {
+    const std::string text = env;
+    if (text != "2" && text != "4")
+      throw InvalidArgument("$NESS_NN_WINO_M is '" + text + "': expected '2' or '4'");
+    tiles.wino_m = tiles.wino_train_m = text == "2" ? 2 : 4;
+  }
+  return tiles;
 }
 
 bool NnTiles::Check(std::string* error) const {
@@ -138,6 +159,8 @@ bool NnTiles::Check(std::string* error) const {
   if (bwdw_chunk_bytes < 0) return fail("bwdw_chunk_bytes must be >= 0");
   if (bwdw_max_partials < 1) return fail("bwdw_max_partials must be >= 1");
   if (wino_min_channels < 0) return fail("wino_min_channels must be >= 0");
+  if (wino_m != 2 && wino_m != 4) return fail("wino_m must be 2 or 4");
+  if (wino_train_m != 2 && wino_train_m != 4) return fail("wino_train_m must be 2 or 4");
   if (wino_tiles < 1 || wino_tiles > 16) return fail("wino_tiles must be in [1, 16]");
   if (wino_bwdw_tiles < 1 || wino_bwdw_tiles > 16)
     return fail("wino_bwdw_tiles must be in [1, 16]");
