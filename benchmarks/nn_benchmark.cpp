@@ -186,7 +186,7 @@ void BM_Conv3x3WinogradTile(benchmark::State& state) {
   NnTiles tiles = NnTiles::ForProfile(ness::host::nn::NnProfile::kCpu,
                                       ness::host::nn::NnIsaForDevice(Rt().info()));
   tiles.wino_min_channels = 1;
-  tiles.wino_m = int(state.range(5));
+  tiles.wino_m = tiles.wino_train_m = int(state.range(5));  // fwd and bwd-data alike
   tiles.wino_tiles = int(state.range(6));
   tiles.wino_pairs = int(state.range(7));
   ctx.set_tiles(tiles);
