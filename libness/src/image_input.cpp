@@ -316,10 +316,13 @@ cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
   if (!container.empty()) throw IoError(path + ": " + container);
   cv::Mat image;
   if (header.format == "JPEG") {
-    std::string reason;
-    image = io::DecodeJpeg(bytes, !options.accept_corrupt, &reason);
+    io::JpegDecodeResult jpeg = io::DecodeJpeg(bytes, !options.accept_corrupt, options.max_pixels);
+    if (jpeg.too_large) {
+      check_pixels(jpeg.frame_width, jpeg.frame_height, "the JPEG frame header declares");
+    }
+    image = jpeg.image;
     if (image.empty()) {
-      throw IoError(path + ": corrupt JPEG data (" + reason +
+      throw IoError(path + ": corrupt JPEG data (" + jpeg.error +
                     (options.accept_corrupt ? ")" : "); --accept-corrupt decodes it anyway"));
     }
   } else {

@@ -21,6 +21,7 @@
 
 #include "ness/error.hpp"
 
+#include "libness/src/io/jpeg_decoder.hpp"
 #include "tests/test_util.hpp"
 
 namespace ness {
@@ -306,6 +307,13 @@ TEST(ImageInputTest, DeclaredSizeIsCheckedBeforeDecoding) {
   test::WriteFile(dir / "huge.jpg", jpeg);
   EXPECT_THAT(LoadError(dir / "huge.jpg"),
               HasSubstr("huge.jpg: the JPEG header declares 60000 x 60000 (3600000000 pixels)"));
+  // A damaged segment before the frame header (an APP0 whose length field says 0): libjpeg
+  // skips its length field and reads on to the frame header, so the size check does too.
+  std::string hidden = jpeg;
+  hidden.insert(2, std::string("\xFF\xE0\x00\x00", 4));
+  test::WriteFile(dir / "hidden.jpg", hidden);
+  EXPECT_THAT(LoadError(dir / "hidden.jpg"),
+              HasSubstr("hidden.jpg: the JPEG header declares 60000 x 60000 (3600000000 pixels)"));
   // The caller's limit and its name.
   ASSERT_TRUE(cv::imwrite((dir / "small.pgm").string(), RandomImage(10, 20, CV_8UC1)));
   ImageLoadOptions options;
@@ -319,6 +327,21 @@ TEST(ImageInputTest, DeclaredSizeIsCheckedBeforeDecoding) {
     ASSERT_TRUE(cv::imwrite(path.string(), RandomImage(10, 20, CV_8UC3))) << ext;
     EXPECT_THAT(LoadError(path, options), HasSubstr("header declares 20 x 10 (200 pixels)")) << ext;
   }
+}
+
+TEST(ImageInputTest, JpegDecoderChecksTheFrameItReads) {
+  // The decoder's own check, whatever a header scan found: nothing is decoded past the limit.
+  const std::string jpeg = EncodeJpeg(Gradient(16, 24));
+  const std::vector<uint8_t> bytes(jpeg.begin(), jpeg.end());
+  const io::JpegDecodeResult over = io::DecodeJpeg(bytes, true, 24 * 16 - 1);
+  EXPECT_TRUE(over.too_large);
+  EXPECT_TRUE(over.image.empty());
+  EXPECT_EQ(over.frame_width, 24);
+  EXPECT_EQ(over.frame_height, 16);
+  const io::JpegDecodeResult at = io::DecodeJpeg(bytes, true, 24 * 16);
+  EXPECT_FALSE(at.too_large);
+  EXPECT_EQ(at.image.cols, 24);
+  EXPECT_EQ(at.image.rows, 16);
 }
 
 TEST(ImageInputTest, CorruptJpegDataIsAnError) {

@@ -3,6 +3,7 @@
 // bytes come from untrusted files.
 #include "libness/src/io/image_header.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 
@@ -59,14 +60,15 @@ void ReadJpeg(const Bytes& b, ImageHeader* h) {
     }
     if (marker == 0xDA || marker == 0xD9) return;  // scan data or end before any frame header
     const size_t length = b.Be16(i + 2);
-    if (length < 2) return;
     if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
       if (!b.Has(i + 4, 5)) return;
       const uint32_t height = b.Be16(i + 5), width = b.Be16(i + 7);
       if (height != 0) Set(h, width, height);  // 0: the height follows in a DNL marker
       return;
     }
-    i += 2 + length;
+    // A length below 2 (counting itself) is damage; libjpeg skips such a segment's length
+    // field only and reads on, and so does this reader.
+    i += 2 + std::max<size_t>(length, 2);
   }
 }
 

@@ -104,7 +104,7 @@ void ApplyOrientation(int orientation, cv::Mat* image) {
   }
 }
 
-enum class Outcome { kDecoded, kFailed, kUseOpenCv };
+enum class Outcome { kDecoded, kFailed, kTooLarge, kUseOpenCv };
 
 struct Job {
   const std::vector<uint8_t>* bytes;
@@ -112,6 +112,8 @@ struct Job {
   ErrorManager err;
   cv::Mat* image;
   int orientation;
+  int64_t max_pixels;
+  int64_t frame_width, frame_height;
 };
 
 Outcome Run(Job* job) {
@@ -121,6 +123,12 @@ Outcome Run(Job* job) {
   jpeg_mem_src(cinfo, job->bytes->data(), static_cast<unsigned long>(job->bytes->size()));
   jpeg_save_markers(cinfo, JPEG_APP0 + 1, 0xFFFF);
   jpeg_read_header(cinfo, TRUE);
+  job->frame_width = cinfo->image_width;
+  job->frame_height = cinfo->image_height;
+  if (static_cast<double>(cinfo->image_width) * static_cast<double>(cinfo->image_height) >
+      static_cast<double>(job->max_pixels)) {
+    return Outcome::kTooLarge;
+  }
   job->orientation = ExifOrientation(*cinfo);  // saved markers are freed by finish_decompress
   const bool own_tables =
       cinfo->ac_huff_tbl_ptrs[0] != nullptr || cinfo->ac_huff_tbl_ptrs[1] != nullptr ||
@@ -149,12 +157,14 @@ Outcome Run(Job* job) {
 
 }  // namespace
 
-cv::Mat DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, std::string* error) {
+JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, int64_t max_pixels) {
+  JpegDecodeResult result;
   cv::Mat image;
   Job job{};
   job.bytes = &bytes;
   job.image = &image;
   job.orientation = 1;
+  job.max_pixels = max_pixels;
   job.cinfo.err = jpeg_std_error(&job.err.pub);
   job.err.pub.error_exit = OnJpegError;
   job.err.pub.emit_message = OnJpegMessage;
@@ -162,21 +172,28 @@ cv::Mat DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, std::string* 
   job.err.message[0] = '\0';
   const Outcome outcome = Run(&job);
   jpeg_destroy_decompress(&job.cinfo);
+  result.frame_width = job.frame_width;
+  result.frame_height = job.frame_height;
   if (outcome == Outcome::kFailed) {
-    if (error) *error = job.err.message;
-    return cv::Mat();
+    result.error = job.err.message;
+    return result;
+  }
+  if (outcome == Outcome::kTooLarge) {
+    result.too_large = true;
+    return result;
   }
   if (outcome == Outcome::kUseOpenCv) {
     // OpenCV throws for what it refuses (a frame over its own pixel limit, say): a failure.
     try {
-      return cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+      result.image = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
     } catch (const cv::Exception& e) {
-      if (error) *error = "OpenCV: " + e.err;
-      return cv::Mat();
+      result.error = "OpenCV: " + e.err;
     }
+    return result;
   }
   ApplyOrientation(job.orientation, &image);
-  return image;
+  result.image = image;
+  return result;
 }
 
 }  // namespace ness::io

@@ -13,10 +13,19 @@
 
 namespace ness::io {
 
+struct JpegDecodeResult {
+  cv::Mat image;           // empty on failure
+  std::string error;       // libjpeg's (or OpenCV's) message when image is empty and !too_large
+  bool too_large = false;  // the frame is over max_pixels: nothing was allocated for it
+  int64_t frame_width = 0, frame_height = 0;  // from the frame header libjpeg read (pixels)
+};
+
 // Decodes `bytes`. strict: the first libjpeg warning ends decoding; otherwise warnings are
-// ignored, as OpenCV does. On failure returns an empty Mat and sets *error to libjpeg's message.
-// Files that OpenCV decodes its own way (four components: CMYK / YCCK; Motion-JPEG frames
-// without Huffman tables) are checked by libjpeg in strict mode, then decoded by cv::imdecode.
-cv::Mat DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, std::string* error);
+// ignored, as OpenCV does. The frame header libjpeg reads is checked against max_pixels (>= 1)
+// before anything is allocated for the image: it can differ from the one a header scan finds
+// in a damaged file. Files that OpenCV decodes its own way (four components: CMYK / YCCK;
+// Motion-JPEG frames without Huffman tables) are checked by libjpeg in strict mode, then
+// decoded by cv::imdecode.
+JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, int64_t max_pixels);
 
 }  // namespace ness::io
