@@ -1,20 +1,23 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of the parsers (fuzz/, clang with ASan + UBSan) in build-fuzz/ and
 # runs each on its seed corpus (docs/reliability.md, section Fuzzing).
-#   scripts/fuzz.sh [--time SECONDS | --runs N] [TARGET...]
-# --time: seconds per target (default 10); --runs: executions per target instead. No TARGET:
-# all but hdf5 (see below).
+#   scripts/fuzz.sh [--time SECONDS | --runs N] [--seed S] [TARGET...]
+# --time: seconds per target (default 10); --runs: executions per target instead; --seed:
+# libFuzzer's random seed (default: a new one each run; CI fixes it so that a landing does not
+# depend on luck, long runs explore). No TARGET: all but hdf5 (see below).
 # New inputs go to build-fuzz/corpus/<target> (the seeds in fuzz/corpus/ are only read), a
 # failing input to build-fuzz/artifacts/. Exits non-zero at the first target that fails; the last
 # lines of each run (executions, time) are printed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 limit=(-max_total_time=10)
+seed=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --time) limit=(-max_total_time="$2"); shift 2 ;;
     --runs) limit=(-runs="$2"); shift 2 ;;
-    -h|--help) sed -n 2,9p "$0"; exit 0 ;;
+    --seed) seed=(-seed="$2"); shift 2 ;;
+    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
     *) break ;;
   esac
 done
@@ -47,7 +50,7 @@ export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/fuzz/lsan_suppressions.txt
 mkdir -p "$build/artifacts"
 for t in "${targets[@]}"; do
   mkdir -p "$build/corpus/$t"
-  echo "== fuzz_$t ${limit[*]}"
+  echo "== fuzz_$t ${limit[*]} ${seed[*]}"
   log="$build/fuzz_$t.log"
   start=$(date +%s)
   extra=()
@@ -59,7 +62,7 @@ for t in "${targets[@]}"; do
     extra=(-malloc_limit_mb=1048576)
     asan=$asan:allocator_may_return_null=1
   fi
-  if ! ASAN_OPTIONS=$asan "$build/bin/fuzz_$t" "${limit[@]}" -timeout=20 -rss_limit_mb=2048 \
+  if ! ASAN_OPTIONS=$asan "$build/bin/fuzz_$t" "${limit[@]}" "${seed[@]}" -timeout=20 -rss_limit_mb=2048 \
       -max_len=16384 -print_final_stats=1 -print_funcs=0 "${extra[@]}" \
       -artifact_prefix="$build/artifacts/$t-" "$build/corpus/$t" "fuzz/corpus/$t" >"$log" 2>&1; then
     tail -n 60 "$log"
