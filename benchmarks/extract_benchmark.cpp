@@ -4,15 +4,18 @@
 // of it) at 640 x 480 and 1920 x 1080, for Shi-Tomasi, SS-ST and NeSS-ST. Reports images per
 // second and where the time went per image (ExtractionTimes): decode (on the decoder threads,
 // overlapped), wait (the device idle for want of a decoded image), detect, describe, write.
+// BM_DecodeShiTomasi: decode + Shi-Tomasi without a descriptor, ness against OpenCV.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -135,6 +138,70 @@ void BM_Extract(benchmark::State& state) {
   state.SetLabel(ness::ToString(kind));
 }
 BENCHMARK(BM_Extract)->Apply([](benchmark::internal::Benchmark* b) {
+  ness::bench::AtImageSizes(b, {{0}, {1}, {2}});
+});
+
+// Decode + Shi-Tomasi (2048 keypoints) of the kImages JPEGs in one process, no descriptor:
+// engine 0 is ness (RunExtraction as `ness extract --descriptor none`: 2 decoder threads
+// beside the device, luminance-only JPEG decoding, HDF5 output), engine 1 OpenCV in the same
+// process, one image after the other (cv::imread IMREAD_GRAYSCALE, which decodes luminance
+// only too, then cv::goodFeaturesToTrack as BM_OpenCvGoodFeaturesToTrack of
+// detector_benchmark: min-eigenvalue, 2048 corners, minDistance 3, qualityLevel 1e-6; OpenCV's
+// own threads inside each call), engine 2 the same with the images spread over OpenCV's threads
+// (cv::parallel_for_: what a user who wants every core does). The ratios of images_per_s are
+// the end-to-end figures of benchmarks/README.md.
+void BM_DecodeShiTomasi(benchmark::State& state) {
+  const auto& images = Images(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  double seconds = 0;
+  if (state.range(2) >= 1) {
+    auto one = [&](int i) {
+      const cv::Mat grey = cv::imread(images[i].path, cv::IMREAD_GRAYSCALE);
+      std::vector<cv::Point2f> corners;
+      cv::goodFeaturesToTrack(grey, corners, 2048, 1e-6, 3.0, cv::noArray(), 3, false);
+      benchmark::DoNotOptimize(corners.data());
+    };
+    for (auto _ : state) {
+      const auto start = std::chrono::steady_clock::now();
+      if (state.range(2) == 1) {
+        for (int i = 0; i < kImages; ++i) one(i);
+      } else {
+        cv::parallel_for_(cv::Range(0, kImages), [&](const cv::Range& r) {
+          for (int i = r.start; i < r.end; ++i) one(i);
+        });
+      }
+      seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    state.SetLabel(state.range(2) == 1 ? "opencv" : "opencv, images on OpenCV's threads");
+  } else {
+    ness::Detector& detector = Det(ness::DetectorKind::kShiTomasi);
+    detector.Detect(cv::imread(images[0].path, cv::IMREAD_COLOR));  // programs built
+    ness::ExtractionCallbacks callbacks;
+    callbacks.detect = [&](const cv::Mat& image, bool keep_maps) {
+      ness::DetectOptions o;
+      o.keep_maps = keep_maps;
+      return detector.Detect(image, o);
+    };
+    ness::ExtractionOptions options;
+    options.queue_size = 2 * options.threads;
+    options.load.luminance_only = true;  // as `ness extract` without --draw
+    for (auto _ : state) {
+      const auto start = std::chrono::steady_clock::now();  // the output's open and commit too
+      ness::FeatureWriterOptions w;
+      w.output = (ScratchDir() / "decode-detect.h5").string();
+      auto writer = ness::FeatureWriter::Create(w);
+      const ness::ExtractionSummary s = ness::RunExtraction(images, *writer, options, callbacks);
+      writer->Commit();
+      seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (s.written != kImages) {
+        state.SkipWithError("an image failed");
+        return;
+      }
+    }
+    state.SetLabel("ness");
+  }
+  state.counters["images_per_s"] = static_cast<double>(state.iterations()) * kImages / seconds;
+}
+BENCHMARK(BM_DecodeShiTomasi)->Apply([](benchmark::internal::Benchmark* b) {
   ness::bench::AtImageSizes(b, {{0}, {1}, {2}});
 });
 

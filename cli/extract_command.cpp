@@ -394,6 +394,9 @@ void RunExtract(const ExtractArgs& args) {
           : "the device limit of " + std::to_string(max_pixels) + " pixels (" +
                 device_limit.reason + ")";
   options.load.accept_corrupt = args.accept_corrupt;
+  // Every detector and descriptor works on grey. Drawings too (coloured circles over the grey
+  // photo): the keypoints never depend on --draw.
+  options.load.luminance_only = true;
   ProgressReporter progress(ProgressReporter::ParseMode(args.progress),
                             static_cast<int>(images.size()));
   std::string device_names;

@@ -316,7 +316,8 @@ cv::Mat LoadImage(const std::string& path, const ImageLoadOptions& options) {
   if (!container.empty()) throw IoError(path + ": " + container);
   cv::Mat image;
   if (header.format == "JPEG") {
-    io::JpegDecodeResult jpeg = io::DecodeJpeg(bytes, !options.accept_corrupt, options.max_pixels);
+    io::JpegDecodeResult jpeg =
+        io::DecodeJpeg(bytes, !options.accept_corrupt, options.max_pixels, options.luminance_only);
     if (jpeg.too_large) {
       check_pixels(jpeg.frame_width, jpeg.frame_height, "the JPEG frame header declares");
     }

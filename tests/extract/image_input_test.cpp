@@ -344,6 +344,34 @@ TEST(ImageInputTest, JpegDecoderChecksTheFrameItReads) {
   EXPECT_EQ(at.image.rows, 16);
 }
 
+TEST(ImageInputTest, LuminanceOnlyDecodesColourJpegsToGrey) {
+  const fs::path dir = test::ScratchDir();
+  const std::string photo = test::SourceDir() + "/data/images/building.jpg";
+  ImageLoadOptions grey;
+  grey.luminance_only = true;
+  const cv::Mat y = LoadImage(photo, grey);
+  const cv::Mat colour = LoadImage(photo);
+  ASSERT_EQ(colour.type(), CV_8UC3);
+  ASSERT_EQ(y.type(), CV_8UC1);
+  ASSERT_EQ(y.size(), colour.size());
+  cv::Mat converted, diff;
+  cv::cvtColor(colour, converted, cv::COLOR_BGR2GRAY);
+  cv::absdiff(y, converted, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_LE(max_diff, 8.0);  // saturated colours: the colour decode clamps R, G, B
+  EXPECT_LT(cv::countNonZero(diff), static_cast<int>(diff.total() / 100)) << cv::countNonZero(diff);
+  // EXIF orientation still applies; other formats are decoded as without the option.
+  const std::string rotated = WithExifOrientation(EncodeJpeg(Gradient(16, 24)), 6);
+  test::WriteFile(dir / "rotated.jpg", rotated);
+  const cv::Mat r = LoadImage((dir / "rotated.jpg").string(), grey);
+  EXPECT_EQ(r.type(), CV_8UC1);
+  EXPECT_EQ(r.cols, 16);
+  EXPECT_EQ(r.rows, 24);
+  ASSERT_TRUE(cv::imwrite((dir / "colour.png").string(), RandomImage(10, 20, CV_8UC3)));
+  EXPECT_EQ(LoadImage((dir / "colour.png").string(), grey).type(), CV_8UC3);
+}
+
 TEST(ImageInputTest, CorruptJpegDataIsAnError) {
   const fs::path dir = test::ScratchDir();
   const std::string jpg = test::ReadFile(test::SourceDir() + "/data/images/building.jpg");

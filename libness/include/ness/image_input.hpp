@@ -68,6 +68,13 @@ struct ImageLoadOptions {
   // JPEG only: decode corrupt entropy-coded data as libjpeg does after a warning (damaged
   // blocks come out grey) instead of refusing the file.
   bool accept_corrupt = false;
+  // For callers that only use grey (the detectors and descriptors convert colour to grey
+  // themselves): colour JPEGs are decoded to their luminance channel, which skips libjpeg's
+  // chroma transforms, upsampling and colour conversion (about half the decoding time). The
+  // result is 8-bit grey; it equals cv::cvtColor(BGR2GRAY) of the colour decode up to rounding
+  // (a few levels on a few pixels in a thousand, where the colour decode clamps saturated colours).
+  // Other formats decode as without it.
+  bool luminance_only = false;
 
   bool Check(std::string* error) const;
 };

@@ -113,6 +113,7 @@ struct Job {
   cv::Mat* image;
   int orientation;
   int64_t max_pixels;
+  bool luminance_only;
   int64_t frame_width, frame_height;
 };
 
@@ -137,7 +138,7 @@ Outcome Run(Job* job) {
   const bool other = cinfo->num_components != 1 && cinfo->num_components != 3;
   if (other) {
     cinfo->out_color_space = JCS_CMYK;  // decoded for the check only, see DecodeJpeg
-  } else if (cinfo->num_components == 1) {
+  } else if (cinfo->num_components == 1 || job->luminance_only) {
     cinfo->out_color_space = JCS_GRAYSCALE;
   } else {
     cinfo->out_color_space = JCS_EXT_BGR;
@@ -157,7 +158,10 @@ Outcome Run(Job* job) {
 
 }  // namespace
 
-JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, int64_t max_pixels) {
+JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes,
+                            bool strict,
+                            int64_t max_pixels,
+                            bool luminance_only) {
   JpegDecodeResult result;
   cv::Mat image;
   Job job{};
@@ -165,6 +169,7 @@ JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, int6
   job.image = &image;
   job.orientation = 1;
   job.max_pixels = max_pixels;
+  job.luminance_only = luminance_only;
   job.cinfo.err = jpeg_std_error(&job.err.pub);
   job.err.pub.error_exit = OnJpegError;
   job.err.pub.emit_message = OnJpegMessage;

@@ -26,6 +26,11 @@ struct JpegDecodeResult {
 // in a damaged file. Files that OpenCV decodes its own way (four components: CMYK / YCCK;
 // Motion-JPEG frames without Huffman tables) are checked by libjpeg in strict mode, then
 // decoded by cv::imdecode.
-JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes, bool strict, int64_t max_pixels);
+// luminance_only: colour (three-component) files come out as 8-bit grey, libjpeg's own
+// conversion (for YCbCr files the Y channel, no chroma work); others are unchanged.
+JpegDecodeResult DecodeJpeg(const std::vector<uint8_t>& bytes,
+                            bool strict,
+                            int64_t max_pixels,
+                            bool luminance_only = false);
 
 }  // namespace ness::io
