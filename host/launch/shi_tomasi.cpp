@@ -231,7 +231,7 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          grey,
          cl::NDRange(grey_layout_.pitch / kCols,
                      RoundUp(image.rows + 2 * kGreyPad, kGreyRows) / kGreyRows),
-         cl::NullRange,
+         PerItemGroups(),
          timer);
 
   SetArgs(score_kernel_,
@@ -247,7 +247,7 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          score_kernel_,
          cl::NDRange(RoundUp(image.cols, kCols) / kCols,
                      RoundUp(image.rows, config_.score_rows) / config_.score_rows),
-         cl::NullRange,
+         PerItemGroups(),
          timer);
 }
 
@@ -273,7 +273,7 @@ void ShiTomasiPipeline::EnqueueNms(int border, float threshold, KernelTimer* tim
          nms_kernel_,
          cl::NDRange(RoundUp(width(), kCols) / kCols,
                      RoundUp(height(), config_.score_rows) / config_.score_rows),
-         cl::NullRange,
+         PerItemGroups(),
          timer);
   NESS_CL_CHECK(
       queue.enqueueReadBuffer(
