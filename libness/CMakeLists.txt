@@ -19,6 +19,9 @@ include(GNUInstallDirs)
 set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/ness_model.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   NESS_SOURCE_MODEL="${PROJECT_SOURCE_DIR}/models/ness-st.safetensors"
   NESS_INSTALLED_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/ness/ness-st.safetensors")
+# The kTensor sub-pixel search vectorises its square roots only without errno (it never reads it).
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/subpixel_tensor.cpp APPEND PROPERTY COMPILE_OPTIONS
+  -fno-math-errno)
 target_include_directories(ness PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/base/include>

@@ -27,11 +27,29 @@
 #endif
 #define NMS_TAPS (2 * NMS_RADIUS + 1)
 
-// Maximum of row p over columns [lo, hi] relative to the 16 lanes.
+// NaN counts as -INFINITY (as fmax ignores a NaN operand), so that Max2 needs no NaN test.
+inline vf16 LoadNoNan(__global const float* p) {
+  const vf16 v = vload16(0, p);
+  return select(v, (vf16)(-INFINITY), isnan(v));
+}
+
+// The larger of two non-NaN vectors: a compare and a blend (fmax's NaN handling made every
+// step of the window maximum a four-instruction dependency chain).
+inline vf16 Max2(vf16 a, vf16 b) { return select(a, b, isgreater(b, a)); }
+
+// Maximum of row p over columns [lo, hi] relative to the 16 lanes (lo, hi compile-time after
+// inlining), as a tree.
 inline vf16 RowMax(__global const float* p, int lo, int hi) {
-  vf16 m = (vf16)(-INFINITY);
-  for (int dx = lo; dx <= hi; ++dx) m = fmax(m, vload16(0, p + dx));
-  return m;
+  vf16 v[NMS_TAPS];
+  v[0] = (vf16)(-INFINITY);  // an empty range (NMS radius 0)
+  int n = 0;
+#pragma unroll
+  for (int dx = lo; dx <= hi; ++dx) v[n++] = LoadNoNan(p + dx);
+#pragma unroll
+  for (int step = 1; step < n; step *= 2)
+#pragma unroll
+    for (int i = 0; i + step < n; i += 2 * step) v[i] = Max2(v[i], v[i + step]);
+  return v[0];
 }
 
 inline float ScoreOrZero(__global const float* s, int pitch, int x, int y, int width, int height) {
@@ -106,8 +124,8 @@ __kernel void detector_nms(__global const float* score_gm,
     vf16 later = RowMax(row, 1, NMS_RADIUS);
 #pragma unroll
     for (int i = 0; i < NMS_RADIUS; ++i) {
-      earlier = fmax(earlier, hm[i]);
-      later = fmax(later, hm[NMS_RADIUS + 1 + i]);
+      earlier = Max2(earlier, hm[i]);
+      later = Max2(later, hm[NMS_RADIUS + 1 + i]);
     }
     const int16 keep =
         isgreater(c, earlier) & isgreaterequal(c, later) & isgreater(c, (vf16)threshold) & colmask;

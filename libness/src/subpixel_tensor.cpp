@@ -114,7 +114,13 @@ const WeightTable& Table() {
   return table;
 }
 
-// Best score on the n x n sub-lattice {m0x + i stride, m0y + j stride}; updates *best, *mx, *my.
+constexpr int kMaxGrid = 24;  // lattice points per search row, rounded up to whole SIMD vectors
+
+// Best score on the n x n sub-lattice {m0x + i stride, m0y + j stride} (n <= kMaxGrid); updates
+// *best, *mx, *my with the first maximum in raster order (row j, then column i). Written so that
+// the compiler vectorises across the lattice columns: the horizontal weights of every column are
+// spread over the 7 tensor columns (zeros outside its 6 taps), so each column's sum is a dot
+// product over the same 7 values, in the order of the taps (adding the zeros changes nothing).
 void SearchGrid(const Tensor& t,
                 float harris_k,
                 int m0x,
@@ -125,38 +131,41 @@ void SearchGrid(const Tensor& t,
                 int* mx,
                 int* my) {
   const WeightTable& tab = Table();
+  float wc[kTensorN][kMaxGrid] = {};
+  for (int i = 0; i < n; ++i) {
+    const int m = m0x + i * stride;
+    for (int k = 0; k < 2 * kTaps; ++k) wc[tab.first[m] + k][i] = tab.w[m][k];
+  }
   for (int j = 0; j < n; ++j) {
     const int myj = m0y + j * stride;
     const float* wy = tab.w[myj];
     const int fy = tab.first[myj];
     // Vertical pass for lattice row j: rows fy .. fy + 5 of every tensor column.
-    float ca[kTensorN], cb[kTensorN], cc[kTensorN];
-    for (int col = 0; col < kTensorN; ++col) {
-      float sa = 0, sb = 0, sc = 0;
-      for (int k = 0; k < 2 * kTaps; ++k) {
-        sa += wy[k] * t.a[fy + k][col];
-        sb += wy[k] * t.b[fy + k][col];
-        sc += wy[k] * t.c[fy + k][col];
+    float ca[kTensorN] = {}, cb[kTensorN] = {}, cc[kTensorN] = {};
+    for (int k = 0; k < 2 * kTaps; ++k)
+      for (int col = 0; col < kTensorN; ++col) {
+        ca[col] += wy[k] * t.a[fy + k][col];
+        cb[col] += wy[k] * t.b[fy + k][col];
+        cc[col] += wy[k] * t.c[fy + k][col];
       }
-      ca[col] = sa;
-      cb[col] = sb;
-      cc[col] = sc;
+    float a[kMaxGrid] = {}, b[kMaxGrid] = {}, c[kMaxGrid] = {}, s[kMaxGrid];
+    for (int col = 0; col < kTensorN; ++col)
+      for (int i = 0; i < kMaxGrid; ++i) {
+        a[i] += wc[col][i] * ca[col];
+        b[i] += wc[col][i] * cb[col];
+        c[i] += wc[col][i] * cc[col];
+      }
+    if (harris_k < 0) {
+      for (int i = 0; i < kMaxGrid; ++i)
+        s[i] = 0.5f * (a[i] + c[i] - std::sqrt((a[i] - c[i]) * (a[i] - c[i]) + 4 * b[i] * b[i]));
+    } else {
+      for (int i = 0; i < kMaxGrid; ++i)
+        s[i] = (a[i] * c[i] - b[i] * b[i]) - harris_k * (a[i] + c[i]) * (a[i] + c[i]);
     }
     for (int i = 0; i < n; ++i) {
-      const int mxi = m0x + i * stride;
-      const float* wx = tab.w[mxi];
-      const int fx = tab.first[mxi];
-      float a = 0, b = 0, c = 0;
-      for (int k = 0; k < 2 * kTaps; ++k) {
-        a += wx[k] * ca[fx + k];
-        b += wx[k] * cb[fx + k];
-        c += wx[k] * cc[fx + k];
-      }
-      const float s = harris_k < 0 ? 0.5f * (a + c - std::sqrt((a - c) * (a - c) + 4 * b * b))
-                                   : (a * c - b * b) - harris_k * (a + c) * (a + c);
-      if (s > *best) {
-        *best = s;
-        *mx = mxi;
+      if (s[i] > *best) {
+        *best = s[i];
+        *mx = m0x + i * stride;
         *my = myj;
       }
     }
