@@ -96,9 +96,10 @@ ShiTomasiPipeline::ShiTomasiPipeline(std::shared_ptr<Runtime> runtime,
   if (config.nms_size < 1 || config.nms_size > 31 || config.nms_size % 2 == 0)
     throw InvalidArgument("ShiTomasiPipeline: nms_size = " + std::to_string(config.nms_size) +
                           " must be odd and in [1, 31]");
-  if (config.score_rows < 1) throw InvalidArgument("ShiTomasiPipeline: score_rows must be >= 1");
+  if (config.score_rows < 0) throw InvalidArgument("ShiTomasiPipeline: score_rows must be >= 0");
+  if (config_.score_rows == 0) config_.score_rows = runtime_->is_cpu() ? 1024 : 32;
   const int kind = KindIndex(config.kind);
-  const std::string rows = " -DROWS=" + std::to_string(config.score_rows);
+  const std::string rows = " -DROWS=" + std::to_string(config_.score_rows);
   score_kernel_ = runtime_->GetKernel(
       "detector/score.cl", "detector_score", "-DKIND=" + std::to_string(kind) + rows);
   nms_kernel_ = runtime_->GetKernel("detector/nms.cl",

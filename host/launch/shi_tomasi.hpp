@@ -75,7 +75,10 @@ struct ShiTomasiConfig {
   // det H > subpixel_min_det and det H > subpixel_min_rel_det * S^2 (DetectorOptions).
   float subpixel_min_det = 0.0f;
   float subpixel_min_rel_det = 1e-3f;
-  int score_rows = 32;  // rows per work-item of score.cl / nms.cl (tuning)
+  // Rows per work-item of score.cl / nms.cl (tuning). 0: the device's default, 1024 on a CPU
+  // (a work-item walks a 16-column strip down the image, which the hardware prefetchers follow:
+  // the score kernel took 2.1x as long at 1080p with 32), 32 elsewhere.
+  int score_rows = 0;
   // > 0: an extra limit (bytes) on the largest buffer and on their total (see CheckMemory).
   long long memory_limit_bytes = 0;
   // Test hook: extra elements after the end of the grey, score and candidate buffers, filled

@@ -68,7 +68,12 @@ __kernel void detector_grey(__global const PIXEL_T* in_gm,
     } else {
       __global const PIXEL_T* row = in_gm + (size_t)y * in_step;
       if (interior) {
+#if CHANNELS == 1
+        // One vector load and convert (the same value as GreyAt per lane).
+        vstore16(convert_float16(vload16(0, row + x0)) * PIXEL_SCALE, 0, v);
+#else
         for (int l = 0; l < DETECTOR_COLS; ++l) v[l] = GreyAt(row, x0 + l);
+#endif
       } else {
         for (int l = 0; l < DETECTOR_COLS; ++l) {
           const int x = x0 + l;

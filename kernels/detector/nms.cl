@@ -66,9 +66,14 @@ inline float2 SubpixelOffset(__global const float* s,
                              float min_det,
                              float min_rel_det) {
   float v[3][3];
-  for (int j = 0; j < 3; ++j)
-    for (int i = 0; i < 3; ++i)
-      v[j][i] = ScoreOrZero(s, pitch, x + i - 1, y + j - 1, width, height);
+  if (x >= 1 && y >= 1 && x + 1 < width && y + 1 < height) {  // every candidate of border >= 1
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) v[j][i] = s[(y + j - 1) * pitch + x + i - 1];
+  } else {
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i)
+        v[j][i] = ScoreOrZero(s, pitch, x + i - 1, y + j - 1, width, height);
+  }
   const float gx = 0.5f * (v[1][2] - v[1][0]);
   const float gy = 0.5f * (v[2][1] - v[0][1]);
   const float dxx = v[1][2] - 2.0f * v[1][1] + v[1][0];

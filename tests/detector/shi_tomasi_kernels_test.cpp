@@ -46,10 +46,15 @@ uint32_t Bits(float f) {
   return b;
 }
 
-std::unique_ptr<ShiTomasiPipeline> MakePipeline(DetectorKind kind, int nms_size = 5) {
+// score_rows 0: the device's default (1024 rows per work-item on a CPU); 7 puts many work-item
+// boundaries inside every test image.
+std::unique_ptr<ShiTomasiPipeline> MakePipeline(DetectorKind kind,
+                                                int nms_size = 5,
+                                                int score_rows = 0) {
   ShiTomasiConfig config;
   config.kind = internal::BaseScoreOf(kind);
   config.nms_size = nms_size;
+  config.score_rows = score_rows;
   config.guard = 64;
   return std::make_unique<ShiTomasiPipeline>(test::DetectorRuntime(), config);
 }
@@ -97,41 +102,44 @@ class ScoreTest : public ::testing::TestWithParam<DetectorKind> {};
 
 TEST_P(ScoreTest, MatchesReferenceOnEdgeSizes) {
   auto rng = test::TestRng();
-  auto pipeline = MakePipeline(GetParam());
-  for (Size s : kSizes) {
-    const cv::Mat image = test::RandomImage(s.w, s.h, CV_8UC3, rng);
-    pipeline->ComputeMaps(image);  // allocates for this size
-    // Sentinel everywhere, then recompute: the kernel must write exactly its region.
-    pipeline->FillScoreBits(host::kGuardBits);
-    pipeline->ComputeMaps(image);
-    // Reference from the device's grey (grey is tested on its own above).
-    const auto grey = reference::FromMat(pipeline->GreyToHost());
-    const auto ref = reference::Score(grey, GetParam());
-    const cv::Mat score = pipeline->ScoreToHost();
-    const auto diff = test::Compare(score, ref);
-    // fp32 with the order of a separable filter vs direct double sums: relative to the map's
-    // scale (cf. OpenCV's CornerMinEigenVal test, 1e-5 relative).
-    EXPECT_LE(diff.max_abs, 2e-6 * diff.max_ref + 1e-9)
-        << test::SizeName(s.w, s.h) << " max_ref " << diff.max_ref;
-    EXPECT_LE(diff.rel_l2, 1e-5) << test::SizeName(s.w, s.h);
+  for (int rows : {0, 7}) {
+    auto pipeline = MakePipeline(GetParam(), 5, rows);
+    for (Size s : kSizes) {
+      const cv::Mat image = test::RandomImage(s.w, s.h, CV_8UC3, rng);
+      pipeline->ComputeMaps(image);  // allocates for this size
+      // Sentinel everywhere, then recompute: the kernel must write exactly its region.
+      pipeline->FillScoreBits(host::kGuardBits);
+      pipeline->ComputeMaps(image);
+      // Reference from the device's grey (grey is tested on its own above).
+      const auto grey = reference::FromMat(pipeline->GreyToHost());
+      const auto ref = reference::Score(grey, GetParam());
+      const cv::Mat score = pipeline->ScoreToHost();
+      const auto diff = test::Compare(score, ref);
+      // fp32 with the order of a separable filter vs direct double sums: relative to the map's
+      // scale (cf. OpenCV's CornerMinEigenVal test, 1e-5 relative).
+      EXPECT_LE(diff.max_abs, 2e-6 * diff.max_ref + 1e-9)
+          << test::SizeName(s.w, s.h) << " max_ref " << diff.max_ref;
+      EXPECT_LE(diff.rel_l2, 1e-5) << test::SizeName(s.w, s.h);
 
-    const auto padded = pipeline->PaddedScoreToHost();
-    const auto& layout = pipeline->score_layout();
-    const int written_cols = static_cast<int>(host::RoundUp(s.w, 16));
-    size_t bad = 0;
-    for (int y = -layout.pad; y < layout.height + layout.pad; ++y)
-      for (int x = -layout.pad; x < layout.pitch - layout.pad; ++x) {
-        const uint32_t b = Bits(padded[layout.Index(x, y)]);
-        const bool written = y >= 0 && y < s.h && x >= 0 && x < written_cols;
-        if (!written) {
-          bad += b != host::kGuardBits;
-        } else if (x >= s.w) {
-          bad += padded[layout.Index(x, y)] != -std::numeric_limits<float>::infinity();
-        } else {
-          bad += b == host::kGuardBits;
+      const auto padded = pipeline->PaddedScoreToHost();
+      const auto& layout = pipeline->score_layout();
+      const int written_cols = static_cast<int>(host::RoundUp(s.w, 16));
+      size_t bad = 0;
+      for (int y = -layout.pad; y < layout.height + layout.pad; ++y)
+        for (int x = -layout.pad; x < layout.pitch - layout.pad; ++x) {
+          const uint32_t b = Bits(padded[layout.Index(x, y)]);
+          const bool written = y >= 0 && y < s.h && x >= 0 && x < written_cols;
+          if (!written) {
+            bad += b != host::kGuardBits;
+          } else if (x >= s.w) {
+            bad += padded[layout.Index(x, y)] != -std::numeric_limits<float>::infinity();
+          } else {
+            bad += b == host::kGuardBits;
+          }
         }
-      }
-    EXPECT_EQ(bad, 0u) << test::SizeName(s.w, s.h) << ": writes outside the score region";
+      EXPECT_EQ(bad, 0u) << test::SizeName(s.w, s.h) << " rows " << rows
+                         << ": writes outside the score region";
+    }
   }
 }
 
@@ -186,18 +194,21 @@ void CheckSelection(
 TEST_P(SelectionTest, MatchesReferenceOnRandomImages) {
   const int nms_size = GetParam();
   auto rng = test::TestRng();
-  auto pipeline = MakePipeline(DetectorKind::kShiTomasi, nms_size);
-  for (Size s : kSizes) {
-    const cv::Mat image = test::RandomImage(s.w, s.h, CV_8UC3, rng);
-    pipeline->ComputeMaps(image);
-    for (int border : {0, 2}) {
-      CheckSelection(*pipeline,
-                     border,
-                     0.0f,
-                     7,
-                     test::SizeName(s.w, s.h) + " border " + std::to_string(border));
+  for (int rows : {0, 7}) {
+    auto pipeline = MakePipeline(DetectorKind::kShiTomasi, nms_size, rows);
+    for (Size s : kSizes) {
+      const cv::Mat image = test::RandomImage(s.w, s.h, CV_8UC3, rng);
+      pipeline->ComputeMaps(image);
+      for (int border : {0, 2}) {
+        CheckSelection(*pipeline,
+                       border,
+                       0.0f,
+                       7,
+                       test::SizeName(s.w, s.h) + " rows " + std::to_string(rows) + " border " +
+                           std::to_string(border));
+      }
+      CheckSelection(*pipeline, 2, 0.02f, 1000000, test::SizeName(s.w, s.h) + " threshold");
     }
-    CheckSelection(*pipeline, 2, 0.02f, 1000000, test::SizeName(s.w, s.h) + " threshold");
   }
 }
 
