@@ -37,20 +37,20 @@ inline vf16 LoadNoNan(__global const float* p) {
 // step of the window maximum a four-instruction dependency chain).
 inline vf16 Max2(vf16 a, vf16 b) { return select(a, b, isgreater(b, a)); }
 
-// Maximum of row p over columns [lo, hi] relative to the 16 lanes (lo, hi compile-time after
-// inlining), as a tree.
-inline vf16 RowMax(__global const float* p, int lo, int hi) {
-  vf16 v[NMS_TAPS];
-  v[0] = (vf16)(-INFINITY);  // an empty range (NMS radius 0)
-  int n = 0;
-#pragma unroll
-  for (int dx = lo; dx <= hi; ++dx) v[n++] = LoadNoNan(p + dx);
-#pragma unroll
-  for (int step = 1; step < n; step *= 2)
-#pragma unroll
-    for (int i = 0; i + step < n; i += 2 * step) v[i] = Max2(v[i], v[i + step]);
-  return v[0];
-}
+// The maximum of row p over the columns [LO, HI] relative to the 16 lanes (-INFINITY for an
+// empty range), as two interleaved chains. The bounds are compile-time constants in each of
+// the three functions below, so that the loop unrolls in each.
+#define NMS_ROW_MAX(LO, HI)                                    \
+  vf16 a = (vf16)(-INFINITY), b = (vf16)(-INFINITY);           \
+  _Pragma("unroll") for (int dx = (LO); dx <= (HI); dx += 2) { \
+    a = Max2(a, LoadNoNan(p + dx));                            \
+    if (dx + 1 <= (HI)) b = Max2(b, LoadNoNan(p + dx + 1));    \
+  }                                                            \
+  return Max2(a, b);
+
+inline vf16 RowMaxWindow(__global const float* p) { NMS_ROW_MAX(-NMS_RADIUS, NMS_RADIUS) }
+inline vf16 RowMaxBefore(__global const float* p) { NMS_ROW_MAX(-NMS_RADIUS, -1) }
+inline vf16 RowMaxAfter(__global const float* p) { NMS_ROW_MAX(1, NMS_RADIUS) }
 
 inline float ScoreOrZero(__global const float* s, int pitch, int x, int y, int width, int height) {
   return (x >= 0 && x < width && y >= 0 && y < height) ? s[y * pitch + x] : 0.0f;
@@ -118,15 +118,15 @@ __kernel void detector_nms(__global const float* score_gm,
   vf16 hm[NMS_TAPS];
 #pragma unroll
   for (int i = 0; i < NMS_TAPS - 1; ++i)
-    hm[i] = RowMax(s + (y0 - NMS_RADIUS + i) * score_pitch, -NMS_RADIUS, NMS_RADIUS);
+    hm[i] = RowMaxWindow(s + (y0 - NMS_RADIUS + i) * score_pitch);
   uint4 stage[STAGE];
   int n = 0;
   for (int y = y0; y < y1; ++y) {
-    hm[NMS_TAPS - 1] = RowMax(s + (y + NMS_RADIUS) * score_pitch, -NMS_RADIUS, NMS_RADIUS);
+    hm[NMS_TAPS - 1] = RowMaxWindow(s + (y + NMS_RADIUS) * score_pitch);
     __global const float* row = s + y * score_pitch;
     const vf16 c = vload16(0, row);
-    vf16 earlier = RowMax(row, -NMS_RADIUS, -1);
-    vf16 later = RowMax(row, 1, NMS_RADIUS);
+    vf16 earlier = RowMaxBefore(row);
+    vf16 later = RowMaxAfter(row);
 #pragma unroll
     for (int i = 0; i < NMS_RADIUS; ++i) {
       earlier = Max2(earlier, hm[i]);
