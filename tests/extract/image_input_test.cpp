@@ -222,8 +222,19 @@ TEST(ImageInputTest, BadFilesGiveOneClearReasonEach) {
 
   EXPECT_THAT(LoadError(dir / "missing.png"), HasSubstr("missing.png: no such file"));
   EXPECT_THAT(LoadError(dir / "empty.jpg"), HasSubstr("empty.jpg: empty file (0 bytes)"));
-  EXPECT_THAT(LoadError(dir / "truncated.jpg"), HasSubstr("truncated.jpg: truncated JPEG"));
-  EXPECT_THAT(LoadError(dir / "header_only.jpg"), HasSubstr("header_only.jpg: truncated JPEG"));
+  EXPECT_THAT(LoadError(dir / "truncated.jpg"),
+              HasSubstr("truncated.jpg: truncated JPEG (no end-of-image marker)"));
+  EXPECT_THAT(LoadError(dir / "header_only.jpg"),
+              HasSubstr("header_only.jpg: truncated JPEG (no image data)"));
+  // The marker scan at the ends of the data: an FF as the last byte, with and without the
+  // end-of-image marker before it.
+  ASSERT_EQ(jpg.substr(jpg.size() - 2), std::string("\xFF\xD9"));
+  test::WriteFile(dir / "trailing_ff.jpg", jpg + "\xFF");
+  test::WriteFile(dir / "no_eoi_ff.jpg", jpg.substr(0, jpg.size() - 2) + "\xFF");
+  EXPECT_EQ(LoadImage((dir / "trailing_ff.jpg").string()).size(),
+            cv::imread(test::SourceDir() + "/data/images/building.jpg").size());
+  EXPECT_THAT(LoadError(dir / "no_eoi_ff.jpg"),
+              HasSubstr("no_eoi_ff.jpg: truncated JPEG (no end-of-image marker)"));
   EXPECT_THAT(LoadError(dir / "truncated.png"), HasSubstr("truncated.png: truncated PNG"));
   EXPECT_THAT(LoadError(dir / "text.jpg"), HasSubstr("text.jpg: not a recognised image format"));
   EXPECT_THAT(LoadError(dir / "zero.pgm"), HasSubstr("zero.pgm: image is 0 x 0"));
