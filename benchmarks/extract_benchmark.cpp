@@ -183,7 +183,7 @@ void BM_DecodeShiTomasi(benchmark::State& state) {
     };
     ness::ExtractionOptions options;
     options.queue_size = 2 * options.threads;
-    options.load.luminance_only = true;  // as `ness extract` without --draw
+    options.load.luminance_only = true;  // as `ness extract`
     for (auto _ : state) {
       const auto start = std::chrono::steady_clock::now();  // the output's open and commit too
       ness::FeatureWriterOptions w;

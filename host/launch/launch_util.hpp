@@ -78,6 +78,14 @@ void Launch(cl::CommandQueue& queue,
             const cl::NDRange& local = cl::NullRange,
             KernelTimer* timer = nullptr);
 
+// The local size for 2-D kernels whose work-items each do a large block of work: on a CPU one
+// work-item per work-group, so that PoCL spreads the work-groups over all its threads (with
+// NULL it may put a whole small grid into one work-group, which one thread runs:
+// docs/engine.md section 1.2a); elsewhere the driver's choice.
+inline cl::NDRange OneItemGroupsOnCpu(bool is_cpu) {
+  return is_cpu ? cl::NDRange(1, 1) : cl::NullRange;
+}
+
 // Device time of a completed event in milliseconds (queue needs CL_QUEUE_PROFILING_ENABLE).
 double EventMilliseconds(const cl::Event& event);
 

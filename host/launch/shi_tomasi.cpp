@@ -232,7 +232,7 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          grey,
          cl::NDRange(grey_layout_.pitch / kCols,
                      RoundUp(image.rows + 2 * kGreyPad, kGreyRows) / kGreyRows),
-         PerItemGroups(),
+         OneItemGroupsOnCpu(runtime_->is_cpu()),
          timer);
 
   SetArgs(score_kernel_,
@@ -248,7 +248,7 @@ void ShiTomasiPipeline::ComputeMaps(const cv::Mat& image, KernelTimer* timer) {
          score_kernel_,
          cl::NDRange(RoundUp(image.cols, kCols) / kCols,
                      RoundUp(image.rows, config_.score_rows) / config_.score_rows),
-         PerItemGroups(),
+         OneItemGroupsOnCpu(runtime_->is_cpu()),
          timer);
 }
 
@@ -274,7 +274,7 @@ void ShiTomasiPipeline::EnqueueNms(int border, float threshold, KernelTimer* tim
          nms_kernel_,
          cl::NDRange(RoundUp(width(), kCols) / kCols,
                      RoundUp(height(), config_.score_rows) / config_.score_rows),
-         PerItemGroups(),
+         OneItemGroupsOnCpu(runtime_->is_cpu()),
          timer);
   NESS_CL_CHECK(
       queue.enqueueReadBuffer(

@@ -165,14 +165,6 @@ class ShiTomasiPipeline {
   void Reallocate(int width, int height);
   cl::Kernel& GreyKernel(int depth, int channels);
   Candidate ToCandidate(const CandidateRecord& r) const;
-  // The local size of the grey, score and NMS kernels: on a CPU each work-item (a 16-column
-  // strip of many rows) is its own work-group, so the work-groups spread over every core (with
-  // NULL, PoCL put the whole 1080p grid in one work-group on one thread: the NMS took 1.75x as
-  // long); elsewhere the driver's choice.
-  cl::NDRange PerItemGroups() const {
-    return runtime_->is_cpu() ? cl::NDRange(1, 1) : cl::NullRange;
-  }
-
   std::shared_ptr<Runtime> runtime_;
   ShiTomasiConfig config_;
   cl::CommandQueue queue_;

@@ -143,9 +143,11 @@ void StabilityLauncher::RunBatch(const std::vector<cl_int4>& kp,
           partial_,
           argmax_,
           patches_);
-  // One work-item per work-group on CPUs, so PoCL spreads the blocks over its threads.
-  const cl::NDRange local = rt_.is_cpu() ? cl::NDRange(1, 1) : cl::NullRange;
-  Launch(q, displacements_, cl::NDRange(num_blocks, num_chunks), local, timer);
+  Launch(q,
+         displacements_,
+         cl::NDRange(num_blocks, num_chunks),
+         OneItemGroupsOnCpu(rt_.is_cpu()),
+         timer);
 
   SetArgs(finalize_, partial_, num_slots, num_chunks, n, m, lambda_, rs_);
   Launch(q, finalize_, cl::NDRange(RoundUp(n, 64)), cl::NDRange(64), timer);

@@ -114,7 +114,10 @@ const WeightTable& Table() {
   return table;
 }
 
-constexpr int kMaxGrid = 24;  // lattice points per search row, rounded up to whole SIMD vectors
+// Lattice points per search row, rounded up to whole SIMD vectors. The loops always run all 24
+// (also for the 11 of the fine search): that measured faster than n rounded up to 4 (4.4 against
+// 5.6 ms in BM_TensorOffsets2048, same run).
+constexpr int kMaxGrid = 24;
 
 // Best score on the n x n sub-lattice {m0x + i stride, m0y + j stride} (n <= kMaxGrid); updates
 // *best, *mx, *my with the first maximum in raster order (row j, then column i). Written so that
